@@ -16,6 +16,7 @@ from polishbot.robot import (
     contact_point,
     forward_kinematics,
     inverse_kinematics,
+    inverse_kinematics_s,
     jacobian,
     jacobian_dot,
     singularity_measure,
@@ -44,6 +45,33 @@ def test_ik_inverts_fk(d1: float, th2: float, th3: float, gamma: float) -> None:
     dbeta = tool_angle_beta(q_back, gamma) - beta
     assert abs(math.remainder(dbeta, 2 * math.pi)) < 1e-12
     np.testing.assert_allclose(q_back, q, atol=1e-9)  # conditioning of arcsin near cos θ2 = 0
+
+
+@settings(max_examples=500, deadline=None, derandomize=True, database=None)
+@given(
+    x=st.floats(0.3, 2.0),
+    y=st.floats(-0.6, 0.6),
+    gamma=st.floats(-4.0, 4.0),
+    ref2=st.floats(-7.0, 7.0),
+    ref3=st.floats(-7.0, 7.0),
+)
+def test_scalar_ik_equals_the_numpy_one(x: float, y: float, gamma: float, ref2: float, ref3: float) -> None:
+    """The plain-float IK of the control loop gives the numpy one's answer (1e-12), or raises
+    the same error with the same condition."""
+    ref = np.array([0.0, ref2, ref3])
+    try:
+        q = inverse_kinematics(P, x, y, gamma, q_ref=ref)
+    except UnreachableError as exc:
+        with pytest.raises(UnreachableError) as info:
+            inverse_kinematics_s(P, x, y, gamma, ref2, ref3)
+        assert info.value.condition == exc.condition
+        return
+    np.testing.assert_allclose(inverse_kinematics_s(P, x, y, gamma, ref2, ref3), q, atol=1e-12, rtol=0)
+
+
+def test_scalar_ik_rejects_nan() -> None:
+    with pytest.raises(ParameterError, match="gamma"):
+        inverse_kinematics_s(P, 0.6, 0.3, math.nan, 0.0, 0.0)
 
 
 def test_ik_batch_both_branches() -> None:

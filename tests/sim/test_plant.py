@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -103,17 +105,22 @@ def test_unstable_integration_is_reported() -> None:
             y = plant.step(y, np.zeros(3), 1e-3, 1)
 
 
-def test_local_nearest_search_matches_the_kd_tree() -> None:
-    """The windowed search from the previous hit finds the same nearest wall point as the
-    k-d tree, along a walk and after jumps (1e-12 m)."""
+@pytest.mark.parametrize("bumpy", [False, True])
+def test_local_nearest_search_matches_the_kd_tree(bumpy: bool) -> None:
+    """The walk from the previous hit finds the nearest wall point (as near as the k-d tree's,
+    to 1e-12 m) along a walk and after jumps on the drawing; started from the tree (as once per
+    control sample) also on a wall with sharp bumps and dents, whose distance from a point
+    has several local minima; from points off the wall and slightly inside it."""
+    from polishbot.environment import Deviations
     from polishbot.sim.fast import FastRHS
 
-    plant = ArmPlant(ROBOT, SHELL)
-    rhs = FastRHS(ROBOT, SHELL, plant.contact, plant.wall_mode)
+    wall = Deviations(bumps=40, bump_height=0.002, bump_width=0.004, seed=3).apply(SHELL) if bumpy else SHELL
+    plant = ArmPlant(ROBOT, wall)
+    rhs = FastRHS(ROBOT, wall, plant.contact, plant.wall_mode)
     rng = np.random.default_rng(0)
-    s = np.concatenate([np.linspace(0.05, 1.55, 400), rng.uniform(0.05, 1.55, 100)])
+    s = np.concatenate([np.linspace(0.05, 1.55, 1500), rng.uniform(0.05, 1.55, 100)])
     for si in s:
-        p = SHELL.point(si) + SHELL.normal(si) * rng.uniform(0.0, 0.05)
-        qx, qy, _, _ = rhs._nearest(float(p[0]), float(p[1]))
-        _, q, _ = SHELL.closest(p)
-        assert abs(qx - q[0]) < 1e-12 and abs(qy - q[1]) < 1e-12
+        p = wall.point(si) + wall.normal(si) * rng.uniform(-0.001, 0.03)
+        qx, qy, _, _ = rhs._nearest(float(p[0]), float(p[1]), exact=bumpy)
+        _, _, d = wall.closest(p)
+        assert math.hypot(qx - p[0], qy - p[1]) <= d + 1e-12

@@ -92,7 +92,7 @@ def simulate(
         f"simulated {result.metrics['cycle_time_s']:.2f} s in {time.perf_counter() - t0:.1f} s", err=True
     )
     with atomic_directory(out) as tmp:
-        resolved = json.loads(scenario.model_dump_json())
+        resolved = json.loads(scenario.model_dump_json(exclude_none=True))
         head = f"# resolved scenario of a polishbot {__version__} run (seed {scenario.seed}); SI units\n"
         (tmp / "scenario.toml").write_text(head + tomli_w.dumps(resolved), encoding="utf-8")
         (tmp / "summary.json").write_text(json.dumps(result.metrics, indent=2), encoding="utf-8")

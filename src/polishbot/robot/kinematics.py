@@ -43,6 +43,7 @@ __all__ = [
     "contact_point",
     "forward_kinematics",
     "inverse_kinematics",
+    "inverse_kinematics_s",
     "jacobian",
     "jacobian_dot",
     "singularity_measure",
@@ -250,6 +251,49 @@ def inverse_kinematics(
                 i if batched else None,
             )
     return np.stack([d1, th2, th3], axis=-1)
+
+
+def _into_range_s(angle: float, lo: float, hi: float, ref: float) -> float:
+    """:func:`_into_range` for one angle (plain floats)."""
+    two_pi = 2.0 * math.pi
+    shifted = angle + two_pi * round((ref - angle) / two_pi)
+    for step in (two_pi, -two_pi):
+        if shifted < lo - RANGE_TOL or shifted > hi + RANGE_TOL:
+            alt = shifted + step
+            if lo - RANGE_TOL <= alt <= hi + RANGE_TOL:
+                shifted = alt
+    return shifted
+
+
+def inverse_kinematics_s(
+    params: RobotParams, x: float, y: float, gamma: float, ref2: float, ref3: float, beta: float = math.pi / 2
+) -> tuple[float, float, float]:
+    """Return :func:`inverse_kinematics` of one target on the forward elbow, θ2 and θ3 nearest
+    (ref2, ref3), in plain floats (about 20 times faster; for the control loop).
+
+    Same arguments and units as :func:`inverse_kinematics`; a target it cannot reach, or a
+    non-finite input, is handed to it, so that the same errors are raised.
+    """
+    p = params
+    cx = x + p.r * math.sin(gamma)
+    cy = y - p.r * math.cos(gamma)
+    th3 = gamma + math.pi - beta
+    wx = cx - p.l3 * math.cos(th3)
+    wy = cy - p.l3 * math.sin(th3)
+    s2 = wy / p.l2
+    if abs(s2) <= 1.0:  # False for NaN too
+        (lo2, hi2), (lo3, hi3), (lo1, hi1) = p.theta2_range, p.theta3_range, p.d1_range
+        th2 = _into_range_s(math.asin(s2), lo2, hi2, ref2)
+        th3 = _into_range_s(th3, lo3, hi3, ref3)
+        d1 = wx - p.l1 - p.l2 * math.cos(th2)
+        if (
+            lo1 - RANGE_TOL <= d1 <= hi1 + RANGE_TOL
+            and lo2 - RANGE_TOL <= th2 <= hi2 + RANGE_TOL
+            and lo3 - RANGE_TOL <= th3 <= hi3 + RANGE_TOL
+        ):
+            return d1, th2, th3
+    q = inverse_kinematics(params, x, y, gamma, beta, q_ref=np.array([0.0, ref2, ref3]))
+    return float(q[0]), float(q[1]), float(q[2])
 
 
 def jacobian(params: RobotParams, q: Any) -> Array:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -28,6 +29,7 @@ from pydantic import Field, model_validator
 
 from polishbot._model import FrozenModel
 from polishbot.environment import Surface
+from polishbot.errors import ParameterError
 
 __all__ = [
     "ArrayGeometry",
@@ -225,6 +227,7 @@ class RangefinderArray:
         geometry: ArrayGeometry | None = None,
         sensors: tuple[SensorSpec, SensorSpec, SensorSpec] | SensorSpec | None = None,
         seed: int = 0,
+        blackouts: Sequence[tuple[float, float]] = (),
     ) -> None:
         self.surface = surface
         self.geometry = geometry or ArrayGeometry()
@@ -233,6 +236,14 @@ class RangefinderArray:
         if len(self.sensors) != 3:
             raise ValueError("sensors must be one SensorSpec or three")
         self.seed = seed
+        for t0, t1 in blackouts:
+            if not (math.isfinite(t0) and math.isfinite(t1) and t1 >= t0):
+                raise ParameterError(
+                    "blackouts", (t0, t1), "each must be finite [start_s, end_s], end >= start"
+                )
+        #: Intervals [s] during which no sensor hears an echo (a burst of dropouts, e.g. a
+        #: splash of polishing slurry); readings taken then are reported as dropouts.
+        self.blackouts = tuple((float(a), float(b)) for a, b in blackouts)
         self.reset()
 
     def reset(self) -> None:
@@ -257,7 +268,7 @@ class RangefinderArray:
         )
         if hit is None or hit[0] < spec.min_range:
             return Reading(k, t, f, ax, None, "out_of_range")
-        if u_drop < spec.dropout:
+        if u_drop < spec.dropout or any(a <= t < b for a, b in self.blackouts):
             return Reading(k, t, f, ax, None, "dropout")
         r = hit[0]
         if u_spike < spec.spike:

@@ -42,7 +42,9 @@ from polishbot.sensing.array import Reading
 __all__ = ["ContactTarget", "EstimatorConfig", "WallEstimate", "WallEstimator"]
 
 Array = npt.NDArray[np.float64]
-FAULT_KINDS = ("dropout", "out_of_range", "outlier", "stale")
+FAULT_KINDS = ("dropout", "out_of_range", "outlier", "stale", "restart")
+#: Consecutive failed or too uncertain refits after which the fit restarts from the raw echoes.
+RESTART_AFTER = 3
 
 
 class EstimatorConfig(FrozenModel):
@@ -65,6 +67,9 @@ class EstimatorConfig(FrozenModel):
         math.radians(3.0), gt=0, description="largest σ_γ of a valid estimate [rad]"
     )
     curvature_significance: float = Field(1.5, ge=0, description="keep c2 only if |c2| > this × σ(c2)")
+    max_extrapolation: float = Field(
+        0.01, ge=0, description="largest distance of a valid query beyond the fitted echoes [m]"
+    )
     quadratic: bool = Field(True, description="fit the wall's curvature (else a line)")
 
 
@@ -86,7 +91,8 @@ class WallEstimate:
     Attributes
     ----------
     valid : bool
-        False until enough readings have been fitted, and while σ_γ > ``max_sigma_gamma``.
+        False until enough readings have been fitted, while σ_γ > ``max_sigma_gamma``, and
+        where the query lies more than ``max_extrapolation`` beyond the echoes of the fit.
     point : (float, float)
         The estimated wall point on the query ray (or nearest to its origin) [m].
     distance : float
@@ -101,6 +107,8 @@ class WallEstimate:
         No accepted echo for ``stale_after`` seconds.
     faults : dict
         Counts by kind since the last reset.
+    extrapolation : float
+        How far the query's wall point lies beyond the span of the fitted echoes [m].
     """
 
     valid: bool
@@ -114,6 +122,7 @@ class WallEstimate:
     stale: bool
     n_points: int
     faults: dict[str, int] = field(default_factory=dict)
+    extrapolation: float = 0.0
 
     def contact_target(self, beta: float = math.pi / 2) -> ContactTarget:
         """Return the target for :func:`~polishbot.robot.inverse_kinematics` with tool angle β."""
@@ -155,6 +164,7 @@ class WallEstimator:
         self.gamma_hint = self.initial_gamma
         self._dirty = False
         self._new = 0
+        self._bad = 0
         self.last: WallEstimate | None = None
         self._last_trim = -math.inf
 
@@ -251,20 +261,23 @@ class WallEstimator:
         d = np.asarray(direction, dtype=np.float64)
         d = d / np.linalg.norm(d)
         stale = self.now - self.last_accept > self.config.stale_after
+        refit = False
         if len(self.ranges) >= self.config.min_points and (self._dirty or self.model is None):
+            refit = True
             focus = self._focus(o, d)
-            if focus is not None:
-                fit = self._fit(focus)
-                if fit is not None:
-                    # Refit once around the fit's own hit, which is closer to the query's.
-                    hit = fit.hit(o, d)
-                    if hit is not None and math.dist(hit, focus) > 0.25 * self.config.bandwidth:
-                        self.model = fit
-                        fit = self._fit(hit) or fit
+            fit = self._fit(focus) if focus is not None else None
+            if fit is None and self.model is not None:
+                self._failed()
+            if focus is not None and fit is not None:
+                # Refit once around the fit's own hit, which is closer to the query's.
+                hit = fit.hit(o, d)
+                if hit is not None and math.dist(hit, focus) > 0.25 * self.config.bandwidth:
                     self.model = fit
-                    self.gamma_hint = float(fit.gamma_at(fit.origin[None])[0])
-                    self._dirty = False
-                    self._new = 0
+                    fit = self._fit(hit) or fit
+                self.model = fit
+                self.gamma_hint = float(fit.gamma_at(fit.origin[None])[0])
+                self._dirty = False
+                self._new = 0
         faults = dict(self.faults)
         if self.model is None:
             return WallEstimate(
@@ -291,12 +304,29 @@ class WallEstimator:
                 1.0 / (1.0 + (sig_g / self.config.gamma_ref) ** 2), True, len(self.ranges), faults,
             )  # fmt: skip
         est = self.model.estimate(o, d, self, stale, faults)
-        if est.sigma_gamma > self.config.max_sigma_gamma:
+        if est.sigma_gamma > self.config.max_sigma_gamma or not math.isfinite(est.gamma):
             # Too uncertain to be used (e.g. while warming up): reported, but not valid.
             est = replace(est, valid=False)
+            if refit:
+                self._failed()
         else:
             self.last = est
+            self._bad = 0
         return est
+
+    def _failed(self) -> None:
+        """Count a failed or too uncertain refit; after a few in a row, forget the fit (a fit
+        locked onto a wrong wall would otherwise place every echo wrong and never recover) and
+        start again from the echoes straight along the beams' axes."""
+        self._bad += 1
+        if self._bad >= RESTART_AFTER:
+            self._bad = 0
+            self.model = None
+            self.gamma_hint = None
+            self.points = self.faces + self.ranges[:, None] * self.axes
+            self.flagged[:] = False
+            self._dirty = True
+            self.faults["restart"] += 1
 
 
 class _LocalFit:
@@ -309,6 +339,8 @@ class _LocalFit:
         self.cov = cov
         self.sigma = sigma
         self.n = n
+        #: The span of the echoes that carry weight in the fit, along its frame's u [m].
+        self.u_lo, self.u_hi = -math.inf, math.inf
 
     def local(self, p: Array) -> Array:
         c, s = math.cos(self.angle), math.sin(self.angle)
@@ -469,6 +501,8 @@ class _LocalFit:
             model.cov[2, :] = model.cov[:, 2] = 0.0
         model.sigma = sigma
         model.n = int(np.count_nonzero(w))
+        support = p_u[w > 0]
+        model.u_lo, model.u_hi = float(support.min()), float(support.max())
         if quad and abs(model.coef[2]) < cfg.curvature_significance * math.sqrt(max(model.cov[2, 2], 0.0)):
             # The curvature is not significant: a line, whose slope is far less noisy, by one
             # Gauss-Newton step from the parabola with c2 held at 0.
@@ -567,9 +601,13 @@ class _LocalFit:
             sig_d += cfg.distance_growth * age
         dist = math.hypot(px - float(origin[0]), py - float(origin[1])) if math.isnan(t_hit) else t_hit
         conf = 1.0 / (1.0 + (sig_g / cfg.gamma_ref) ** 2)
+        # How far the query lies beyond the echoes the fit rests on: a parabola extrapolated
+        # past its data is not evidence of the wall there.
+        extrap = max(self.u_lo - u, u - self.u_hi, 0.0)
         return WallEstimate(
-            True, (px, py), dist, gamma, curvature, sig_g, sig_d, conf, stale, len(est.ranges), faults
-        )
+            extrap <= cfg.max_extrapolation, (px, py), dist, gamma, curvature, sig_g, sig_d, conf, stale,
+            len(est.ranges), faults, extrap,
+        )  # fmt: skip
 
 
 def _smallest_positive_root(a: Array, b: Array, c: Array) -> Array:

@@ -2,7 +2,7 @@
 reference it is tested against, to 1e-12).
 
 Per evaluation: the tool centre and its Jacobian from four sines and cosines, the wall's
-nearest point by a local search that starts at the previous one (the tool moves a fraction of a
+nearest point by a walk that starts at the previous one (the tool moves a fraction of a
 millimetre per step; a far jump falls back to the k-d tree), the contact and wall-mode forces,
 and the generated ``forward_terms`` with a closed-form 3×3 solve.
 """
@@ -19,8 +19,8 @@ from polishbot.sim.contact import ContactParams, WallModeParams
 
 __all__ = ["FastRHS"]
 
-#: Segments searched on each side of the previous nearest segment.
-WINDOW = 4
+#: Longest walk along the wall's segments from the previous nearest one before the k-d tree.
+MAX_WALK = 64
 
 
 class FastRHS:
@@ -46,38 +46,51 @@ class FastRHS:
         # Outputs of the last evaluation, for logging: normal force, penetration, slip, normal.
         self.last = (0.0, 0.0, 0.0, 0.0, 0.0)
 
-    def _nearest(self, px: float, py: float) -> tuple[float, float, float, float]:
-        """Return (qx, qy, nx, ny): the wall point nearest to (px, py) and the normal there."""
+    def _nearest(self, px: float, py: float, exact: bool = False) -> tuple[float, float, float, float]:
+        """Return (qx, qy, nx, ny): the wall point nearest to (px, py) and the normal there.
+
+        Walks from the previous nearest segment toward the one onto which (px, py) projects
+        inside (a step or two per call: the tool moves a fraction of a millimetre per step),
+        then checks the neighbours on both sides so that a vertex between two segments is
+        found; a walk longer than ``MAX_WALK`` falls back to the k-d tree. The walk finds the
+        nearest point of its stretch of wall; on a wall rougher than the tool (bumps whose radius
+        of curvature is below the tool's distance) another stretch may be nearer, so with
+        ``exact`` (once per control sample, in :meth:`observe`) it starts from the k-d tree's
+        nearest vertex instead.
+        """
         v = self.v
-        i0 = self.hint
-        if i0 < 0:
+        last = self.n_seg - 1
+        i = self.hint
+        if i < 0 or exact:
             _, idx = self.surface._tree.query((px, py))
-            i0 = min(int(idx), self.n_seg - 1)
-        best = math.inf
-        bi, bu = i0, 0.0
-        lo, hi = max(i0 - WINDOW, 0), min(i0 + WINDOW, self.n_seg - 1)
-        direction = 0
-        while True:
-            for i in range(lo, hi + 1):
-                ax, ay = v[i]
-                bx, by = v[i + 1]
-                ex, ey = bx - ax, by - ay
-                ee = ex * ex + ey * ey
-                u = ((px - ax) * ex + (py - ay) * ey) / ee
-                u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
-                dx, dy = px - ax - u * ex, py - ay - u * ey
-                d = dx * dx + dy * dy
-                if d < best:
-                    best, bi, bu = d, i, u
-            # Slide the window, one way only, while the best segment sits at its leading edge.
-            if bi == lo and lo > 0 and direction <= 0:
-                direction = -1
-                lo, hi = max(lo - 2 * WINDOW, 0), lo - 1
-            elif bi == hi and hi < self.n_seg - 1 and direction >= 0:
-                direction = 1
-                lo, hi = hi + 1, min(hi + 2 * WINDOW, self.n_seg - 1)
+            i = min(int(idx), last)
+        came = 0
+        for _ in range(MAX_WALK):
+            ax, ay = v[i]
+            bx, by = v[i + 1]
+            ex, ey = bx - ax, by - ay
+            u = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
+            if u < 0.0 and i > 0 and came != 1:
+                i, came = i - 1, -1
+            elif u > 1.0 and i < last and came != -1:
+                i, came = i + 1, 1
             else:
-                break
+                break  # inside, at an end, or at a convex vertex (the walk would turn back)
+        else:
+            _, idx = self.surface._tree.query((px, py))
+            i = min(int(idx), last)
+        best = math.inf
+        bi, bu = i, 0.0
+        for j in range(max(i - 1, 0), min(i + 1, last) + 1):
+            ax, ay = v[j]
+            bx, by = v[j + 1]
+            ex, ey = bx - ax, by - ay
+            u = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
+            u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+            dx, dy = px - ax - u * ex, py - ay - u * ey
+            d = dx * dx + dy * dy
+            if d < best:
+                best, bi, bu = d, j, u
         self.hint = bi
         ax, ay = v[bi]
         bx, by = v[bi + 1]
@@ -123,10 +136,11 @@ class FastRHS:
     def observe(self, y: list[float]) -> tuple[float, float, float, float, float]:
         """Return (F_n [N], n̂_x, n̂_y, tool centre x, y [m]) at state y."""
         d1, th2, th3 = y[0], y[1], y[2]
-        self(y, (0.0, 0.0, 0.0))
-        fn, _, _, nx, ny = self.last
         px = d1 + self.l1 + self.l2 * math.cos(th2) + self.l3 * math.cos(th3)
         py = self.l2 * math.sin(th2) + self.l3 * math.sin(th3)
+        self._nearest(px, py, exact=True)  # resynchronize the walk's start (see _nearest)
+        self(y, (0.0, 0.0, 0.0))
+        fn, _, _, nx, ny = self.last
         return fn, nx, ny, px, py
 
     def step(self, y: list[float], u: tuple[float, float, float], dt: float, substeps: int) -> list[float]:

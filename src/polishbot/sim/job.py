@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -12,7 +13,9 @@ from polishbot.control import HSIC, PID, ExtendedHSIC
 from polishbot.control.base import Controller
 from polishbot.environment import Surface
 from polishbot.planning import PathLimits, PathTrajectory, plan_path, shell_inner_wall_path
-from polishbot.sim.closed_loop import LoopLog, run_closed_loop
+from polishbot.sensing import RangefinderArray, WallEstimator
+from polishbot.sim.closed_loop import LoopLog, SensingLoop, run_closed_loop
+from polishbot.sim.plant import ArmPlant
 from polishbot.sim.scenario import Scenario
 
 __all__ = ["JobResult", "run_job"]
@@ -30,6 +33,8 @@ class JobResult:
     #: Material removal along the path: (bin centres s [m], Σ F_n·v·dt [N·m] per 5 mm bin),
     #: proportional to the depth by Preston's law with an unknown coefficient k.
     removal: tuple[Any, Any] = ((), ())
+    #: The real wall the job ran on (the drawing with the deviations, or the given surface).
+    real_wall: Surface | None = None
 
 
 def _controller(scenario: Scenario, dt: float) -> Controller:
@@ -43,11 +48,35 @@ def _controller(scenario: Scenario, dt: float) -> Controller:
     )
 
 
-def run_job(scenario: Scenario, dt: float = 1e-3, actual_surface: Surface | None = None) -> JobResult:
-    """Return the job simulated at the control period ``dt`` [s].
+def _sensing(scenario: Scenario, real: Surface, initial_gamma: float) -> SensingLoop | None:
+    cfg = scenario.sensing
+    if not cfg.enabled:
+        return None
+    array = RangefinderArray(real, cfg.geometry, cfg.sensor, scenario.seed + cfg.seed_offset, cfg.blackouts_s)
+    estimator = WallEstimator(cfg.estimator, initial_gamma, cfg.sensor.beam_half_angle)
+    return SensingLoop(
+        array,
+        estimator,
+        cfg.estimate_every,
+        cfg.correct_distance,
+        cfg.angle_time_constant_s,
+        cfg.distance_time_constant_s,
+        cfg.max_correction_m,
+        cfg.max_angle_correction_rad,
+        cfg.look_ahead_s,
+    )
+
+
+def run_job(
+    scenario: Scenario,
+    actual_surface: Surface | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> JobResult:
+    """Return the job simulated (at the scenario's control period and RK4 substeps).
 
     ``actual_surface`` replaces the real wall (by default the drawing with the scenario's
-    deviations); the planning always uses the drawing.
+    deviations); the planning always uses the drawing. ``progress(done, total)`` is called as
+    control samples complete.
     """
     sh = scenario.shell
     path = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
@@ -61,6 +90,7 @@ def run_job(scenario: Scenario, dt: float = 1e-3, actual_surface: Surface | None
         profile=kind,
         junctions=junctions,
     )
+    dt = scenario.simulation.control_period_s
     traj = plan.sample(dt)
     drawing = Surface.from_path(path, name="shell")
     real = actual_surface if actual_surface is not None else scenario.deviations.apply(drawing)
@@ -72,9 +102,13 @@ def run_job(scenario: Scenario, dt: float = 1e-3, actual_surface: Surface | None
         desired_force=scenario.control.desired_force_N,
         force_gain=scenario.control.force_gain_m,
         joint_bandwidth_hz=scenario.control.joint_bandwidth_Hz,
+        substeps=scenario.simulation.substeps,
+        plant=ArmPlant(scenario.robot, real, scenario.contact, scenario.wall_mode),
+        sensing=_sensing(scenario, real, float(np.arctan2(traj.tangent[0, 1], traj.tangent[0, 0]))),
+        progress=None if progress is None else (lambda k: progress(k, len(traj.t))),
     )
     junction_times = tuple(float(t) for t in plan.section_start_times[1:])
-    result = JobResult(scenario, traj, log, junction_times)
+    result = JobResult(scenario, traj, log, junction_times, real_wall=real)
     object.__setattr__(result, "metrics", _metrics(result, plan.cycle_time))
     return result
 
@@ -102,6 +136,7 @@ def _metrics(res: JobResult, cycle_time: float) -> dict[str, Any]:
     covered = depth > 0
     uniformity = float(depth[covered].min() / depth[covered].max()) if covered.any() else 0.0
     object.__setattr__(res, "removal", (bins[:-1] + 0.0025, depth))
+    gamma_rms, tool_rms = _gamma_errors(res)
     return {
         "cycle_time_s": cycle_time,
         "path_error_rms_mm": float(np.sqrt(np.mean(log.path_error**2)) * 1e3),
@@ -109,14 +144,61 @@ def _metrics(res: JobResult, cycle_time: float) -> dict[str, Any]:
         "force_error_rms_N": float(np.sqrt(np.mean(f_err**2))),
         "force_error_max_N": float(np.max(np.abs(f_err))),
         "contact_fraction": float(np.mean(contact)),
-        "gamma_estimation_rms_deg": None,
+        "gamma_estimation_rms_deg": gamma_rms,
+        "tool_angle_error_rms_deg": tool_rms,
         "jerk_rms_m_s3": float(np.sqrt(np.mean(jerk**2))),
         "jerk_peak_m_s3": float(np.max(np.abs(jerk))),
         "residual_vibration_mm": residual,
         "peak_actuator_ratio": float(np.max(ratio)),
         "saturation_time_s": float(np.sum(log.saturated) * dt),
         "removal_uniformity": uniformity,
-        "faults": {},
+        "faults": _faults(res),
         "seed": sc.seed,
         "version": __version__,
     }
+
+
+def _gamma_errors(res: JobResult) -> tuple[float | None, float]:
+    """Return the RMS [deg] of the estimated γ against the real wall's at the planned point
+    (over the estimates used; None without any) and of the tool's commanded angle against the
+    real wall's γ where it touches."""
+    log, real = res.log, res.real_wall
+    assert real is not None
+    assert log.touch is not None and log.gamma_cmd is not None
+    tool_s, _, _ = real.closest(log.touch)
+    tool_err = np.remainder(log.gamma_cmd - real.gamma(tool_s) + np.pi, 2 * np.pi) - np.pi
+    tool_rms = float(np.degrees(np.sqrt(np.mean(tool_err**2))))
+    if log.est_index is None or log.est_valid is None or log.est_gamma is None or not log.est_valid.any():
+        return None, tool_rms
+    idx = log.est_index[log.est_valid]
+    s_true, _, _ = real.closest(res.trajectory.point[idx])
+    err = np.remainder(log.est_gamma[log.est_valid] - real.gamma(s_true) + np.pi, 2 * np.pi) - np.pi
+    return float(np.degrees(np.sqrt(np.mean(err**2)))), tool_rms
+
+
+def _episodes(flag: np.ndarray) -> int:
+    """Return how many runs of True ``flag`` holds."""
+    f = np.asarray(flag, dtype=bool)
+    return int(np.count_nonzero(f[1:] & ~f[:-1]) + (1 if len(f) and f[0] else 0))
+
+
+def _faults(res: JobResult) -> dict[str, int]:
+    """Return the job's fault counts by kind: the sensors' and estimator's (readings dropped,
+    out of range, outliers, stale episodes, estimates rejected as implausible) and the loop's
+    episodes (contact lost after the first touch, force beyond F_d ± F_d/2 after it had
+    settled, actuator saturation)."""
+    log, fd = res.log, res.scenario.control.desired_force_N
+    out = dict(log.sensor_faults or {})
+    fn = log.normal_force
+    touched = np.flatnonzero(fn > 0.0)
+    after = np.zeros(len(fn), dtype=bool)
+    if len(touched):
+        after[touched[0] :] = True
+    settled = np.flatnonzero(after & (np.abs(fn - fd) < 0.1 * fd))
+    after_settle = np.zeros(len(fn), dtype=bool)
+    if len(settled):
+        after_settle[settled[0] :] = True
+    out["contact_lost"] = _episodes(after & (fn <= 0.0))
+    out["force_excursion"] = _episodes(after_settle & (np.abs(fn - fd) > 0.5 * fd))
+    out["saturation"] = _episodes(log.saturated)
+    return out

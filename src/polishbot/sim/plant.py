@@ -12,6 +12,7 @@ Accuracy (``tests/sim/test_plant.py``): RK4 at 4 substeps per 1 ms agrees with s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,7 +62,7 @@ class ArmPlant:
         self._ks = self.wall_mode.stiffness
         self._cs = self.wall_mode.damping
         self._ms = self.wall_mode.modal_mass
-        self._fast = FastRHS(robot, surface, self.contact, self.wall_mode)
+        self.fast = FastRHS(robot, surface, self.contact, self.wall_mode)
 
     def outputs(self, y: Array) -> PlantOutputs:
         """Return the contact and the tool centre's position and velocity for state y."""
@@ -76,7 +77,7 @@ class ArmPlant:
 
     def observe(self, y: Array) -> tuple[float, float, float, float, float]:
         """Return (F_n [N], n̂_x, n̂_y, tool centre x, y [m]) fast (plain floats) at state y."""
-        return self._fast.observe(list(map(float, y)))
+        return self.fast.observe(list(map(float, y)))
 
     def derivative(self, y: Array, u: Array) -> Array:
         """Return ẏ for state y and motor forces u (held)."""
@@ -98,7 +99,7 @@ class ArmPlant:
         """
         h = dt / substeps
         try:
-            out = self._fast.step(list(map(float, y)), (float(u[0]), float(u[1]), float(u[2])), dt, substeps)
+            out = self.fast.step(list(map(float, y)), (float(u[0]), float(u[1]), float(u[2])), dt, substeps)
         except (OverflowError, ZeroDivisionError, ValueError) as exc:
             raise FloatingPointError(f"the plant's integration is unstable at step {h:g} s: {exc}") from None
         arr = np.array(out)
@@ -107,6 +108,22 @@ class ArmPlant:
                 f"the plant's state became non-finite at step {h:g} s (integration unstable)"
             )
         return arr
+
+    def step_floats(
+        self, y: list[float], u: tuple[float, float, float], dt: float, substeps: int = 4
+    ) -> list[float]:
+        """Return :meth:`step` on plain floats (the control loop's fast path), same checks."""
+        try:
+            out = self.fast.step(y, u, dt, substeps)
+        except (OverflowError, ZeroDivisionError, ValueError) as exc:
+            raise FloatingPointError(
+                f"the plant's integration is unstable at step {dt / substeps:g} s: {exc}"
+            ) from None
+        if not math.isfinite(sum(out)):
+            raise FloatingPointError(
+                f"the plant's state became non-finite at step {dt / substeps:g} s (integration unstable)"
+            )
+        return out
 
     def step_reference(self, y: Array, u: Array, dt: float, substeps: int = 4) -> Array:
         """Return the same step as :meth:`step`, on the numpy right-hand side (slow; for tests)."""

@@ -13,8 +13,18 @@ from polishbot._model import FrozenModel
 from polishbot.environment import Deviations
 from polishbot.errors import ParameterError
 from polishbot.robot import RobotParams
+from polishbot.sensing import ArrayGeometry, EstimatorConfig, SensorSpec
+from polishbot.sim.contact import ContactParams, WallModeParams
 
-__all__ = ["ControlConfig", "PlanningConfig", "Scenario", "ShellConfig", "default_scenario_text"]
+__all__ = [
+    "ControlConfig",
+    "PlanningConfig",
+    "Scenario",
+    "SensingConfig",
+    "ShellConfig",
+    "SimulationConfig",
+    "default_scenario_text",
+]
 
 
 class ShellConfig(FrozenModel):
@@ -49,6 +59,39 @@ class ControlConfig(FrozenModel):
     joint_bandwidth_Hz: float = Field(15.0, gt=0, allow_inf_nan=False)
 
 
+class SensingConfig(FrozenModel):
+    """The rangefinder array in the loop (SI): its sensors, geometry and estimator, how often
+    the estimator is asked, and whether its wall distance corrects the planned path."""
+
+    enabled: bool = True
+    estimate_every: int = Field(10, ge=1, le=1000, description="control samples between queries")
+    correct_distance: bool = True
+    angle_time_constant_s: float = Field(0.1, gt=0, allow_inf_nan=False)
+    distance_time_constant_s: float = Field(1.0, gt=0, allow_inf_nan=False)
+    max_correction_m: float = Field(0.01, ge=0, allow_inf_nan=False)
+    max_angle_correction_rad: float = Field(0.1745, ge=0, le=1.0, allow_inf_nan=False)
+    look_ahead_s: float = Field(0.0, ge=0, le=5.0, allow_inf_nan=False)
+    blackouts_s: tuple[tuple[float, float], ...] = ()
+    seed_offset: int = 1
+    sensor: SensorSpec = Field(default_factory=SensorSpec)
+    geometry: ArrayGeometry = Field(default_factory=ArrayGeometry)
+    estimator: EstimatorConfig = Field(default_factory=EstimatorConfig)
+
+    @model_validator(mode="after")
+    def _blackouts(self) -> SensingConfig:
+        for t0, t1 in self.blackouts_s:
+            if not (t1 >= t0):
+                raise ValueError(f"blackouts_s: each [start, end] needs end >= start, got {[t0, t1]}")
+        return self
+
+
+class SimulationConfig(FrozenModel):
+    """The simulator's clocks (SI): the control period and the plant's RK4 steps within it."""
+
+    control_period_s: float = Field(1e-3, gt=0, le=0.01, allow_inf_nan=False)
+    substeps: int = Field(1, ge=1, le=64)
+
+
 class Scenario(FrozenModel):
     """A job: the robot, the shell, its deviations, the planning and the control."""
 
@@ -58,6 +101,10 @@ class Scenario(FrozenModel):
     deviations: Deviations = Field(default_factory=Deviations)
     planning: PlanningConfig = Field(default_factory=PlanningConfig)
     control: ControlConfig = Field(default_factory=ControlConfig)
+    sensing: SensingConfig = Field(default_factory=SensingConfig)
+    contact: ContactParams = Field(default_factory=ContactParams)
+    wall_mode: WallModeParams = Field(default_factory=WallModeParams)
+    simulation: SimulationConfig = Field(default_factory=SimulationConfig)
 
     @classmethod
     def from_toml_text(cls, text: str, source: str = "<scenario>") -> Scenario:
