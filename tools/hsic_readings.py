@@ -17,6 +17,7 @@ READINGS: list[tuple[str, dict[str, str]]] = [
     ('integrate="in_pid_mode"', {"integrate": "in_pid_mode"}),
     ('clamp="none"', {"clamp": "none"}),
     ('first_difference="zero"', {"first_difference": "zero"}),
+    ('form="incremental"', {"form": "incremental"}),
 ]
 
 

@@ -76,11 +76,38 @@ def test_hsic_reading_options_change_behaviour() -> None:
         {"integrate": "in_pid_mode"},
         {"clamp": "none"},
         {"first_difference": "zero"},
+        {"form": "incremental"},
     ):
         res = run_loop(HSIC(0.5, 0.001, 0.001, 0.001, 10, E_TH, DE_TH, **opt), plant, r).mae  # type: ignore[arg-type]
         assert math.isfinite(res)
-        if "rate" in opt or "derivative" in opt or "clamp" in opt:
+        if "rate" in opt or "derivative" in opt or "clamp" in opt or "form" in opt:
             assert res != pytest.approx(base, rel=1e-9), opt
+
+
+def test_incremental_hsic_equals_pid_while_the_error_grows() -> None:
+    """Always in ψ1 (|e| growing, below e1), the incremental form is the positional PID."""
+    e = 0.1 * np.arange(1, 200) ** 1.5 * 1e-2  # |e| grows every sample, stays below e1 = 15
+    inc = HSIC(0.5, 2.0, 0.01, 0.001, 1e9, E_TH, DE_TH, form="incremental")
+    pid = PID(0.5, 2.0, 0.01, 0.001, 1e9)
+    for ek in e:
+        u_inc, u_pid = inc.update(float(ek)), pid.update(float(ek))
+        assert inc.mode == "pid"
+        assert u_inc == pytest.approx(u_pid, rel=1e-12, abs=1e-12)
+
+
+def test_incremental_hsic_keeps_the_integral_in_p_mode() -> None:
+    """In ψ4 the positional form drops to K_p·e; the incremental one keeps what the integral
+    built up and adds K_p·Δe."""
+    pos = HSIC(0.5, 50.0, 0.0, 0.001, 10.0, E_TH, DE_TH)
+    inc = HSIC(0.5, 50.0, 0.0, 0.001, 10.0, E_TH, DE_TH, form="incremental")
+    for c in (pos, inc):
+        for ek in np.linspace(0.5, 3.0, 50):  # growing: ψ1 builds the integral
+            c.update(float(ek))
+    held = inc.u
+    u_pos, u_inc = pos.update(2.95), inc.update(2.95)  # falling slowly: ψ4
+    assert pos.mode == inc.mode == "p"
+    assert u_pos == pytest.approx(0.5 * 2.95)
+    assert u_inc == pytest.approx(held + 0.5 * (2.95 - 3.0))
 
 
 def test_extended_with_defaults_equals_hsic() -> None:

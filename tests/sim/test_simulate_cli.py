@@ -27,9 +27,30 @@ def test_simulate_writes_a_complete_run_folder(tmp_path: Path, capsys: pytest.Ca
         assert key in summary
     assert summary["seed"] == 3
     assert summary["jerk_peak_m_s3"] <= 20.0 * (1 + 1e-6)
-    for name in ("scenario.toml", "summary.json", "timeseries.csv", "joints.png", "feed_speed.png",
-                 "force_phase_plane.png", "robot_in_shell.png", "removal_profile.png"):  # fmt: skip
+    for name in ("scenario.toml", "summary.json", "timeseries.csv", "timeseries.parquet", "report.html",
+                 "joints.png", "feed_speed.png", "force_phase_plane.png", "robot_in_shell.png",
+                 "removal_profile.png", "force_and_path_error.png"):  # fmt: skip
         assert (out / name).exists()
+    json.dumps(summary, allow_nan=False)  # raises on a NaN or an inf in the summary
+    # The time series: CSV and Parquet hold the same columns and values; no NaN anywhere.
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    from polishbot.io.tables import read_table_csv
+
+    csv_table = read_table_csv(out / "timeseries.csv")
+    pq_table = pq.read_table(out / "timeseries.parquet")
+    assert list(csv_table) == pq_table.column_names
+    assert "normal_force_N" in csv_table and "t_s" in csv_table
+    for name, col in csv_table.items():
+        if col.dtype.kind == "f":
+            assert np.isfinite(col).all(), name
+            np.testing.assert_allclose(col, pq_table.column(name).to_numpy(), rtol=1e-8, atol=1e-12)
+    assert pq_table.schema.metadata[b"seed"] == b"3"
+    # The report is one self-contained file: figures inline, nothing fetched.
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64,") >= 6
+    assert "http://" not in html and "https://" not in html and "<script" not in html
     assert json.loads((out / "summary.json").read_text()) == summary
     # The resolved scenario runs again as a config, with the same results, bit for bit.
     out2 = tmp_path / "run2"
@@ -73,3 +94,60 @@ def test_actual_surface_from_csv(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert main(args) == 0
     actual = json.loads(capsys.readouterr().out)
     assert actual["force_error_max_N"] > drawing["force_error_max_N"] + 10.0
+
+
+def test_full_coverage_runs_the_passes_in_parallel_with_the_same_results(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Three meridian passes with the deputy body indexing between them: the removal map and
+    the index moves are written, and two processes give what one gives, bit for bit."""
+    cfg = tmp_path / "cov.toml"
+    cfg.write_text(FAST + "[shell]\ncylinder_length_m = 0.2\n[coverage]\npasses = 3\nrunout_m = 0.001\n")
+    runs = []
+    for jobs in ("1", "2"):
+        out = tmp_path / f"cov{jobs}"
+        assert main(["simulate", "--config", str(cfg), "--out", str(out), "--jobs", jobs, "--json"]) == 0
+        runs.append(json.loads(capsys.readouterr().out))
+        for name in ("removal_map.png", "deputy_index.png", "report.html", "timeseries.parquet"):
+            assert (out / name).exists()
+    assert runs[0] == runs[1]
+    m = runs[0]
+    assert m["passes"] == 3 and m["index_time_s"] > 0 and m["deputy_tracking_error_max_rad"] < 1e-3
+    assert m["cycle_time_s"] > m["polishing_time_s"]
+    assert 0.0 <= m["removal_uniformity"] < 0.05  # three passes 120° apart leave most of it untouched
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("[shell]\nradius_m = 2.0\n", "unreachable"),
+        ("[contact]\nstiffness = -5.0\n", "contact.stiffness"),
+        ("[wall_mode]\nmodal_mass = 0\n", "wall_mode.modal_mass"),
+        ("[sensing.sensor]\ndropout = 1.5\n", "sensing.sensor.dropout"),
+        ("[coverage]\npasses = 0\n", "coverage.passes"),
+        ("[control.hsic]\nform = 'sideways'\n", "control.hsic.form"),
+    ],
+)
+def test_bad_scenarios_exit_2_in_one_line_without_a_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, needle: str
+) -> None:
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(FAST + text if not text.startswith("[shell]") else text)
+    out = tmp_path / "run"
+    assert main(["simulate", "--config", str(cfg), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert needle in err[-1] and "Traceback" not in "\n".join(err)
+    assert not out.exists() and not list(tmp_path.glob(".run.partial-*"))
+
+
+def test_embedded_scenarios_are_listed_shown_and_load(capsys: pytest.CaptureFixture[str]) -> None:
+    from polishbot.sim.scenario import Scenario
+
+    assert main(["scenario", "list"]) == 0
+    listed = capsys.readouterr().out
+    assert "default" in listed and "full-coverage" in listed
+    for name in ("default", "full-coverage"):
+        assert main(["scenario", "show", name]) == 0
+        sc = Scenario.from_toml_text(capsys.readouterr().out)
+        assert (sc.coverage.passes > 1) == (name == "full-coverage")
+        assert sc.control.controller == "hsic" and sc.sensing.enabled

@@ -33,6 +33,7 @@ def _register() -> None:
     cli.add_command(tune_cmd.tune)
     cli.add_command(sense_cmd.sense)
     cli.add_command(simulate_cmd.simulate)
+    cli.add_command(simulate_cmd.scenario)
 
 
 _register()

@@ -1,20 +1,40 @@
 """``polishbot simulate``: the polishing job in closed loop, written to a run folder.
 
-The folder appears only when complete (built beside it, then renamed): the resolved scenario
-(TOML, with version and seed), ``summary.json`` (the metrics, units in the keys), the time
-series (``timeseries.csv``, units in the headers) and PNG plots. With ``--json`` stdout holds
-only the summary; progress goes to stderr.
+The folder (see :mod:`polishbot.report.run_folder`) appears only when complete. With
+``--json`` stdout holds only the summary; the log lines go to stderr, and a progress bar too
+when stderr is a terminal (nothing when it is not).
 """
 
 from __future__ import annotations
 
-import io
 import json
 import sys
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import click
+
+EMBEDDED = ("default", "full-coverage")
+
+
+@contextmanager
+def progress_bar(label: str, total: int) -> Iterator[Callable[[int, int], None]]:
+    """Yield a ``progress(done, total)`` callback: a bar on stderr if it is a terminal, else
+    a callback that does nothing."""
+    if not sys.stderr.isatty():
+        yield lambda done, total: None
+        return
+    with click.progressbar(length=total, label=label, file=sys.stderr, show_eta=True) as bar:
+        state = {"done": 0}
+
+        def update(done: int, _total: int) -> None:
+            bar.update(done - state["done"])
+            state["done"] = done
+
+        yield update
 
 
 @click.command()
@@ -23,7 +43,14 @@ import click
     "config_file",
     type=click.Path(path_type=Path, dir_okay=False),
     default=None,
-    help="Scenario TOML; default: the embedded job (the shell, head–cylinder–head).",
+    help="Scenario TOML (see `polishbot scenario show default` for every key).",
+)
+@click.option(
+    "--scenario",
+    "embedded",
+    type=click.Choice(EMBEDDED),
+    default=None,
+    help="An embedded scenario: the paper's job (default) or the whole surface with the deputy body.",
 )
 @click.option(
     "--out",
@@ -32,7 +59,7 @@ import click
     default=None,
     help="Run folder to create; default: runs/<date-time>.",
 )
-@click.option("--seed", type=int, default=None, help="Override the scenario's seed.")
+@click.option("--seed", type=int, default=None, help="Override the scenario's seed (the sensors' noise).")
 @click.option("--planner", type=click.Choice(["scurve", "trapezoid", "stop"]), default=None)
 @click.option("--controller", type=click.Choice(["pid", "hsic", "extended-hsic"]), default=None)
 @click.option(
@@ -42,32 +69,32 @@ import click
     default=None,
     help="The real wall's profile (CSV, x_m,y_m or x_mm,y_mm); the planning uses the drawing.",
 )
+@click.option(
+    "--jobs",
+    type=click.IntRange(min=0),
+    default=0,
+    help="Processes for the passes of full coverage (0: one per CPU).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print only the summary JSON on stdout.")
 def simulate(
     config_file: Path | None,
+    embedded: str | None,
     out_dir: Path | None,
     seed: int | None,
     planner: str | None,
     controller: str | None,
     actual_file: Path | None,
+    jobs: int,
     as_json: bool,
 ) -> None:
-    """Run the polishing job in closed loop and write its results (work in progress: no
-    sensing, deputy body or HTML report yet)."""
-    import numpy as np
-    import tomli_w
-
+    """Run the polishing job in closed loop and write its run folder: the resolved scenario,
+    summary.json, the time series (CSV and Parquet), the figures and report.html."""
     from polishbot import __version__
-    from polishbot.io import atomic_directory, read_toml
-    from polishbot.report.figures import save_png
-    from polishbot.report.job_plots import plot_job
+    from polishbot.report.run_folder import write_run_folder
+    from polishbot.sim.coverage import run_coverage
     from polishbot.sim.job import run_job
-    from polishbot.sim.scenario import Scenario, default_scenario_text
 
-    if config_file is None:
-        scenario = Scenario.from_toml_text(default_scenario_text(), "default scenario")
-    else:
-        scenario = Scenario.from_mapping(read_toml(config_file), prefix=f"{config_file}: ")
+    scenario = load_scenario(config_file, embedded)
     changes: dict[str, object] = {}
     if seed is not None:
         changes["seed"] = seed
@@ -85,48 +112,83 @@ def simulate(
     out = out_dir or Path("runs") / time.strftime("%Y%m%d-%H%M%S")
     if out.exists():
         raise click.UsageError(f"{out} exists; choose another --out")
-    click.echo(f"polishbot {__version__}: simulating the job (seed {scenario.seed}) …", err=True)
+    passes = scenario.coverage.passes
+    what = "the job" if passes == 1 else f"full coverage, {passes} passes"
+    click.echo(f"polishbot {__version__}: simulating {what} (seed {scenario.seed}) …", err=True)
     t0 = time.perf_counter()
-    result = run_job(scenario, actual_surface=actual)
-    click.echo(
-        f"simulated {result.metrics['cycle_time_s']:.2f} s in {time.perf_counter() - t0:.1f} s", err=True
-    )
-    with atomic_directory(out) as tmp:
-        resolved = json.loads(scenario.model_dump_json(exclude_none=True))
-        head = f"# resolved scenario of a polishbot {__version__} run (seed {scenario.seed}); SI units\n"
-        (tmp / "scenario.toml").write_text(head + tomli_w.dumps(resolved), encoding="utf-8")
-        (tmp / "summary.json").write_text(json.dumps(result.metrics, indent=2), encoding="utf-8")
-        log = result.log
-        cols = np.column_stack(
-            [
-                log.t,
-                log.q,
-                log.q_ref,
-                log.u,
-                log.normal_force,
-                log.bite * 1e3,
-                log.path_error * 1e3,
-                log.wall_mode * 1e3,
-            ]
-        )
-        header = ("t_s,d1_m,theta2_rad,theta3_rad,d1_ref_m,theta2_ref_rad,theta3_ref_rad,"
-                  "F1_N,u2_Nm,u3_Nm,normal_force_N,bite_mm,path_error_mm,wall_mode_mm")  # fmt: skip
-        buf = io.StringIO()
-        np.savetxt(buf, cols, delimiter=",", header=header, comments="", fmt="%.9g")
-        (tmp / "timeseries.csv").write_text(buf.getvalue(), encoding="utf-8")
-        for name, fig in plot_job(result).items():
-            save_png(fig, tmp / name)
-    if as_json:
-        click.echo(json.dumps(result.metrics, indent=2))
-        return
+    result: Any
+    if passes == 1:
+        plan_samples = _samples(scenario)
+        with progress_bar("simulating", plan_samples) as progress:
+            result = run_job(scenario, actual_surface=actual, progress=progress)
+    else:
+        with progress_bar("passes", passes) as progress:
+            result = run_coverage(scenario, actual_surface=actual, jobs=jobs, progress=progress)
+    wall = time.perf_counter() - t0
     m = result.metrics
-    click.echo(f"results in {out}")
+    click.echo(f"simulated {m['cycle_time_s']:.2f} s in {wall:.1f} s; writing {out}", err=True)
+    write_run_folder(out, result)
+    if as_json:
+        click.echo(json.dumps(m, indent=2))
+        return
+    click.echo(f"results in {out} (report.html)")
     for key in (
         "cycle_time_s",
         "path_error_rms_mm",
         "force_error_rms_N",
-        "peak_actuator_ratio",
+        "gamma_estimation_rms_deg",
+        "residual_vibration_mm",
         "removal_uniformity",
     ):
-        click.echo(f"  {key}: {m[key]:.4g}")
-    sys.stdout.flush()
+        v = m[key]
+        shown = (
+            ", ".join(f"{x:.4g}" for x in v) if isinstance(v, list) else ("—" if v is None else f"{v:.4g}")
+        )
+        click.echo(f"  {key}: {shown}")
+    faults = ", ".join(f"{k} {v}" for k, v in m["faults"].items() if v)
+    click.echo(f"  faults: {faults or 'none'}")
+
+
+def load_scenario(config_file: Path | None, embedded: str | None) -> Any:
+    """Return the scenario of ``--config`` or ``--scenario`` (default: the embedded job)."""
+    from polishbot.io import read_toml
+    from polishbot.sim.scenario import Scenario, embedded_scenario_text
+
+    if config_file is not None and embedded is not None:
+        raise click.UsageError("give --config or --scenario, not both")
+    if config_file is not None:
+        return Scenario.from_mapping(read_toml(config_file), prefix=f"{config_file}: ")
+    name = embedded or "default"
+    return Scenario.from_toml_text(embedded_scenario_text(name), f"{name} scenario")
+
+
+def _samples(scenario: Any) -> int:
+    """Return the number of control samples of the single job (for the progress bar)."""
+    from polishbot.sim.job import plan_job
+
+    plan, _ = plan_job(scenario)
+    return int(plan.cycle_time / scenario.simulation.control_period_s) + 1
+
+
+@click.group()
+def scenario() -> None:
+    """The embedded scenarios: list them, or print one to start your own from."""
+
+
+@scenario.command("list")
+def scenario_list() -> None:
+    """List the embedded scenarios."""
+    from polishbot.sim.scenario import embedded_scenario_text
+
+    for name in EMBEDDED:
+        first = embedded_scenario_text(name).splitlines()[0].lstrip("# ")
+        click.echo(f"{name:<15} {first}")
+
+
+@scenario.command("show")
+@click.argument("name", type=click.Choice(EMBEDDED))
+def scenario_show(name: str) -> None:
+    """Print the embedded scenario NAME (TOML, every key commented with its unit)."""
+    from polishbot.sim.scenario import embedded_scenario_text
+
+    click.echo(embedded_scenario_text(name), nl=False)

@@ -25,7 +25,15 @@ The paper leaves several points open; the default reading, each point an option:
 * ``integrate="always"``: Σe·dt accumulates every sample; ``"in_pid_mode"`` only under ψ1;
 * ``clamp="all"``: the output is clamped to ±U_max in every mode; ``"none"`` only bang-bang
   is bounded;
-* ``first_difference="from_zero"``: e_0 = 0, so Δe_1 = e_1; ``"zero"`` takes Δe_1 = 0.
+* ``first_difference="from_zero"``: e_0 = 0, so Δe_1 = e_1; ``"zero"`` takes Δe_1 = 0;
+* ``form="positional"``: each mode's law of eq. (18) gives u_n itself, as printed;
+  ``"incremental"`` reads them as increments on the held output, the velocity form common in
+  the HSIC literature: ψ1 u_n = u_{n−1} + K_p·Δe_n + K_i·e_n·T + K_d·(Δe_n − Δe_{n−1})/T,
+  ψ3 the same without the K_i term, ψ4 u_n = u_{n−1} + K_p·Δe_n, ψ5 u_n = u_{n−1}, ψ2 as
+  printed. Always in ψ1 it equals the positional PID; the modes then differ in whether the
+  integral action goes on, instead of dropping it (which, where the integral carries the output,
+  as in a force loop against a wall that deviates from its drawing, throws the output back
+  toward zero at every switch into ψ3 or ψ4).
 """
 
 from __future__ import annotations
@@ -125,7 +133,7 @@ class HSIC(SampledController):
         Error thresholds, e1 > e2 > e3 > e4 > 0 (units of the error).
     de_thresholds : (ė1, ė2, ė3, ė4)
         Thresholds of the error's change, ė1 > ė2 > ė3 > ė4 > 0 (per sample by default).
-    rate, derivative, integrate, clamp, first_difference : str
+    rate, derivative, integrate, clamp, first_difference, form : str
         The reading of the open points; see the module docstring.
 
     Readable state: ``e_prev``, ``integral``, ``u``, ``mode`` (the last mode's name), ``psi``
@@ -146,6 +154,7 @@ class HSIC(SampledController):
         integrate: Literal["always", "in_pid_mode"] = "always",
         clamp: Literal["all", "none"] = "all",
         first_difference: Literal["from_zero", "zero"] = "from_zero",
+        form: Literal["positional", "incremental"] = "positional",
     ) -> None:
         self.kp = check_finite("kp", kp)
         self.ki = check_finite("ki", ki)
@@ -160,6 +169,7 @@ class HSIC(SampledController):
             ("integrate", integrate, ("always", "in_pid_mode")),
             ("clamp", clamp, ("all", "none")),
             ("first_difference", first_difference, ("from_zero", "zero")),
+            ("form", form, ("positional", "incremental")),
         ):
             if value not in allowed:
                 raise ParameterError(name, value, f"must be one of {', '.join(allowed)}")
@@ -168,6 +178,7 @@ class HSIC(SampledController):
         self.integrate = integrate
         self.clamp = clamp
         self.first_difference = first_difference
+        self.form = form
         self._rate_scale = 1.0 if rate == "per_sample" else 1.0 / self.dt
         self._d_scale = self.kd / self.dt if derivative == "per_second" else self.kd
         self.reset()
@@ -175,6 +186,7 @@ class HSIC(SampledController):
     def reset(self) -> None:
         """Return to the initial state: e_0 = 0, Σe = 0, u_0 = 0."""
         self.e_prev = 0.0
+        self.de_prev = 0.0
         self.integral = 0.0
         self.u = 0.0
         self.n = 0
@@ -220,6 +232,14 @@ class HSIC(SampledController):
             self.integral += e * self.dt
         if mode == "bang-bang":
             u = self.u_max if e > 0.0 else (-self.u_max if e < 0.0 else 0.0)
+        elif self.form == "incremental":
+            u = self.u
+            if mode != "hold":
+                u += self.kp * de
+                if mode != "p":
+                    u += self._d_scale * (de - self.de_prev)
+                if mode == "pid":
+                    u += self.ki * e * self.dt
         elif mode == "pid":
             u = self.kp * e + self._d_scale * de + self.ki * self.integral
         elif mode == "pd":
@@ -232,6 +252,7 @@ class HSIC(SampledController):
             lim = self.u_max
             u = lim if u > lim else (-lim if u < -lim else u)
         self.e_prev = e
+        self.de_prev = de
         self.u = u
         self._mode = mode
         return u

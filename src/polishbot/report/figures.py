@@ -14,14 +14,19 @@ from matplotlib.figure import Figure
 
 from polishbot.io import write_bytes_atomic
 
-__all__ = ["save_png"]
+__all__ = ["png_bytes", "save_png"]
 
 DPI = 110
 
 
-def save_png(fig: Figure, path: str | os.PathLike[str]) -> Path:
-    """Write ``fig`` as a PNG to ``path`` atomically, close it, and return the path."""
+def png_bytes(fig: Figure) -> bytes:
+    """Return ``fig`` rendered as PNG, and close it."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI, bbox_inches="tight")
     plt.close(fig)
-    return write_bytes_atomic(path, buf.getvalue())
+    return buf.getvalue()
+
+
+def save_png(fig: Figure, path: str | os.PathLike[str]) -> Path:
+    """Write ``fig`` as a PNG to ``path`` atomically, close it, and return the path."""
+    return write_bytes_atomic(path, png_bytes(fig))

@@ -1,4 +1,6 @@
-"""Plots of a job: joints, feed speed, contact force and path error."""
+"""Plots of a job: joints, feed speed, contact force and path error, the force loop's phase
+plane, the arm in the shell, the removal profile; for full coverage the removal map over the
+surface and the deputy body's index moves. Lengths in mm, angles in degrees (labels say so)."""
 
 from __future__ import annotations
 
@@ -14,9 +16,10 @@ from polishbot import units
 from polishbot.control.example import LoopResult
 from polishbot.report.control_plots import plot_phase_plane
 from polishbot.robot import forward_kinematics
+from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
 
-__all__ = ["plot_job"]
+__all__ = ["plot_coverage", "plot_job"]
 
 
 def plot_job(result: JobResult) -> dict[str, Figure]:
@@ -58,8 +61,9 @@ def plot_job(result: JobResult) -> dict[str, Figure]:
     loop = LoopResult(
         log.t, np.full_like(e, c.desired_force_N), log.normal_force, e, log.bite, log.force_mode
     )
+    e_th, de_th = c.thresholds or (c.hsic.e_thresholds_N, c.hsic.de_thresholds_N)
     figs["force_phase_plane.png"] = plot_phase_plane(
-        loop, c.e_thresholds_N, c.de_thresholds_N, f"Force error plane ({c.controller})", unit="N"
+        loop, e_th, de_th, f"Force error plane ({c.controller})", unit="N"
     )
     figs["robot_in_shell.png"] = _robot_in_shell(result)
     s_bins, depth = result.removal
@@ -97,3 +101,47 @@ def _robot_in_shell(result: JobResult) -> Figure:
     ax.set_title("The arm along the pass (9 poses)")
     ax.legend(fontsize=8, loc="lower right")
     return fig
+
+
+def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
+    """Return the full-coverage figures by file name: the removal map and the index moves."""
+    figs: dict[str, Figure] = {}
+    s, phi, m = result.removal_map
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    rel = m / max(float(m.max()), 1e-300)
+    img = ax.imshow(
+        rel.T,
+        origin="lower",
+        aspect="auto",
+        extent=(
+            float(units.m_to_mm(s[0])),
+            float(units.m_to_mm(s[-1])),
+            float(units.rad_to_deg(phi[0])),
+            float(units.rad_to_deg(phi[-1])),
+        ),
+        cmap="viridis",
+        vmin=0.0,
+        vmax=1.0,
+    )
+    fig.colorbar(img, ax=ax, label="removal / max (Preston)")
+    ax.set_xlabel("arc length along the meridian s [mm]")
+    ax.set_ylabel("angle about x φ [deg]")
+    ax.set_title(
+        f"Removal over the inner surface, {len(result.passes)} passes: "
+        f"uniformity (min/max, outside the pole caps) {result.metrics['removal_uniformity']:.2f}"
+    )
+    figs["removal_map.png"] = fig
+    if result.moves:
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
+        for mv in result.moves:
+            t = mv.t - mv.t[0]
+            a1.plot(t, units.rad_to_deg(mv.angle - mv.reference) * 3600.0, lw=0.8)
+            a2.plot(t, mv.torque, lw=0.8)
+        a1.set_ylabel("angle error [arcsec]")
+        a2.set_ylabel("deputy torque [N·m]")
+        a2.set_xlabel("time into the index move [s]")
+        a1.set_title(f"Deputy body: {len(result.moves)} index moves of {360.0 / len(result.passes):.3g}°")
+        for ax in (a1, a2):
+            ax.grid(alpha=0.3)
+        figs["deputy_index.png"] = fig
+    return figs

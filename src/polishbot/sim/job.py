@@ -12,13 +12,13 @@ from polishbot import __version__
 from polishbot.control import HSIC, PID, ExtendedHSIC
 from polishbot.control.base import Controller
 from polishbot.environment import Surface
-from polishbot.planning import PathLimits, PathTrajectory, plan_path, shell_inner_wall_path
+from polishbot.planning import Path, PathLimits, PathPlan, PathTrajectory, plan_path, shell_inner_wall_path
 from polishbot.sensing import RangefinderArray, WallEstimator
 from polishbot.sim.closed_loop import LoopLog, SensingLoop, run_closed_loop
 from polishbot.sim.plant import ArmPlant
 from polishbot.sim.scenario import Scenario
 
-__all__ = ["JobResult", "run_job"]
+__all__ = ["JobResult", "plan_job", "run_job"]
 
 
 @dataclass(frozen=True)
@@ -40,12 +40,16 @@ class JobResult:
 def _controller(scenario: Scenario, dt: float) -> Controller:
     c = scenario.control
     if c.controller == "pid":
-        return PID(c.kp, c.ki, c.kd, dt, c.u_max)
+        g = c.pid
+        return PID(g.kp, g.ki, g.kd, dt, c.u_max)
     if c.controller == "hsic":
-        return HSIC(c.kp, c.ki, c.kd, dt, c.u_max, c.e_thresholds_N, c.de_thresholds_N)
+        h = c.hsic
+        return HSIC(h.kp, h.ki, h.kd, dt, c.u_max, h.e_thresholds_N, h.de_thresholds_N, form=h.form)
+    x = c.extended_hsic
     return ExtendedHSIC(
-        c.kp, c.ki, c.kd, dt, c.u_max, c.e_thresholds_N, c.de_thresholds_N, memory_gain=0.2, inhibit_samples=5
-    )
+        x.kp, x.ki, x.kd, dt, c.u_max, x.e_thresholds_N, x.de_thresholds_N,
+        memory_gain=x.memory_gain, inhibit_samples=x.inhibit_samples,
+    )  # fmt: skip
 
 
 def _sensing(scenario: Scenario, real: Surface, initial_gamma: float) -> SensingLoop | None:
@@ -67,17 +71,8 @@ def _sensing(scenario: Scenario, real: Surface, initial_gamma: float) -> Sensing
     )
 
 
-def run_job(
-    scenario: Scenario,
-    actual_surface: Surface | None = None,
-    progress: Callable[[int, int], None] | None = None,
-) -> JobResult:
-    """Return the job simulated (at the scenario's control period and RK4 substeps).
-
-    ``actual_surface`` replaces the real wall (by default the drawing with the scenario's
-    deviations); the planning always uses the drawing. ``progress(done, total)`` is called as
-    control samples complete.
-    """
+def plan_job(scenario: Scenario) -> tuple[PathPlan, Path]:
+    """Return the job's feed plan along the drawing's inner wall, and the path."""
     sh = scenario.shell
     path = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
     pl = scenario.planning
@@ -90,6 +85,21 @@ def run_job(
         profile=kind,
         junctions=junctions,
     )
+    return plan, path
+
+
+def run_job(
+    scenario: Scenario,
+    actual_surface: Surface | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> JobResult:
+    """Return the job simulated (at the scenario's control period and RK4 substeps).
+
+    ``actual_surface`` replaces the real wall (by default the drawing with the scenario's
+    deviations); the planning always uses the drawing. ``progress(done, total)`` is called as
+    control samples complete.
+    """
+    plan, path = plan_job(scenario)
     dt = scenario.simulation.control_period_s
     traj = plan.sample(dt)
     drawing = Surface.from_path(path, name="shell")

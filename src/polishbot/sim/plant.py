@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from polishbot.environment import Surface
+from polishbot.errors import PolishbotError
 from polishbot.robot import (
     RobotParams,
     forward_dynamics,
@@ -31,7 +32,7 @@ from polishbot.robot import (
 from polishbot.sim.contact import ContactParams, ContactState, WallModeParams, contact_force
 from polishbot.sim.fast import FastRHS
 
-__all__ = ["ArmPlant", "PlantOutputs"]
+__all__ = ["ArmPlant", "IntegrationError", "PlantOutputs"]
 
 Array = npt.NDArray[np.float64]
 
@@ -43,6 +44,11 @@ class PlantOutputs:
     contact: ContactState
     tool_centre: tuple[float, float]
     tool_velocity: tuple[float, float]
+
+
+class IntegrationError(PolishbotError, FloatingPointError):
+    """The plant's integration went unstable (a contact or a mode too stiff for the step): the
+    message names the step; more ``simulation.substeps`` shorten it."""
 
 
 class ArmPlant:
@@ -101,11 +107,14 @@ class ArmPlant:
         try:
             out = self.fast.step(list(map(float, y)), (float(u[0]), float(u[1]), float(u[2])), dt, substeps)
         except (OverflowError, ZeroDivisionError, ValueError) as exc:
-            raise FloatingPointError(f"the plant's integration is unstable at step {h:g} s: {exc}") from None
+            raise IntegrationError(
+                f"the plant's integration is unstable at step {h:g} s: {exc} (raise simulation.substeps)"
+            ) from None
         arr = np.array(out)
         if not np.isfinite(arr).all():
-            raise FloatingPointError(
-                f"the plant's state became non-finite at step {h:g} s (integration unstable)"
+            raise IntegrationError(
+                f"the plant's state became non-finite at step {h:g} s (integration unstable;"
+                " raise simulation.substeps)"
             )
         return arr
 
@@ -116,12 +125,13 @@ class ArmPlant:
         try:
             out = self.fast.step(y, u, dt, substeps)
         except (OverflowError, ZeroDivisionError, ValueError) as exc:
-            raise FloatingPointError(
+            raise IntegrationError(
                 f"the plant's integration is unstable at step {dt / substeps:g} s: {exc}"
             ) from None
         if not math.isfinite(sum(out)):
-            raise FloatingPointError(
-                f"the plant's state became non-finite at step {dt / substeps:g} s (integration unstable)"
+            raise IntegrationError(
+                f"the plant's state became non-finite at step {dt / substeps:g} s (integration unstable;"
+                " raise simulation.substeps)"
             )
         return out
 

@@ -15,15 +15,21 @@ from polishbot.errors import ParameterError
 from polishbot.robot import RobotParams
 from polishbot.sensing import ArrayGeometry, EstimatorConfig, SensorSpec
 from polishbot.sim.contact import ContactParams, WallModeParams
+from polishbot.sim.deputy import DeputyParams
 
 __all__ = [
     "ControlConfig",
+    "CoverageConfig",
+    "ExtendedHSICGains",
+    "Gains",
+    "HSICGains",
     "PlanningConfig",
     "Scenario",
     "SensingConfig",
     "ShellConfig",
     "SimulationConfig",
     "default_scenario_text",
+    "embedded_scenario_text",
 ]
 
 
@@ -46,17 +52,57 @@ class PlanningConfig(FrozenModel):
         return self
 
 
-class ControlConfig(FrozenModel):
-    controller: Literal["pid", "hsic", "extended-hsic"] = "pid"
-    desired_force_N: float = Field(20.0, gt=0, allow_inf_nan=False)
-    kp: float = Field(0.05, allow_inf_nan=False)
-    ki: float = Field(20.0, allow_inf_nan=False)
+class Gains(FrozenModel):
+    """Gains of a force controller: output units per N of error (K_i per N·s, K_d per N/s)."""
+
+    kp: float = Field(0.1, allow_inf_nan=False)
+    ki: float = Field(40.0, allow_inf_nan=False)
     kd: float = Field(0.0, allow_inf_nan=False)
-    u_max: float = Field(20.0, gt=0, allow_inf_nan=False)
-    force_gain_m: float = Field(1e-4, gt=0, allow_inf_nan=False)
+
+
+class HSICGains(Gains):
+    """HSIC's gains, thresholds (N of force error, N per sample of its change) and reading."""
+
+    kp: float = Field(0.1, allow_inf_nan=False)
+    ki: float = Field(80.0, allow_inf_nan=False)
     e_thresholds_N: tuple[float, float, float, float] = (30.0, 15.0, 5.0, 1.0)
     de_thresholds_N: tuple[float, float, float, float] = (5.0, 2.0, 0.5, 0.1)
+    form: Literal["positional", "incremental"] = "incremental"
+
+
+class ExtendedHSICGains(Gains):
+    """ExtendedHSIC's gains and thresholds, its peak memory and inhibition (positional form)."""
+
+    kp: float = Field(0.1, allow_inf_nan=False)
+    ki: float = Field(10.0, allow_inf_nan=False)
+    e_thresholds_N: tuple[float, float, float, float] = (30.0, 15.0, 5.0, 1.0)
+    de_thresholds_N: tuple[float, float, float, float] = (5.0, 2.0, 0.5, 0.1)
+    memory_gain: float = Field(0.2, ge=0, allow_inf_nan=False)
+    inhibit_samples: int = Field(5, ge=0, le=10000)
+
+
+class ControlConfig(FrozenModel):
+    """The force loop: which controller, its set point and authority, each controller's gains
+    (so that ``--controller`` switches to gains chosen for that controller), and the joints'
+    computed-torque bandwidth."""
+
+    controller: Literal["pid", "hsic", "extended-hsic"] = "hsic"
+    desired_force_N: float = Field(20.0, gt=0, allow_inf_nan=False)
+    u_max: float = Field(20.0, gt=0, allow_inf_nan=False)
+    force_gain_m: float = Field(1e-4, gt=0, allow_inf_nan=False)
     joint_bandwidth_Hz: float = Field(15.0, gt=0, allow_inf_nan=False)
+    pid: Gains = Field(default_factory=Gains)
+    hsic: HSICGains = Field(default_factory=HSICGains)
+    extended_hsic: ExtendedHSICGains = Field(default_factory=ExtendedHSICGains)
+
+    @property
+    def thresholds(self) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        """Return the active controller's (e, Δe) thresholds [N], or None for PID."""
+        g = {"hsic": self.hsic, "extended-hsic": self.extended_hsic}.get(self.controller)
+        if g is None:
+            return None
+        assert isinstance(g, (HSICGains, ExtendedHSICGains))
+        return g.e_thresholds_N, g.de_thresholds_N
 
 
 class SensingConfig(FrozenModel):
@@ -92,6 +138,17 @@ class SimulationConfig(FrozenModel):
     substeps: int = Field(1, ge=1, le=64)
 
 
+class CoverageConfig(FrozenModel):
+    """Full coverage (SI, radians): meridian passes with the deputy body indexing the shell
+    between them (``passes = 1``: the single pass of the default job)."""
+
+    passes: int = Field(1, ge=1, le=3600)
+    footprint_width_m: float = Field(0.03, gt=0, allow_inf_nan=False)
+    runout_m: float = Field(0.0, ge=0, le=0.05, allow_inf_nan=False)
+    runout_phase_rad: float = Field(0.0, allow_inf_nan=False)
+    return_speed_m_s: float = Field(0.2, gt=0, allow_inf_nan=False)
+
+
 class Scenario(FrozenModel):
     """A job: the robot, the shell, its deviations, the planning and the control."""
 
@@ -105,6 +162,8 @@ class Scenario(FrozenModel):
     contact: ContactParams = Field(default_factory=ContactParams)
     wall_mode: WallModeParams = Field(default_factory=WallModeParams)
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)
+    coverage: CoverageConfig = Field(default_factory=CoverageConfig)
+    deputy: DeputyParams = Field(default_factory=DeputyParams)
 
     @classmethod
     def from_toml_text(cls, text: str, source: str = "<scenario>") -> Scenario:
@@ -119,6 +178,17 @@ class Scenario(FrozenModel):
             raise ParameterError(f"{source}: {exc.field}", exc.value, exc.rule) from None
 
 
+#: The embedded scenarios by name, and their files in this package.
+EMBEDDED = {"default": "default_scenario.toml", "full-coverage": "full_coverage.toml"}
+
+
+def embedded_scenario_text(name: str = "default") -> str:
+    """Return the embedded scenario ``name`` (TOML): "default" or "full-coverage"."""
+    if name not in EMBEDDED:
+        raise ParameterError("scenario", name, f"must be one of {', '.join(EMBEDDED)}")
+    return files("polishbot.sim").joinpath(EMBEDDED[name]).read_text(encoding="utf-8")
+
+
 def default_scenario_text() -> str:
-    """Return the embedded default scenario (TOML)."""
-    return files("polishbot.sim").joinpath("default_scenario.toml").read_text(encoding="utf-8")
+    """Return the embedded default scenario (TOML): the paper's job."""
+    return embedded_scenario_text("default")

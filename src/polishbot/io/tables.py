@@ -1,0 +1,82 @@
+"""Column tables (time series) as CSV and Parquet, written atomically.
+
+A table is a mapping from column name (the unit in the name, e.g. ``normal_force_N``) to a 1-D
+array of numbers, or of strings; all columns have the same length. Parquet needs ``pyarrow``,
+imported only here and only when a Parquet file is written.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from polishbot.io.atomic import write_bytes_atomic, write_text_atomic
+
+__all__ = ["read_table_csv", "write_table_csv", "write_table_parquet"]
+
+Table = Mapping[str, Any]
+
+
+def _columns(table: Table) -> tuple[list[str], list[np.ndarray], int]:
+    names = list(table)
+    cols = [np.asarray(table[k]) for k in names]
+    lengths = {len(c) for c in cols}
+    if len(lengths) > 1:
+        raise ValueError(f"table columns differ in length: {sorted(lengths)}")
+    return names, cols, lengths.pop() if lengths else 0
+
+
+def write_table_csv(path: str | os.PathLike[str], table: Table, comment: Sequence[str] = ()) -> Path:
+    """Write ``table`` as CSV (a header row of the column names; numbers to 9 significant
+    digits), preceded by ``# `` comment lines; return the path."""
+    names, cols, n = _columns(table)
+    buf = io.StringIO()
+    for line in comment:
+        buf.write(f"# {line}\n")
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(names)
+    text_cols = [
+        c.tolist() if c.dtype.kind in "OUS" else [f"{v:.9g}" for v in c.astype(np.float64).tolist()]
+        for c in cols
+    ]
+    w.writerows(zip(*text_cols, strict=True) if n else [])
+    return write_text_atomic(path, buf.getvalue())
+
+
+def read_table_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+    """Return the table of a file written by :func:`write_table_csv` (numbers as float64)."""
+    lines = [ln for ln in Path(path).read_text(encoding="utf-8").splitlines() if not ln.startswith("#")]
+    rows = list(csv.reader(lines))
+    names, body = rows[0], rows[1:]
+    out: dict[str, np.ndarray] = {}
+    for j, name in enumerate(names):
+        col = [r[j] for r in body]
+        try:
+            out[name] = np.array([float(v) for v in col])
+        except ValueError:
+            out[name] = np.array(col)
+    return out
+
+
+def write_table_parquet(
+    path: str | os.PathLike[str], table: Table, metadata: Mapping[str, str] | None = None
+) -> Path:
+    """Write ``table`` as Parquet (``metadata`` as the file's key-value metadata); return the
+    path. Needs ``pyarrow``."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    names, cols, _ = _columns(table)
+    arrays = [pa.array(c.tolist()) if c.dtype.kind in "OUS" else pa.array(c) for c in cols]
+    tab = pa.Table.from_arrays(arrays, names=names)
+    if metadata:
+        tab = tab.replace_schema_metadata({str(k): str(v) for k, v in metadata.items()})
+    sink = pa.BufferOutputStream()
+    pq.write_table(tab, sink, compression="zstd")
+    return write_bytes_atomic(path, sink.getvalue().to_pybytes())

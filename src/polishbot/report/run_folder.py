@@ -1,0 +1,133 @@
+"""The run folder of ``polishbot simulate``: everything a run produced, written atomically.
+
+Contents: ``scenario.toml`` (the resolved scenario, with the version and the seed; reloadable),
+``summary.json`` (the metrics, units in the keys), ``timeseries.csv`` and
+``timeseries.parquet`` (units in the column names), the PNG figures and ``report.html``
+(self-contained). The folder appears only when complete: it is built beside its place and
+renamed into it, so a run killed midway leaves no half-written folder.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from polishbot import __version__, units
+from polishbot.io import atomic_directory
+from polishbot.io.tables import write_table_csv, write_table_parquet
+from polishbot.report.figures import png_bytes
+from polishbot.report.html import html_report
+from polishbot.sim.coverage import CoverageResult
+from polishbot.sim.job import JobResult
+from polishbot.sim.scenario import Scenario
+
+__all__ = ["resolved_scenario_toml", "timeseries", "write_run_folder"]
+
+CAPTIONS = {
+    "joints.png": "Joint trajectories: reference (dashed) and response.",
+    "feed_speed.png": "Planned feed speed along the path (like the paper's Fig. 5); junctions dotted.",
+    "force_and_path_error.png": "Contact force against its set point, and the path error on the real wall.",
+    "force_phase_plane.png": "The force loop's e–Δe plane (like Fig. 8), coloured by the controller's mode.",
+    "robot_in_shell.png": "The arm in the shell at nine instants of the pass.",
+    "removal_profile.png": "Material removal along the pass (Preston), relative to its maximum.",
+    "removal_map.png": "Material removal over the inner surface (arc length × angle about x).",
+    "deputy_index.png": "The deputy body's index moves between passes: angle error and torque.",
+}
+
+
+def resolved_scenario_toml(scenario: Scenario) -> str:
+    """Return the scenario as TOML, headed by the version and the seed (reloadable)."""
+    import tomli_w
+
+    resolved = json.loads(scenario.model_dump_json(exclude_none=True))
+    head = (
+        f"# resolved scenario of a polishbot {__version__} run (seed {scenario.seed}); SI units and\n"
+        "# radians, the unit in each key's name or in the field's documentation\n"
+    )
+    return head + tomli_w.dumps(resolved)
+
+
+def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: float = 0.0) -> dict[str, Any]:
+    """Return the job's time series as columns, the unit in each name (mm and deg at this edge)."""
+    log = result.log
+    n = len(log.t)
+    gamma_cmd = log.gamma_cmd if log.gamma_cmd is not None else np.zeros(n)
+    corr = log.correction if log.correction is not None else np.zeros(n)
+    return {
+        "t_s": log.t + t0,
+        "pass": np.full(n, pass_index, dtype=np.int64),
+        "shell_angle_deg": np.full(n, units.rad_to_deg(angle)),
+        "s_mm": units.m_to_mm(result.trajectory.s),
+        "feed_mm_s": units.m_to_mm(result.trajectory.v),
+        "d1_m": log.q[:, 0],
+        "theta2_rad": log.q[:, 1],
+        "theta3_rad": log.q[:, 2],
+        "d1_ref_m": log.q_ref[:, 0],
+        "theta2_ref_rad": log.q_ref[:, 1],
+        "theta3_ref_rad": log.q_ref[:, 2],
+        "F1_N": log.u[:, 0],
+        "u2_Nm": log.u[:, 1],
+        "u3_Nm": log.u[:, 2],
+        "normal_force_N": log.normal_force,
+        "bite_mm": units.m_to_mm(log.bite),
+        "path_error_mm": units.m_to_mm(log.path_error),
+        "wall_mode_mm": units.m_to_mm(log.wall_mode),
+        "tool_angle_deg": units.rad_to_deg(gamma_cmd),
+        "distance_correction_mm": units.m_to_mm(corr),
+        "saturated": log.saturated.astype(np.int64),
+        "sensed": log.sensed.astype(np.int64),
+        "force_mode": np.array(log.force_mode if log.force_mode else [""] * n, dtype=object),
+    }
+
+
+def _concat(tables: list[dict[str, Any]]) -> dict[str, Any]:
+    return {k: np.concatenate([t[k] for t in tables]) for k in tables[0]}
+
+
+def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageResult) -> Path:
+    """Write the run folder of ``result`` at ``out`` (atomically; ``out`` must not exist)."""
+    from polishbot.report.job_plots import plot_coverage, plot_job
+
+    if isinstance(result, CoverageResult):
+        scenario = result.scenario
+        table = _concat(
+            [
+                timeseries(p, float(t0), i, float(a))
+                for i, (p, t0, a) in enumerate(
+                    zip(result.passes, result.start_times, result.angles, strict=True)
+                )
+            ]
+        )
+        figures = {**plot_job(result.passes[0]), **plot_coverage(result)}
+        title = f"polishbot {__version__}: full coverage, {len(result.passes)} passes (seed {scenario.seed})"
+        notes = [
+            "The figures of the single pass show the first pass; the removal map and the index "
+            "moves cover all of them. Time series: every pass, on the job's clock.",
+        ]
+    else:
+        scenario = result.scenario
+        table = timeseries(result)
+        figures = plot_job(result)
+        title = f"polishbot {__version__}: the polishing job (seed {scenario.seed})"
+        notes = []
+    metrics: dict[str, Any] = result.metrics
+    toml_text = resolved_scenario_toml(scenario)
+    pngs = {name: png_bytes(fig) for name, fig in figures.items()}
+    target = Path(out)
+    with atomic_directory(target) as tmp:
+        (tmp / "scenario.toml").write_text(toml_text, encoding="utf-8")
+        (tmp / "summary.json").write_text(json.dumps(metrics, indent=2), encoding="utf-8")
+        comment = [f"polishbot {__version__} time series (seed {scenario.seed}); units in the column names"]
+        write_table_csv(tmp / "timeseries.csv", table, comment)
+        write_table_parquet(
+            tmp / "timeseries.parquet", table, {"polishbot_version": __version__, "seed": str(scenario.seed)}
+        )
+        for name, png in pngs.items():
+            (tmp / name).write_bytes(png)
+        report = html_report(title, metrics, pngs, toml_text, notes, CAPTIONS)
+        (tmp / "report.html").write_text(report, encoding="utf-8")
+    return target

@@ -1,0 +1,117 @@
+"""The job rides through a step in the real wall and a burst of sensor dropouts, flags both,
+never lets a NaN out, and gives the same results for the same seed, bit for bit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from polishbot.sim.job import JobResult, run_job
+from polishbot.sim.scenario import Scenario, default_scenario_text
+
+BASE = Scenario.from_toml_text(default_scenario_text())
+
+
+def fast(**sections: dict[str, object]) -> Scenario:
+    """The default job at twice the feed (about 13 s simulated), with sections overridden."""
+    d = BASE.model_dump(exclude_none=True)
+    d["planning"]["feeds_m_s"] = [0.1, 0.15, 0.1]
+    for name, values in sections.items():
+        d[name] = {**d[name], **values}
+    return Scenario.from_mapping(d)
+
+
+def settled_force_error(res: JobResult, t0: float, t1: float) -> float:
+    log = res.log
+    win = (log.t >= t0) & (log.t < t1)
+    return float(np.sqrt(np.mean((log.normal_force[win] - res.scenario.control.desired_force_N) ** 2)))
+
+
+def test_a_step_in_the_real_wall_is_ridden_through_and_flagged() -> None:
+    """A 1.5 mm step toward the tool on the cylinder (the drawing knows nothing of it; 75 N
+    at the contact's stiffness): the force jumps, the jump is flagged (a force excursion, and
+    the bounce off the step as a contact loss), the job goes on, and a second after the step
+    the force error is back to its level before it."""
+    smooth = run_job(fast())
+    res = run_job(fast(deviations={"step_height": 0.0015, "step_at": 0.8, "step_width": 0.002}))
+    flagged = ("force_excursion", "contact_lost")
+    assert sum(res.metrics["faults"][k] for k in flagged) > sum(smooth.metrics["faults"][k] for k in flagged)
+    assert res.metrics["force_error_max_N"] > smooth.metrics["force_error_max_N"] + 20.0
+    assert res.metrics["contact_fraction"] > 0.99
+    t_step = float(res.log.t[np.searchsorted(res.trajectory.s, 0.8)])
+    before = settled_force_error(res, t_step - 2.0, t_step - 0.5)
+    after = settled_force_error(res, t_step + 1.0, t_step + 2.5)
+    assert after < max(2.0 * before, 1.0)
+
+
+def test_a_burst_of_sensor_dropouts_is_ridden_through_and_flagged() -> None:
+    """Every sensor silent for 1 s mid-pass: the estimator goes stale (flagged), the loop keeps
+    its last correction and the force, and the estimates return valid after the burst."""
+    res = run_job(fast(sensing={"blackouts_s": [[4.0, 5.0]]}))
+    clean = run_job(fast())
+    faults = res.metrics["faults"]
+    assert faults["stale"] >= clean.metrics["faults"]["stale"] + 1
+    assert faults["dropout"] > clean.metrics["faults"]["dropout"] + 3 * 30  # 3 sensors × 40 Hz × 1 s
+    log = res.log
+    assert log.est_index is not None and log.est_stale is not None and log.est_valid is not None
+    t_est = log.t[log.est_index]
+    assert log.est_stale[(t_est > 4.3) & (t_est < 5.0)].all()
+    assert log.est_valid[(t_est > 5.5) & (t_est < 6.5)].mean() > 0.8
+    assert res.metrics["faults"]["contact_lost"] == 0
+    assert abs(res.metrics["force_error_rms_N"] - clean.metrics["force_error_rms_N"]) < 0.5
+
+
+def _all_numbers(obj: object) -> list[float]:
+    if isinstance(obj, dict):
+        return [x for v in obj.values() for x in _all_numbers(v)]
+    if isinstance(obj, list | tuple):
+        return [x for v in obj for x in _all_numbers(v)]
+    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
+        return []
+    return [float(obj)]  # type: ignore[arg-type]
+
+
+def test_no_nan_reaches_any_output_even_with_hostile_sensors() -> None:
+    """Heavy dropouts, many spikes and a blackout: every metric and every logged series finite."""
+    sc = fast(deviations={"step_height": -0.001, "step_at": 0.5, "offset_y": 0.002})
+    hostile = sc.sensing.replace(
+        sensor=sc.sensing.sensor.replace(dropout=0.4, spike=0.2), blackouts_s=((0.5, 1.5),)
+    )
+    res = run_job(sc.model_copy(update={"sensing": hostile}))
+    assert all(math.isfinite(x) for x in _all_numbers(res.metrics))
+    log = res.log
+    for name in (
+        "q",
+        "q_ref",
+        "u",
+        "normal_force",
+        "bite",
+        "path_error",
+        "wall_mode",
+        "gamma_cmd",
+        "correction",
+    ):
+        assert np.isfinite(getattr(log, name)).all(), name
+    assert log.est_point is not None and np.isfinite(log.est_point).all()
+
+
+def test_same_seed_same_results_bit_for_bit_and_another_seed_differs() -> None:
+    a, b = run_job(fast()), run_job(fast())
+    assert a.metrics == b.metrics
+    for name in ("q", "u", "normal_force", "gamma_cmd", "correction"):
+        assert np.array_equal(getattr(a.log, name), getattr(b.log, name)), name
+    c = run_job(fast().model_copy(update={"seed": 7}))
+    assert not np.array_equal(a.log.gamma_cmd, c.log.gamma_cmd)
+
+
+@pytest.mark.parametrize("controller", ["pid", "hsic", "extended-hsic"])
+def test_the_force_error_falls_under_each_controller(controller: str) -> None:
+    """From the first touch (a bite of F_d/k against a wall that is not where drawn) to the
+    end of the first head, the force error falls under every controller."""
+    sc = fast(control={"controller": controller})
+    res = run_job(sc)
+    first = settled_force_error(res, 0.0, 0.1)
+    later = settled_force_error(res, 1.0, 1.5)
+    assert later < 0.5 * first
