@@ -2,8 +2,9 @@
 
 Runs the embedded default scenario (the shell, head–cylinder–head) once under cProfile, then
 prints the real-time factor (simulated seconds per wall second) and the functions that take the
-most time. Reference in the same run: the plant alone (RK4, 2 substeps per 1 ms) over the same
-number of control samples, the floor of any closed loop built on it.
+most time. Reference in the same run: the plant alone (RK4 at the scenario's substeps per 1 ms,
+the loop's plain-float path) over the same number of control samples, the floor of any closed
+loop built on it.
 
 Target (issue 6): real-time factor >= 20.
 
@@ -40,16 +41,21 @@ def main() -> None:
 
     plant = ArmPlant(scenario.robot, Surface.shell(x0=scenario.shell.x0_m))
     q = inverse_kinematics(scenario.robot, 0.9, 0.313, 0.0)
-    y = np.concatenate([q, np.zeros(5)])
-    u = np.zeros(3)
+    y = [float(v) for v in np.concatenate([q, np.zeros(5)])]
+    u = (0.0, 0.0, 0.0)
+    substeps = scenario.simulation.substeps
     t1 = time.perf_counter()
     for _ in range(n):
-        y = plant.step(y, u, 1e-3, 2)
+        y = plant.step_floats(y, u, 1e-3, substeps)
+        plant.fast.observe(y)
     plant_wall = time.perf_counter() - t1
 
     rtf = sim_time / wall
     print(f"default job: {sim_time:.2f} s simulated in {wall:.2f} s wall: real-time factor {rtf:.2f}")
-    print(f"plant alone, {n} steps: {plant_wall:.2f} s: real-time factor {sim_time / plant_wall:.2f}")
+    print(
+        f"plant alone, {n} steps of {substeps} RK4 substep(s) and an observation: {plant_wall:.2f} s: "
+        f"real-time factor {sim_time / plant_wall:.2f}; the job takes {wall / plant_wall:.2f}x the plant"
+    )
     print(f"per control sample: job {wall / n * 1e6:.0f} µs, plant {plant_wall / n * 1e6:.0f} µs")
     print("target: real-time factor >= 20")
     out = io.StringIO()

@@ -258,7 +258,9 @@ class _SensedCorrection:
         # ahead (where the tool is going): the echoes then lie around the tool's track.
         ax, ay = self.aims[min(k + self.look, len(self.aims) - 1)]
         pose = ArrayPose(joint_x, math.atan2(ay - self.geo.a, ax - joint_x - self.geo.l0))
-        s.estimator.update(s.array.step(t, pose), t)
+        readings = s.array.step(t, pose)
+        if readings or k % s.estimate_every == 0:  # the estimator's clock needs no other ticks
+            s.estimator.update(readings, t)
         if k % s.estimate_every == 0:
             est = s.estimator.estimate((px + 0.1 * nx, py + 0.1 * ny), (-nx, -ny))
             ok = est.valid and not est.stale

@@ -21,6 +21,8 @@ __all__ = ["FastRHS"]
 
 #: Longest walk along the wall's segments from the previous nearest one before the k-d tree.
 MAX_WALK = 64
+#: Observations (control samples) between two restarts of the walk from the k-d tree.
+RESYNC_EVERY = 10
 
 
 class FastRHS:
@@ -43,6 +45,7 @@ class FastRHS:
         )
         self.ks, self.cs, self.ms = wall.stiffness, wall.damping, wall.modal_mass
         self.hint = -1
+        self._observed = -1
         # Outputs of the last evaluation, for logging: normal force, penetration, slip, normal.
         self.last = (0.0, 0.0, 0.0, 0.0, 0.0)
 
@@ -55,8 +58,8 @@ class FastRHS:
         found; a walk longer than ``MAX_WALK`` falls back to the k-d tree. The walk finds the
         nearest point of its stretch of wall; on a wall rougher than the tool (bumps whose radius
         of curvature is below the tool's distance) another stretch may be nearer, so with
-        ``exact`` (once per control sample, in :meth:`observe`) it starts from the k-d tree's
-        nearest vertex instead.
+        ``exact`` (every ``RESYNC_EVERY`` control samples, in :meth:`observe`) it starts from the
+        k-d tree's nearest vertex instead.
         """
         v = self.v
         last = self.n_seg - 1
@@ -104,11 +107,29 @@ class FastRHS:
         d1, th2, th3, d1d, th2d, th3d, w, wd = y
         l2, l3 = self.l2, self.l3
         s2, c2, s3, c3 = math.sin(th2), math.cos(th2), math.sin(th3), math.cos(th3)
+        fx, fy, fn = self._contact(y, s2, c2, s3, c3, False)
+        # Generalized forces: motors (relative joints) plus Jᵀ F of the contact.
+        t1 = u[0] + fx
+        t2 = u[1] - u[2] + (-l2 * s2) * fx + (l2 * c2) * fy
+        t3 = u[2] + (-l3 * s3) * fx + (l3 * c3) * fy
+        m11, m12, m13, m22, m23, m33, h1, h2, h3 = gen.forward_terms_s(
+            *self.consts, d1, th2, th3, d1d, th2d, th3d
+        )
+        a1, a2, a3 = solve_sym3(m11, m12, m13, m22, m23, m33, t1 - h1, t2 - h2, t3 - h3)
+        wdd = (-self.ks * w - self.cs * wd - fn) / self.ms
+        return [d1d, th2d, th3d, a1, a2, a3, wd, wdd]
+
+    def _contact(
+        self, y: list[float], s2: float, c2: float, s3: float, c3: float, exact: bool
+    ) -> tuple[float, float, float]:
+        """Return the contact force (F_x, F_y, F_n) [N] at state y; keep the details in ``last``."""
+        d1, _, _, d1d, th2d, th3d, w, wd = y
+        l2, l3 = self.l2, self.l3
         px = d1 + self.l1 + l2 * c2 + l3 * c3
         py = l2 * s2 + l3 * s3
         vx = d1d - l2 * s2 * th2d - l3 * s3 * th3d
         vy = l2 * c2 * th2d + l3 * c3 * th3d
-        qx, qy, nx, ny = self._nearest(px, py)
+        qx, qy, nx, ny = self._nearest(px, py, exact)
         dist = (px - qx) * nx + (py - qy) * ny - w
         delta = self.r - dist
         fx = fy = fn = slip = 0.0
@@ -122,25 +143,18 @@ class FastRHS:
             ft = -self.mu * fn * slip / math.sqrt(slip * slip + self.veps * self.veps)
             fx, fy = fn * nx + ft * tx, fn * ny + ft * ty
         self.last = (fn, delta, slip, nx, ny)
-        # Generalized forces: motors (relative joints) plus Jᵀ F of the contact.
-        t1 = u[0] + fx
-        t2 = u[1] - u[2] + (-l2 * s2) * fx + (l2 * c2) * fy
-        t3 = u[2] + (-l3 * s3) * fx + (l3 * c3) * fy
-        m11, m12, m13, m22, m23, m33, h1, h2, h3 = gen.forward_terms_s(
-            *self.consts, d1, th2, th3, d1d, th2d, th3d
-        )
-        a1, a2, a3 = solve_sym3(m11, m12, m13, m22, m23, m33, t1 - h1, t2 - h2, t3 - h3)
-        wdd = (-self.ks * w - self.cs * wd - fn) / self.ms
-        return [d1d, th2d, th3d, a1, a2, a3, wd, wdd]
+        return fx, fy, fn
 
     def observe(self, y: list[float]) -> tuple[float, float, float, float, float]:
         """Return (F_n [N], n̂_x, n̂_y, tool centre x, y [m]) at state y."""
-        d1, th2, th3 = y[0], y[1], y[2]
-        px = d1 + self.l1 + self.l2 * math.cos(th2) + self.l3 * math.cos(th3)
-        py = self.l2 * math.sin(th2) + self.l3 * math.sin(th3)
-        self._nearest(px, py, exact=True)  # resynchronize the walk's start (see _nearest)
-        self(y, (0.0, 0.0, 0.0))
-        fn, _, _, nx, ny = self.last
+        th2, th3 = y[1], y[2]
+        s2, c2, s3, c3 = math.sin(th2), math.cos(th2), math.sin(th3), math.cos(th3)
+        self._observed += 1
+        # Every RESYNC_EVERY samples the walk restarts from the k-d tree (see _nearest).
+        fn = self._contact(y, s2, c2, s3, c3, self._observed % RESYNC_EVERY == 0)[2]
+        _, _, _, nx, ny = self.last
+        px = y[0] + self.l1 + self.l2 * c2 + self.l3 * c3
+        py = self.l2 * s2 + self.l3 * s3
         return fn, nx, ny, px, py
 
     def step(self, y: list[float], u: tuple[float, float, float], dt: float, substeps: int) -> list[float]:
