@@ -131,16 +131,19 @@ class PathPlan:
         """Return the start time of each section and the end time, shape (n + 1,) [s]."""
         return np.concatenate([[0.0], np.cumsum([p.duration for p in self.profiles])])
 
-    def sample(self, dt: float = 1e-3) -> PathTrajectory:
+    def sample(self, dt: float = 1e-3, hold: float = 0.0) -> PathTrajectory:
         """Return the trajectory sampled every ``dt`` seconds (1 ms default).
 
         The samples are uniform, t_k = k·dt, through the first sample at or after the end of
-        the motion; after the end the tool is held at rest at the path's end.
+        the motion plus ``hold`` seconds [s]; after the end the tool is held at rest at the
+        path's end.
         """
         if not (math.isfinite(dt) and dt > 0.0):
             raise ParameterError("dt", dt, "must be finite and > 0")
+        if not (math.isfinite(hold) and hold >= 0.0):
+            raise ParameterError("hold", hold, "must be finite and >= 0 [s]")
         total = self.cycle_time
-        n = math.ceil(total / dt - 1e-9) + 1
+        n = math.ceil((total + hold) / dt - 1e-9) + 1
         t: Array = np.arange(n, dtype=np.float64) * dt
         starts = self.section_start_times
         sec = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.profiles) - 1)

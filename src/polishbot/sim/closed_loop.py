@@ -56,7 +56,11 @@ class SensingLoop:
     sensors could not see (the ranges' noise, ~1 mm, passed straight through the contact
     stiffness would be tens of N). An answer further than ``max_angle`` [rad] or twice
     ``max_correction`` from the drawing is rejected as implausible (counted in the faults as
-    ``estimate_rejected``) and the last correction kept.
+    ``estimate_rejected``) and the last correction kept. Each accepted answer moves the
+    corrections as far as its own uncertainty allows: the low-pass gains are scaled by the
+    estimate's confidence 1/(1 + (σ_γ/γ_ref)²) for the angle and by 1/(1 + (σ_d/σ_ref)²),
+    σ_ref = ``distance_sigma_ref`` [m], for the distance (near the knuckles, where the local fit
+    is poorest, σ_d grows to a millimetre and the correction barely moves).
     """
 
     array: RangefinderArray
@@ -68,6 +72,7 @@ class SensingLoop:
     max_correction: float = 0.01
     max_angle: float = math.radians(10.0)
     look_ahead: float = 0.0
+    distance_sigma_ref: float = 3e-4
 
 
 @dataclass(frozen=True)
@@ -246,6 +251,7 @@ class _SensedCorrection:
         self.have = False
         self.rejected = 0
         self.target_dg = self.target_dd = self.corr_g = self.corr_d = 0.0
+        self.w_g = self.w_d = 0.0
         self.idx: list[int] = []
         self.rows: list[tuple[bool, bool, float, float, float]] = []
 
@@ -269,6 +275,9 @@ class _SensedCorrection:
                 d_wall = (px - est.point[0]) * nx + (py - est.point[1]) * ny
                 if abs(d_gamma) <= s.max_angle and abs(d_wall) <= 2.0 * s.max_correction:
                     self.target_dg, self.target_dd, self.have = d_gamma, d_wall, True
+                    # Trust each answer as far as its own uncertainty allows.
+                    self.w_g = est.confidence
+                    self.w_d = 1.0 / (1.0 + (est.sigma_distance / s.distance_sigma_ref) ** 2)
                 else:
                     self.rejected += 1  # implausible against the drawing: keep the last correction
                     ok = False
@@ -279,9 +288,9 @@ class _SensedCorrection:
         if self.have:
             # The estimate corrects the drawing: its difference from the drawing, low-passed,
             # turns the tool (tangent keeping, as in the paper) and moves the planned point.
-            self.corr_g += self.alpha * (self.target_dg - self.corr_g)
+            self.corr_g += self.alpha * self.w_g * (self.target_dg - self.corr_g)
             if s.correct_distance:
-                d = self.corr_d + self.alpha_d * (self.target_dd - self.corr_d)
+                d = self.corr_d + self.alpha_d * self.w_d * (self.target_dd - self.corr_d)
                 self.corr_d = min(max(d, -s.max_correction), s.max_correction)
         return self.corr_g, self.corr_d
 

@@ -8,7 +8,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from polishbot import __version__
+from polishbot import __version__, units
 from polishbot.control import HSIC, PID, ExtendedHSIC
 from polishbot.control.base import Controller
 from polishbot.environment import Surface
@@ -68,6 +68,7 @@ def _sensing(scenario: Scenario, real: Surface, initial_gamma: float) -> Sensing
         cfg.max_correction_m,
         cfg.max_angle_correction_rad,
         cfg.look_ahead_s,
+        cfg.distance_sigma_ref_m,
     )
 
 
@@ -101,7 +102,7 @@ def run_job(
     """
     plan, path = plan_job(scenario)
     dt = scenario.simulation.control_period_s
-    traj = plan.sample(dt)
+    traj = plan.sample(dt, hold=scenario.simulation.settle_s)
     drawing = Surface.from_path(path, name="shell")
     real = actual_surface if actual_surface is not None else scenario.deviations.apply(drawing)
     log = run_closed_loop(
@@ -132,12 +133,14 @@ def _metrics(res: JobResult, cycle_time: float) -> dict[str, Any]:
     limits = np.array([sc.robot.f1_max, sc.robot.tau2_max, sc.robot.tau3_max])
     ratio = np.abs(log.u) / limits
     dt = float(traj.t[1] - traj.t[0])
-    # Residual vibration: the wall mode's largest amplitude in the 0.2 s after each junction
-    # (and after the stop).
+    # Residual vibration: the wall mode's largest dynamic amplitude (its deflection beyond the
+    # quasi-static −F_n/k_s under the force of the moment) in the 0.2 s after each junction and
+    # after the stop.
+    dynamic = log.wall_mode + log.normal_force / sc.wall_mode.stiffness
     residual = []
     for tj in res.junction_times:
         win = (log.t >= tj) & (log.t < tj + 0.2)
-        residual.append(float(np.max(np.abs(log.wall_mode[win]))) * 1e3 if win.any() else 0.0)
+        residual.append(units.m_to_mm(float(np.max(np.abs(dynamic[win])))) if win.any() else 0.0)
     # Material removal by Preston's law, depth ∝ k·p·v·t, accumulated along the path in 5 mm bins.
     bins = np.arange(0.0, traj.s[-1] + 0.005, 0.005)
     depth = np.zeros(len(bins) - 1)
@@ -149,8 +152,8 @@ def _metrics(res: JobResult, cycle_time: float) -> dict[str, Any]:
     gamma_rms, tool_rms = _gamma_errors(res)
     return {
         "cycle_time_s": cycle_time,
-        "path_error_rms_mm": float(np.sqrt(np.mean(log.path_error**2)) * 1e3),
-        "path_error_max_mm": float(np.max(log.path_error) * 1e3),
+        "path_error_rms_mm": units.m_to_mm(float(np.sqrt(np.mean(log.path_error**2)))),
+        "path_error_max_mm": units.m_to_mm(float(np.max(log.path_error))),
         "force_error_rms_N": float(np.sqrt(np.mean(f_err**2))),
         "force_error_max_N": float(np.max(np.abs(f_err))),
         "contact_fraction": float(np.mean(contact)),
@@ -177,13 +180,13 @@ def _gamma_errors(res: JobResult) -> tuple[float | None, float]:
     assert log.touch is not None and log.gamma_cmd is not None
     tool_s, _, _ = real.closest(log.touch)
     tool_err = np.remainder(log.gamma_cmd - real.gamma(tool_s) + np.pi, 2 * np.pi) - np.pi
-    tool_rms = float(np.degrees(np.sqrt(np.mean(tool_err**2))))
+    tool_rms = units.rad_to_deg(float(np.sqrt(np.mean(tool_err**2))))
     if log.est_index is None or log.est_valid is None or log.est_gamma is None or not log.est_valid.any():
         return None, tool_rms
     idx = log.est_index[log.est_valid]
     s_true, _, _ = real.closest(res.trajectory.point[idx])
     err = np.remainder(log.est_gamma[log.est_valid] - real.gamma(s_true) + np.pi, 2 * np.pi) - np.pi
-    return float(np.degrees(np.sqrt(np.mean(err**2)))), tool_rms
+    return units.rad_to_deg(float(np.sqrt(np.mean(err**2)))), tool_rms
 
 
 def _episodes(flag: np.ndarray) -> int:

@@ -116,6 +116,7 @@ class SensingConfig(FrozenModel):
     distance_time_constant_s: float = Field(1.0, gt=0, allow_inf_nan=False)
     max_correction_m: float = Field(0.01, ge=0, allow_inf_nan=False)
     max_angle_correction_rad: float = Field(0.1745, ge=0, le=1.0, allow_inf_nan=False)
+    distance_sigma_ref_m: float = Field(3e-4, gt=0, allow_inf_nan=False)
     look_ahead_s: float = Field(0.0, ge=0, le=5.0, allow_inf_nan=False)
     blackouts_s: tuple[tuple[float, float], ...] = ()
     seed_offset: int = 1
@@ -132,10 +133,12 @@ class SensingConfig(FrozenModel):
 
 
 class SimulationConfig(FrozenModel):
-    """The simulator's clocks (SI): the control period and the plant's RK4 steps within it."""
+    """The simulator's clocks (SI): the control period, the plant's RK4 steps within it, and
+    how long the tool stays at the path's end after the motion (to see the vibration settle)."""
 
     control_period_s: float = Field(1e-3, gt=0, le=0.01, allow_inf_nan=False)
     substeps: int = Field(1, ge=1, le=64)
+    settle_s: float = Field(0.3, ge=0, le=10.0, allow_inf_nan=False)
 
 
 class CoverageConfig(FrozenModel):
