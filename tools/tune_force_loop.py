@@ -19,15 +19,22 @@ from typing import Any
 from polishbot.sim.job import run_job
 from polishbot.sim.scenario import Scenario, default_scenario_text
 
-KP = (0.025, 0.05, 0.1)
-KI = (10.0, 20.0, 40.0, 80.0)
+KP = (0.05, 0.1, 0.2, 0.4)
+KI = (10.0, 20.0, 40.0, 80.0, 160.0, 320.0)
 E_TH = ((30.0, 15.0, 5.0, 1.0), (30.0, 10.0, 3.0, 0.3))
 
 
 def one(args: tuple[str, float, float, tuple[float, float, float, float]]) -> tuple[Any, ...]:
     controller, kp, ki, e_th = args
     base = Scenario.from_toml_text(default_scenario_text())
-    control = base.control.replace(controller=controller, kp=kp, ki=ki, e_thresholds_N=e_th)
+    c = base.control
+    if controller == "pid":
+        control = c.replace(controller=controller, pid=c.pid.replace(kp=kp, ki=ki))
+    elif controller == "hsic":
+        control = c.replace(controller=controller, hsic=c.hsic.replace(kp=kp, ki=ki, e_thresholds_N=e_th))
+    else:
+        gains = c.extended_hsic.replace(kp=kp, ki=ki, e_thresholds_N=e_th)
+        control = c.replace(controller=controller, extended_hsic=gains)
     m = run_job(base.model_copy(update={"control": control})).metrics
     return (
         controller,

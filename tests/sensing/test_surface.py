@@ -94,3 +94,22 @@ def test_bad_profiles_name_file_line_and_problem(tmp_path: Path, text: str, word
 def test_missing_profile_file(tmp_path: Path) -> None:
     with pytest.raises(ProfileFileError, match="no such file"):
         load_profile_csv(tmp_path / "none.csv")
+
+
+def test_the_wall_goes_on_past_the_poles_as_its_mirror_image() -> None:
+    """Past a pole the meridian continues mirrored across the axis: continuous, the normal
+    into the shell's inside; an end that is not square to the axis stays an end."""
+    shell = Surface.shell(x0=0.5)
+    closed = shell.past_poles(0.15)
+    assert closed.length == pytest.approx(shell.length + 0.30, abs=2e-3)
+    # The mirrored part lies below the axis; its points are the meridian's mirrored.
+    p = closed.vertices[0]
+    assert p[1] < 0 and abs(shell.signed_distance(np.array([p[0], -p[1]]))) < 1e-6
+    # Continuity of the tangent through the pole, and the free side stays inside the shell.
+    s_pole = float(closed.closest(shell.vertices[0])[0])
+    t_before, t_after = closed.tangent(s_pole - 2e-3), closed.tangent(s_pole + 2e-3)
+    assert float(np.dot(t_before, t_after)) > 0.999
+    assert closed.signed_distance([0.7, 0.0]) > 0 and closed.signed_distance([0.7, -0.1]) > 0
+    # A cut profile (a line) ends where it ends.
+    line = Surface.from_function(lambda s: np.column_stack([s, np.full_like(s, 0.2)]), 1.0)
+    assert line.past_poles(0.15).length == pytest.approx(line.length)

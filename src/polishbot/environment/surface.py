@@ -161,6 +161,36 @@ class Surface:
         s = np.concatenate([[0.0], np.cumsum(seg)])
         return cls(pts, s, tan, name)
 
+    def past_poles(self, length: float = 0.15, max_tilt: float = 0.1) -> Surface:
+        """Return the wall continued past its poles by ``length`` [m] of arc each way.
+
+        A meridian of a closed body of revolution ends where it meets the axis, square to it
+        (a pole); there the wall goes on as the mirror image of the meridian across the axis
+        (the line through the pole parallel to x). The sensors see that part; a profile that
+        simply stopped would show them an edge no real shell has. An end whose tangent is more
+        than ``max_tilt`` [rad] from square to the axis is not a pole and is left as it is. The
+        arc length s starts at the new first vertex.
+        """
+        v, t, s = self.vertices, self.tangents, self.s
+        parts_v, parts_t = [], []
+        if length > 0 and abs(t[0, 0]) / np.hypot(*t[0]) < math.sin(max_tilt):
+            m = (s > 0) & (s <= length)
+            y0 = v[0, 1]
+            parts_v.append(np.column_stack([v[m, 0], 2 * y0 - v[m, 1]])[::-1])
+            parts_t.append(np.column_stack([-t[m, 0], t[m, 1]])[::-1])
+        parts_v.append(v)
+        parts_t.append(t)
+        if length > 0 and abs(t[-1, 0]) / np.hypot(*t[-1]) < math.sin(max_tilt):
+            m = (s < s[-1]) & (s >= s[-1] - length)
+            y1 = v[-1, 1]
+            parts_v.append(np.column_stack([v[m, 0], 2 * y1 - v[m, 1]])[::-1])
+            parts_t.append(np.column_stack([-t[m, 0], t[m, 1]])[::-1])
+        if len(parts_v) == 1:
+            return self
+        return type(self)._from_samples(
+            np.vstack(parts_v), np.vstack(parts_t), f"{self.name}, past the poles"
+        )
+
     def with_vertices(self, vertices: Array, tangents: Array, name: str | None = None) -> Surface:
         """Return a surface on new vertices and tangents (arc lengths re-measured)."""
         return type(self)._from_samples(vertices, tangents, name or self.name)

@@ -81,16 +81,19 @@ def scan_surface(
     estimator: EstimatorConfig | None = None,
     seed: int = 0,
     blackout: tuple[float, float] | None = None,
+    past_poles: float = 0.15,
 ) -> ScanResult:
     """Return the scan of ``surface`` (see the module docstring).
 
     ``blackout`` = (t_start, t_end) [s] silences every sensor in that interval (a test of the
-    estimator's stale handling).
+    estimator's stale handling). The sensors see the wall continued ``past_poles`` [m] beyond
+    any end that is a pole (:meth:`~polishbot.environment.Surface.past_poles`), as on a real
+    shell; the scan itself runs along ``surface``.
     """
     cfg = config or ScanConfig()
     geo = geometry or ArrayGeometry()
     spec = sensor or SensorSpec()
-    array = RangefinderArray(surface, geo, spec, seed=seed)
+    array = RangefinderArray(surface.past_poles(past_poles), geo, spec, seed=seed)
     est = WallEstimator(
         estimator or EstimatorConfig(noise_std=max(spec.noise_std, 1e-4)),
         initial_gamma=float(surface.gamma(cfg.margin)),

@@ -56,7 +56,10 @@ def _sensing(scenario: Scenario, real: Surface, initial_gamma: float) -> Sensing
     cfg = scenario.sensing
     if not cfg.enabled:
         return None
-    array = RangefinderArray(real, cfg.geometry, cfg.sensor, scenario.seed + cfg.seed_offset, cfg.blackouts_s)
+    # The sensors see the shell's wall go on past its poles (the mirrored meridian), as on the
+    # real part; the tool works on the meridian itself.
+    seen = real.past_poles()
+    array = RangefinderArray(seen, cfg.geometry, cfg.sensor, scenario.seed + cfg.seed_offset, cfg.blackouts_s)
     estimator = WallEstimator(cfg.estimator, initial_gamma, cfg.sensor.beam_half_angle)
     return SensingLoop(
         array,
