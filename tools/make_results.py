@@ -15,7 +15,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from polishbot import __version__
+from polishbot import __version__, units
 from polishbot.cli.compare_cmd import table_markdown
 from polishbot.sim.compare import run_matrix
 from polishbot.sim.job import run_job
@@ -100,9 +100,12 @@ def main() -> None:
     w("")
     w("## Planner × controller (`polishbot compare`)")
     w("")
-    w("Each controller with its own gains from the scenario, chosen by the same grid search")
-    w("(`python tools/tune_force_loop.py`: least force-error RMS with no force excursion).")
-    w("Residual vibration: the wall mode's largest amplitude in the 0.2 s after any junction.")
+    w("Each controller with its own gains from the scenario, chosen by the same grid search on")
+    w("this job (`python tools/tune_force_loop.py`: K_p × K_i over 4 × 6 values, two threshold")
+    w("sets for the HSICs; the least force-error RMS with no force excursion). The paper gives no")
+    w("force-loop gains; its third-order example's are not for this plant.")
+    w("Residual vibration: the wall mode's largest dynamic amplitude (beyond its quasi-static")
+    w("deflection under the contact force) in the 0.2 s after any junction or the stop.")
     w("")
     w(table_markdown(rows))
     w("")
@@ -110,18 +113,15 @@ def main() -> None:
     w("")
     holds_vib = vib(sc) < vib(tr)
     holds_jerk = sc["jerk_peak_m_s3"] < tr["jerk_peak_m_s3"]
+    ratio = vib(sc) / vib(tr)
     w(
         f"- *S-curve planning reduces vibration against a trapezoidal profile*: residual vibration "
-        f"{fmt(vib(sc))} mm (S-curve) against {fmt(vib(tr))} mm (trapezoid), peak jerk "
-        f"{fmt(sc['jerk_peak_m_s3'])} against {fmt(tr['jerk_peak_m_s3'])} m/s³: "
-        f"{'holds' if holds_vib and holds_jerk else 'does not hold'} here"
-        + (
-            "; the jerk is bounded as planned, but the wall mode's response at the junctions is"
-            " about the same: the feed changes at the junctions are small (25 mm/s) and the mode"
-            " is driven mostly by the force loop and the wall's deviations, not by the feed."
-            if holds_jerk and not holds_vib
-            else "."
-        )
+        f"{fmt(units.m_to_um(vib(sc) / 1e3))} µm (S-curve) against {fmt(units.m_to_um(vib(tr) / 1e3))} µm "
+        f"(trapezoid), {100 * (1 - ratio):.0f} % less; peak jerk {fmt(sc['jerk_peak_m_s3'])} against "
+        f"{fmt(tr['jerk_peak_m_s3'])} m/s³: {'holds' if holds_vib and holds_jerk else 'does not hold'}"
+        " in direction, but the effect is small here: both are far below a micrometre, because the"
+        " feed changes at the junctions are small (25 mm/s) and the 120 Hz wall mode is excited more"
+        " by the force loop and the wall's deviations than by the feed."
     )
     w(
         f"- *Joining sections at non-zero speed saves time*: cycle {fmt(sc['cycle_time_s'], 5)} s blended "

@@ -12,7 +12,22 @@ __all__ = ["ParameterError", "PolishbotError"]
 
 
 class PolishbotError(Exception):
-    """Base class of every error polishbot raises on purpose."""
+    """Base class of every error polishbot raises on purpose.
+
+    Picklable with its message and attributes whatever a subclass's ``__init__`` takes, so that
+    an error raised in a worker process (parallel passes, the compare matrix) reaches the caller
+    intact.
+    """
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_rebuild, (type(self), str(self), dict(self.__dict__)))
+
+
+def _rebuild(cls: type[PolishbotError], message: str, state: dict[str, Any]) -> PolishbotError:
+    err = cls.__new__(cls)
+    Exception.__init__(err, message)
+    err.__dict__.update(state)
+    return err
 
 
 class ParameterError(PolishbotError, ValueError):

@@ -115,3 +115,20 @@ def test_the_force_error_falls_under_each_controller(controller: str) -> None:
     first = settled_force_error(res, 0.0, 0.1)
     later = settled_force_error(res, 1.0, 1.5)
     assert later < 0.5 * first
+
+
+@pytest.mark.parametrize("joint_control", ["pid", "pid+feedforward"])
+def test_independent_joint_pid_also_keeps_the_contact(joint_control: str) -> None:
+    """The inner loops as joint PID (with or without the reference's inverse dynamics fed
+    forward) instead of computed torque: the job still holds contact and force."""
+    res = run_job(fast(control={"joint_control": joint_control}))
+    assert res.metrics["contact_fraction"] == 1.0
+    assert res.metrics["force_error_rms_N"] < 2.0
+    assert res.metrics["path_error_max_mm"] < 3.0
+
+
+def test_an_unknown_joint_control_is_refused() -> None:
+    from polishbot.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=r"control\.joint_control"):
+        fast(control={"joint_control": "telepathy"})

@@ -140,6 +140,17 @@ def test_bad_scenarios_exit_2_in_one_line_without_a_folder(
     assert not out.exists() and not list(tmp_path.glob(".run.partial-*"))
 
 
+def test_an_unreadable_actual_surface_exits_2_without_a_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    missing = tmp_path / "nowhere.csv"
+    assert main(["simulate", "--actual-surface", str(missing), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert str(missing) in err[-1] and "Traceback" not in "\n".join(err)
+    assert not out.exists()
+
+
 def test_embedded_scenarios_are_listed_shown_and_load(capsys: pytest.CaptureFixture[str]) -> None:
     from polishbot.sim.scenario import Scenario
 

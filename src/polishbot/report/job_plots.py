@@ -108,7 +108,12 @@ def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
     figs: dict[str, Figure] = {}
     s, phi, m = result.removal_map
     fig, ax = plt.subplots(figsize=(10, 4.5))
-    rel = m / max(float(m.max()), 1e-300)
+    # Scaled to the largest removal outside the pole caps (where every pass overlaps and the
+    # removal runs far above the rest; shown saturated).
+    first = result.passes[0]
+    rho = np.abs(np.interp(s, first.trajectory.s, first.trajectory.point[:, 1]))
+    body = m[rho >= 0.5 * result.scenario.coverage.footprint_width_m]
+    rel = m / max(float(body.max()) if body.size else float(m.max()), 1e-300)
     img = ax.imshow(
         rel.T,
         origin="lower",
@@ -123,7 +128,7 @@ def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
         vmin=0.0,
         vmax=1.0,
     )
-    fig.colorbar(img, ax=ax, label="removal / max (Preston)")
+    fig.colorbar(img, ax=ax, label="removal / max outside the pole caps (Preston)")
     ax.set_xlabel("arc length along the meridian s [mm]")
     ax.set_ylabel("angle about x φ [deg]")
     ax.set_title(

@@ -445,7 +445,7 @@ class _LocalFit:
             return None
         f_w, a_w, r_w, p_w = faces[near], axes[near], ranges[near], points[near]
         if angle is None:
-            _, _, vt = np.linalg.svd(p_w - p_w.mean(axis=0))
+            _, _, vt = np.linalg.svd(p_w - p_w.mean(axis=0), full_matrices=False)
             angle = math.atan2(vt[0, 1], vt[0, 0])
         model = cls(focus.copy(), float(angle), np.zeros(3), np.zeros((3, 3)), cfg.noise_std, int(near.sum()))
         loc_f = model.local(f_w)

@@ -14,8 +14,9 @@ At each 1 kHz control sample k:
 3. inverse kinematics of the tool centre p(k) + (r − δ_c) n̂ with the tool's axis along the
    (estimated) normal gives q_ref; the rates and accelerations fed forward are those of the
    planned motion (at the nominal bite F_d / k);
-4. computed torque: u = motor_forces(ID(q_ref, q̇_ref, q̈_ref + K_p e + K_d ė)), saturated at
-   the actuator limits;
+4. the joint loops: computed torque u = motor_forces(ID(q, q̇, q̈_ref + K_p e + K_d ė)) by
+   default, or independent joint PID with (optionally) the inverse dynamics of the reference fed
+   forward; saturated at the actuator limits;
 5. the plant advances 1 ms (RK4, two substeps).
 """
 
@@ -30,13 +31,19 @@ import numpy.typing as npt
 
 from polishbot.control.base import Controller
 from polishbot.environment import Surface
+from polishbot.errors import ParameterError
 from polishbot.planning import PathTrajectory
-from polishbot.robot import RobotParams, inverse_kinematics, inverse_kinematics_s
+from polishbot.robot import RobotParams, inverse_kinematics, inverse_kinematics_s, mass_matrix
 from polishbot.robot import _dynamics_generated as gen
 from polishbot.sensing import ArrayPose, RangefinderArray, WallEstimator
 from polishbot.sim.plant import ArmPlant
 
-__all__ = ["LoopLog", "SensingLoop", "run_closed_loop"]
+__all__ = ["JOINT_CONTROL", "LoopLog", "SensingLoop", "run_closed_loop"]
+
+#: The inner joint loops: computed torque (ID of the measured state with the PD-corrected
+#: reference acceleration), independent joint PID, or joint PID plus the inverse dynamics of
+#: the reference as feed-forward.
+JOINT_CONTROL = ("computed-torque", "pid", "pid+feedforward")
 
 Array = npt.NDArray[np.float64]
 
@@ -119,6 +126,7 @@ def run_closed_loop(
     force_gain: float = 1e-4,
     joint_bandwidth_hz: float = 15.0,
     substeps: int = 2,
+    joint_control: str = "computed-torque",
     plant: ArmPlant | None = None,
     sensing: SensingLoop | tuple[RangefinderArray, WallEstimator] | None = None,
     progress: Callable[[int], None] | None = None,
@@ -136,6 +144,8 @@ def run_closed_loop(
         sensing = SensingLoop(sensing[0], sensing[1], estimate_every=1)
     dt = float(trajectory.t[1] - trajectory.t[0])
     plant = plant or ArmPlant(robot, wall)
+    if joint_control not in JOINT_CONTROL:
+        raise ParameterError("joint_control", joint_control, f"must be one of {', '.join(JOINT_CONTROL)}")
     wn = 2.0 * math.pi * joint_bandwidth_hz
     kp, kd = wn * wn, 2.0 * 0.9 * wn
     lim1, lim2, lim3 = robot.f1_max, robot.tau2_max, robot.tau3_max
@@ -167,6 +177,16 @@ def run_closed_loop(
     rows: list[tuple[float, ...]] = []
     modes: list[str] = []
     ref2, ref3 = y[1], y[2]
+    # Independent joint PID (joint_control "pid", "pid+feedforward"): gains per joint from the
+    # diagonal of M at the start, the bandwidth wn, damping 0.9 and an integral corner at wn/5.
+    m_diag = np.diag(mass_matrix(robot, q0)).tolist()
+    kp_j = [m * wn * wn for m in m_diag]
+    kd_j = [m * 2.0 * 0.9 * wn for m in m_diag]
+    ki_j = [k * wn / 5.0 for k in kp_j]
+    integ = [0.0, 0.0, 0.0]
+    feedforward = joint_control == "pid+feedforward"
+    computed_torque = joint_control == "computed-torque"
+    saturated = False
     fn = plant.observe(np.array(y))[0]
     update = force_controller.update
     for k in range(n):
@@ -188,16 +208,30 @@ def run_closed_loop(
         cx_ref, cy_ref = px + (r - bite) * nx, py + (r - bite) * ny
         r1, r2, r3 = inverse_kinematics_s(robot, cx_ref - r * ntx, cy_ref - r * nty, g_tool, ref2, ref3)
         vd, va = qd_l[k], qdd_l[k]
-        t1, t2, t3 = inv_dyn(
-            *consts, y[0], y[1], y[2], y[3], y[4], y[5],
-            va[0] + kp * (r1 - y[0]) + kd * (vd[0] - y[3]),
-            va[1] + kp * (r2 - y[1]) + kd * (vd[1] - y[4]),
-            va[2] + kp * (r3 - y[2]) + kd * (vd[2] - y[5]),
-        )  # fmt: skip
+        if computed_torque:
+            t1, t2, t3 = inv_dyn(
+                *consts, y[0], y[1], y[2], y[3], y[4], y[5],
+                va[0] + kp * (r1 - y[0]) + kd * (vd[0] - y[3]),
+                va[1] + kp * (r2 - y[1]) + kd * (vd[1] - y[4]),
+                va[2] + kp * (r3 - y[2]) + kd * (vd[2] - y[5]),
+            )  # fmt: skip
+        else:
+            e = (r1 - y[0], r2 - y[1], r3 - y[2])
+            if not saturated:  # conditional integration: no windup at the limits
+                integ = [integ[i] + e[i] * dt for i in range(3)]
+            ff = (
+                inv_dyn(*consts, r1, r2, r3, vd[0], vd[1], vd[2], va[0], va[1], va[2])
+                if feedforward
+                else (0, 0, 0)
+            )
+            t1, t2, t3 = (
+                ff[i] + kp_j[i] * e[i] + kd_j[i] * (vd[i] - y[3 + i]) + ki_j[i] * integ[i] for i in range(3)
+            )
         u1, u2, u3 = t1, t2 + t3, t3  # motor forces of the relative joints
         s1 = min(max(u1, -lim1), lim1)
         s2 = min(max(u2, -lim2), lim2)
         s3 = min(max(u3, -lim3), lim3)
+        saturated = s1 != u1 or s2 != u2 or s3 != u3
         y = plant.step_floats(y, (s1, s2, s3), dt, substeps)
         fn, _, _, cx, cy = plant.fast.observe(y)
         rows.append(
@@ -269,7 +303,13 @@ class _SensedCorrection:
             s.estimator.update(readings, t)
         if k % s.estimate_every == 0:
             est = s.estimator.estimate((px + 0.1 * nx, py + 0.1 * ny), (-nx, -ny))
-            ok = est.valid and not est.stale
+            # A NaN anywhere in the answer makes it unusable (it is counted, never propagated).
+            ok = (
+                est.valid
+                and not est.stale
+                and math.isfinite(est.gamma + est.point[0] + est.point[1])
+                and math.isfinite(est.confidence + est.sigma_distance)
+            )
             if ok:
                 d_gamma = math.remainder(est.gamma - gamma, 2.0 * math.pi)
                 d_wall = (px - est.point[0]) * nx + (py - est.point[1]) * ny

@@ -117,6 +117,7 @@ def run_job(
         force_gain=scenario.control.force_gain_m,
         joint_bandwidth_hz=scenario.control.joint_bandwidth_Hz,
         substeps=scenario.simulation.substeps,
+        joint_control=scenario.control.joint_control,
         plant=ArmPlant(scenario.robot, real, scenario.contact, scenario.wall_mode),
         sensing=_sensing(scenario, real, float(np.arctan2(traj.tangent[0, 1], traj.tangent[0, 0]))),
         progress=None if progress is None else (lambda k: progress(k, len(traj.t))),

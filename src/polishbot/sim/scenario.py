@@ -53,9 +53,10 @@ class PlanningConfig(FrozenModel):
 
 
 class Gains(FrozenModel):
-    """Gains of a force controller: output units per N of error (K_i per N·s, K_d per N/s)."""
+    """Gains of a force controller: output units per N of error (K_i per N·s, K_d per N/s).
+    The defaults are the best of docs/force_loop_tuning.txt for each controller."""
 
-    kp: float = Field(0.1, allow_inf_nan=False)
+    kp: float = Field(0.4, allow_inf_nan=False)
     ki: float = Field(40.0, allow_inf_nan=False)
     kd: float = Field(0.0, allow_inf_nan=False)
 
@@ -63,9 +64,9 @@ class Gains(FrozenModel):
 class HSICGains(Gains):
     """HSIC's gains, thresholds (N of force error, N per sample of its change) and reading."""
 
-    kp: float = Field(0.1, allow_inf_nan=False)
-    ki: float = Field(80.0, allow_inf_nan=False)
-    e_thresholds_N: tuple[float, float, float, float] = (30.0, 15.0, 5.0, 1.0)
+    kp: float = Field(0.4, allow_inf_nan=False)
+    ki: float = Field(320.0, allow_inf_nan=False)
+    e_thresholds_N: tuple[float, float, float, float] = (30.0, 10.0, 3.0, 0.3)
     de_thresholds_N: tuple[float, float, float, float] = (5.0, 2.0, 0.5, 0.1)
     form: Literal["positional", "incremental"] = "incremental"
 
@@ -73,8 +74,8 @@ class HSICGains(Gains):
 class ExtendedHSICGains(Gains):
     """ExtendedHSIC's gains and thresholds, its peak memory and inhibition (positional form)."""
 
-    kp: float = Field(0.1, allow_inf_nan=False)
-    ki: float = Field(10.0, allow_inf_nan=False)
+    kp: float = Field(0.4, allow_inf_nan=False)
+    ki: float = Field(40.0, allow_inf_nan=False)
     e_thresholds_N: tuple[float, float, float, float] = (30.0, 15.0, 5.0, 1.0)
     de_thresholds_N: tuple[float, float, float, float] = (5.0, 2.0, 0.5, 0.1)
     memory_gain: float = Field(0.2, ge=0, allow_inf_nan=False)
@@ -91,6 +92,7 @@ class ControlConfig(FrozenModel):
     u_max: float = Field(20.0, gt=0, allow_inf_nan=False)
     force_gain_m: float = Field(1e-4, gt=0, allow_inf_nan=False)
     joint_bandwidth_Hz: float = Field(15.0, gt=0, allow_inf_nan=False)
+    joint_control: Literal["computed-torque", "pid", "pid+feedforward"] = "computed-torque"
     pid: Gains = Field(default_factory=Gains)
     hsic: HSICGains = Field(default_factory=HSICGains)
     extended_hsic: ExtendedHSICGains = Field(default_factory=ExtendedHSICGains)
