@@ -133,10 +133,14 @@ def main() -> None:
         f"- *HSIC improves accuracy over PID*: force error RMS {fmt(sc['force_error_rms_N'])} N (HSIC) "
         f"against {fmt(pid['force_error_rms_N'])} N (PID), max {fmt(sc['force_error_max_N'])} against "
         f"{fmt(pid['force_error_max_N'])} N; path error RMS {fmt(sc['path_error_rms_mm'])} against "
-        f"{fmt(pid['path_error_rms_mm'])} mm: {'holds' if better_force else 'does not hold'} on the "
-        "force loop, each at its best gains of the same grid. On the paper's own example (a "
-        "third-order plant, `polishbot reproduce hsic`) HSIC and PID are nearly equal as well "
-        "(docs/reproduction.md)."
+        f"{fmt(pid['path_error_rms_mm'])} mm: {'holds' if better_force else 'does not hold'} for the "
+        "force, each at its best gains of the same grid, and not for the path (the path error is "
+        "the feed's tracking, which the force loop does not touch). HSIC here is read "
+        "incrementally (below); it integrates only while the error grows, which lets it carry a "
+        "larger integral gain than PID before the loop rings. Both best gains lie on the grid's "
+        "K_p edge, and HSIC's on its K_i edge too (docs/force_loop_tuning.txt): a wider grid may "
+        "move both. On the paper's own example (a third-order plant, `polishbot reproduce hsic`) "
+        "HSIC and PID are nearly equal (docs/reproduction.md)."
     )
     w("")
     w("## HSIC's two readings on the force loop")
