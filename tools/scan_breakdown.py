@@ -5,34 +5,40 @@ Runs the scan of ``polishbot sense`` (σ = 1 mm, 10 % dropouts, 2 % spikes, 20 m
 standoff, sensors at 50 Hz, seed 0) and prints the γ RMS error over each stretch of 200
 evaluations, with the arc length it covers. Used for docs/sensing.md.
 
-Usage:  python tools/scan_breakdown.py [--waviness-mm A] [--psi-deg PSI]
+Usage:  python tools/scan_breakdown.py [--waviness-mm A] [--psi-deg PSI] [--standoff-mm D]
+                                      [--bandwidth-mm H] [--noise-mm S] [--seed N]
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 
 import numpy as np
 
+from polishbot import units
 from polishbot.environment import Deviations, Surface
-from polishbot.sensing import ArrayGeometry, ScanConfig, SensorSpec, scan_surface
+from polishbot.sensing import ArrayGeometry, EstimatorConfig, ScanConfig, SensorSpec, scan_surface
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--waviness-mm", type=float, default=0.0)
     parser.add_argument("--psi-deg", type=float, default=30.0, help="angle between sensors 2 and 3")
+    parser.add_argument("--standoff-mm", type=float, default=120.0, help="o' from the wall")
+    parser.add_argument("--bandwidth-mm", type=float, default=60.0, help="the estimator's kernel radius")
+    parser.add_argument("--noise-mm", type=float, default=1.0)
+    parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     surface = Surface.shell()
     if args.waviness_mm > 0:
         surface = Deviations(
             waviness_amplitude=args.waviness_mm / 1e3, waviness_wavelength=0.2, seed=0
         ).apply(surface)
-    spec = SensorSpec(noise_std=0.001, dropout=0.1, spike=0.02, rate_hz=50.0)
-    geometry = ArrayGeometry(psi=math.radians(args.psi_deg))
-    config = ScanConfig(standoff=0.12, speed=0.02, eval_every=20)
-    result = scan_surface(surface, spec, geometry=geometry, config=config, seed=0)
+    spec = SensorSpec(noise_std=units.mm_to_m(args.noise_mm), dropout=0.1, spike=0.02, rate_hz=50.0)
+    geometry = ArrayGeometry(psi=units.deg_to_rad(args.psi_deg))
+    config = ScanConfig(standoff=units.mm_to_m(args.standoff_mm), speed=0.02, eval_every=20)
+    est = EstimatorConfig(bandwidth=units.mm_to_m(args.bandwidth_mm), noise_std=max(spec.noise_std, 1e-4))
+    result = scan_surface(surface, spec, geometry=geometry, config=config, estimator=est, seed=args.seed)
     err = np.degrees(np.abs(result.gamma_error))
     print(f"γ RMS over the valid estimates: {np.sqrt(np.nanmean(err**2)):.3f} deg")
     print(f"{'s from [mm]':>12}{'s to [mm]':>11}{'γ RMS [deg]':>13}")
