@@ -108,7 +108,13 @@ def test_full_coverage_runs_the_passes_in_parallel_with_the_same_results(
         out = tmp_path / f"cov{jobs}"
         assert main(["simulate", "--config", str(cfg), "--out", str(out), "--jobs", jobs, "--json"]) == 0
         runs.append(json.loads(capsys.readouterr().out))
-        for name in ("removal_map.png", "deputy_index.png", "report.html", "timeseries.parquet"):
+        for name in (
+            "removal_map.png",
+            "deputy_index.png",
+            "report.html",
+            "timeseries.parquet",
+            "passes.csv",
+        ):
             assert (out / name).exists()
     assert runs[0] == runs[1]
     m = runs[0]

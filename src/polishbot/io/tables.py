@@ -1,8 +1,8 @@
 """Column tables (time series) as CSV and Parquet, written atomically.
 
 A table is a mapping from column name (the unit in the name, e.g. ``normal_force_N``) to a 1-D
-array of numbers, or of strings; all columns have the same length. Parquet needs ``pyarrow``,
-imported only here and only when a Parquet file is written.
+array of numbers, or of strings; all columns have the same length. Both formats are written by
+``pyarrow``, imported only here and only when a table is written.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from polishbot.io.atomic import write_bytes_atomic, write_text_atomic
+from polishbot.io.atomic import write_bytes_atomic
 
 __all__ = ["read_table_csv", "write_table_csv", "write_table_parquet"]
 
@@ -33,20 +33,25 @@ def _columns(table: Table) -> tuple[list[str], list[np.ndarray], int]:
 
 
 def write_table_csv(path: str | os.PathLike[str], table: Table, comment: Sequence[str] = ()) -> Path:
-    """Write ``table`` as CSV (a header row of the column names; numbers to 9 significant
-    digits), preceded by ``# `` comment lines; return the path."""
-    names, cols, n = _columns(table)
-    buf = io.StringIO()
-    for line in comment:
-        buf.write(f"# {line}\n")
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(names)
-    text_cols = [
-        c.tolist() if c.dtype.kind in "OUS" else [f"{v:.9g}" for v in c.astype(np.float64).tolist()]
-        for c in cols
-    ]
-    w.writerows(zip(*text_cols, strict=True) if n else [])
-    return write_text_atomic(path, buf.getvalue())
+    """Write ``table`` as CSV (a header row of the column names; numbers in their shortest
+    exact form), preceded by ``# `` comment lines; return the path. Written by pyarrow's CSV
+    writer (a full-coverage run has millions of rows)."""
+    import pyarrow.csv as pcsv
+
+    head = "".join(f"# {line}\n" for line in comment) + ",".join(table) + "\n"
+    sink = io.BytesIO()
+    # No quoting: the names and the text columns (controller modes) hold no commas; a value
+    # that did would make pyarrow refuse rather than write a broken row.
+    pcsv.write_csv(_arrow(table), sink, pcsv.WriteOptions(include_header=False, quoting_style="none"))
+    return write_bytes_atomic(path, head.encode("utf-8") + sink.getvalue())
+
+
+def _arrow(table: Table) -> Any:
+    import pyarrow as pa
+
+    names, cols, _ = _columns(table)
+    arrays = [pa.array(c.tolist()) if c.dtype.kind in "OUS" else pa.array(c) for c in cols]
+    return pa.Table.from_arrays(arrays, names=names)
 
 
 def read_table_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
@@ -72,9 +77,7 @@ def write_table_parquet(
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    names, cols, _ = _columns(table)
-    arrays = [pa.array(c.tolist()) if c.dtype.kind in "OUS" else pa.array(c) for c in cols]
-    tab = pa.Table.from_arrays(arrays, names=names)
+    tab = _arrow(table)
     if metadata:
         tab = tab.replace_schema_metadata({str(k): str(v) for k, v in metadata.items()})
     sink = pa.BufferOutputStream()

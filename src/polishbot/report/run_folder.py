@@ -84,6 +84,24 @@ def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: f
     }
 
 
+def pass_table(result: CoverageResult) -> dict[str, Any]:
+    """Return one row per pass: its angle, start and the key metrics (units in the names)."""
+    per = [p.metrics for p in result.passes]
+    gam = [m["gamma_estimation_rms_deg"] for m in per]
+    return {
+        "pass": np.arange(len(per)),
+        "shell_angle_deg": units.rad_to_deg(result.angles),
+        "start_s": result.start_times,
+        "cycle_time_s": np.array([m["cycle_time_s"] for m in per]),
+        "force_error_rms_N": np.array([m["force_error_rms_N"] for m in per]),
+        "force_error_max_N": np.array([m["force_error_max_N"] for m in per]),
+        "path_error_rms_mm": np.array([m["path_error_rms_mm"] for m in per]),
+        "contact_fraction": np.array([m["contact_fraction"] for m in per]),
+        "gamma_estimation_rms_deg": np.array([-1.0 if g is None else g for g in gam]),
+        "faults": np.array([sum(m["faults"].values()) for m in per]),
+    }
+
+
 def _concat(tables: list[dict[str, Any]]) -> dict[str, Any]:
     return {k: np.concatenate([t[k] for t in tables]) for k in tables[0]}
 
@@ -106,7 +124,8 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
         title = f"polishbot {__version__}: full coverage, {len(result.passes)} passes (seed {scenario.seed})"
         notes = [
             "The figures of the single pass show the first pass; the removal map and the index "
-            "moves cover all of them. Time series: every pass, on the job's clock.",
+            "moves cover all of them. Time series: every pass, on the job's clock; passes.csv: "
+            "each pass's metrics.",
         ]
     else:
         scenario = result.scenario
@@ -126,6 +145,12 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
         write_table_parquet(
             tmp / "timeseries.parquet", table, {"polishbot_version": __version__, "seed": str(scenario.seed)}
         )
+        if isinstance(result, CoverageResult):
+            write_table_csv(
+                tmp / "passes.csv",
+                pass_table(result),
+                [f"polishbot {__version__}: one row per pass; gamma_estimation_rms_deg -1: no estimate used"],
+            )
         for name, png in pngs.items():
             (tmp / name).write_bytes(png)
         report = html_report(title, metrics, pngs, toml_text, notes, CAPTIONS)

@@ -17,7 +17,9 @@ The removal map: pass i removes D_i(s) along its meridian (Preston: Σ F_n·v·d
 length, as in the single job), spread across its track by the profile of a Hertzian contact
 integrated along the travel, 1 − (w/a)² for |w| < a (a = half the track width), w = ρ(s)·Δφ the
 distance along the parallel circle of radius ρ(s) (the wall point's distance from the x axis).
-Its uniformity (min / max) is taken outside the pole caps (ρ < a), where every pass overlaps.
+Its uniformity (min / max) is taken outside the pole caps (ρ < a), where every pass overlaps;
+meridian passes at one feed remove ∝ 1/ρ, so it is low, and ``removal_uniformity_widest_band``
+(where ρ is within 5 % of its largest, the cylinder) shows how well the tracks join.
 """
 
 from __future__ import annotations
@@ -161,6 +163,9 @@ def _metrics(res: CoverageResult) -> dict[str, Any]:
     rho = np.abs(np.interp(s, first.trajectory.s, first.trajectory.point[:, 1]))
     body = m[rho >= a]
     uniformity = float(body.min() / body.max()) if body.size and body.max() > 0 else 0.0
+    # Where ρ is within 5 % of its largest (the cylinder of the shell): how well the tracks join.
+    band = m[rho >= 0.95 * float(rho.max())]
+    uniformity_band = float(band.min() / band.max()) if band.size and band.max() > 0 else 0.0
     faults: dict[str, int] = {}
     for pm in per:
         for k, v in pm["faults"].items():
@@ -192,6 +197,7 @@ def _metrics(res: CoverageResult) -> dict[str, Any]:
         "peak_actuator_ratio": max(pm["peak_actuator_ratio"] for pm in per),
         "saturation_time_s": float(sum(pm["saturation_time_s"] for pm in per)),
         "removal_uniformity": uniformity,
+        "removal_uniformity_widest_band": uniformity_band,
         "faults": faults,
         "seed": res.scenario.seed,
         "version": __version__,
