@@ -134,11 +134,12 @@ def run_closed_loop(
     """Run the loop along ``trajectory`` (sampled at the controller's period) on ``wall``.
 
     ``wall`` is the real wall; the trajectory's points and tangents come from the drawing.
-    With ``sensing`` (a :class:`SensingLoop`, or an array on ``wall`` and an estimator, asked
-    every sample, angle only), the tool's angle follows the estimated wall wherever the estimate
-    is valid: the array's mount looks along the drawing's −n̂ and the estimator is asked for the
-    wall where the normal through the planned point meets it. ``progress`` is called every
-    1000 samples with the number done.
+    With ``sensing`` (a :class:`SensingLoop`, or an array and an estimator, asked every sample,
+    the angle corrected only), the estimated wall corrects the drawing as :class:`SensingLoop`
+    describes. ``joint_control`` is one of :data:`JOINT_CONTROL`; ``substeps`` the RK4 steps
+    per control period. ``progress`` is called every 1000 samples with the number done.
+    Raises :class:`~polishbot.robot.UnreachableError` if the planned path leaves the arm's
+    workspace, :class:`~polishbot.sim.plant.IntegrationError` if the integration goes unstable.
     """
     if isinstance(sensing, tuple):
         sensing = SensingLoop(sensing[0], sensing[1], estimate_every=1)
