@@ -168,3 +168,23 @@ def test_embedded_scenarios_are_listed_shown_and_load(capsys: pytest.CaptureFixt
         sc = Scenario.from_toml_text(capsys.readouterr().out)
         assert (sc.coverage.passes > 1) == (name == "full-coverage")
         assert sc.control.controller == "hsic" and sc.sensing.enabled
+
+
+def test_a_run_killed_midway_leaves_no_folder(tmp_path: Path) -> None:
+    """SIGKILL while the job runs: no run folder (it is only ever renamed into place whole)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "polishbot.cli.main", "simulate", "--out", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    time.sleep(3.0)
+    assert proc.poll() is None, "the job ended before it could be killed"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert not out.exists()
