@@ -3,7 +3,7 @@
 does on walls that differ from the drawing, HSIC's two readings on the force loop, the
 integrator's accuracy, and which of the paper's claims hold, every number measured here.
 
-Usage:  python tools/make_results.py [--jobs 2] [--out docs/results.md]   (about 5 minutes)
+Usage:  python tools/make_results.py [--jobs 2] [--out docs/results.md]   (about 2 minutes)
 """
 
 from __future__ import annotations
