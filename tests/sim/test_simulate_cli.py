@@ -117,6 +117,7 @@ def test_full_coverage_runs_the_passes_in_parallel_with_the_same_results(
         ):
             assert (out / name).exists()
     assert runs[0] == runs[1]
+    assert "<h2>Passes</h2>" in (tmp_path / "cov1" / "report.html").read_text()
     m = runs[0]
     assert m["passes"] == 3 and m["index_time_s"] > 0 and m["deputy_tracking_error_max_rad"] < 1e-3
     assert m["cycle_time_s"] > m["polishing_time_s"]

@@ -34,6 +34,11 @@ def _value(v: Any) -> str:
     return str(v)
 
 
+def _plain(v: Any) -> Any:
+    """Return a numpy scalar as the Python number it holds."""
+    return v.item() if hasattr(v, "item") else v
+
+
 def html_report(
     title: str,
     summary: Mapping[str, Any],
@@ -41,8 +46,10 @@ def html_report(
     scenario_toml: str,
     notes: Sequence[str] = (),
     captions: Mapping[str, str] | None = None,
+    tables: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> str:
-    """Return the report as one HTML document (``figures``: PNG bytes by file name)."""
+    """Return the report as one HTML document (``figures``: PNG bytes by file name; ``tables``:
+    extra tables by title, each a mapping of column name to values)."""
     esc = html.escape
     rows = []
     for key, v in summary.items():
@@ -62,6 +69,17 @@ def html_report(
             f"<figcaption>{esc(cap)}</figcaption></figure>"
         )
     note_html = "".join(f"<p class='note'>{esc(n)}</p>" for n in notes)
+    extra = []
+    for title_, cols in (tables or {}).items():
+        names = list(cols)
+        head = "".join(f"<th>{esc(n)}</th>" for n in names)
+        body = "".join(
+            "<tr>"
+            + "".join(f"<td class='num'>{esc(_value(_plain(cols[n][i])))}</td>" for n in names)
+            + "</tr>"
+            for i in range(len(cols[names[0]]) if names else 0)
+        )
+        extra.append(f"<h2>{esc(title_)}</h2><table><tr>{head}</tr>{body}</table>")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{esc(title)}</title>
 <style>{_CSS}</style></head><body>
@@ -73,6 +91,7 @@ def html_report(
 <table>{fault_rows or "<tr><td>none</td></tr>"}</table>
 <h2>Figures</h2>
 {"".join(figs)}
+{"".join(extra)}
 <h2>Resolved scenario</h2>
 <pre>{esc(scenario_toml)}</pre>
 <h2>Summary as JSON</h2>

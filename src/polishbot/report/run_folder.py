@@ -153,6 +153,7 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
             )
         for name, png in pngs.items():
             (tmp / name).write_bytes(png)
-        report = html_report(title, metrics, pngs, toml_text, notes, CAPTIONS)
+        extra = {"Passes": pass_table(result)} if isinstance(result, CoverageResult) else None
+        report = html_report(title, metrics, pngs, toml_text, notes, CAPTIONS, extra)
         (tmp / "report.html").write_text(report, encoding="utf-8")
     return target
