@@ -167,7 +167,8 @@ def _samples(scenario: Any) -> int:
     from polishbot.sim.job import plan_job
 
     plan, _ = plan_job(scenario)
-    return int(plan.cycle_time / scenario.simulation.control_period_s) + 1
+    sim = scenario.simulation
+    return int((plan.cycle_time + sim.settle_s) / sim.control_period_s) + 1
 
 
 @click.group()
