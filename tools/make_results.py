@@ -76,12 +76,17 @@ def main() -> None:
     sense_cases = list(itertools.product(WALLS.items(), SENSING.items()))
     hsic_cases = [variant(hsic={"form": "positional"}), variant(hsic={"form": "incremental"})]
     step_cases = [variant(simulation={"substeps": s}) for s in (1, 4)]
-    jobs = [variant(w, sensing=s) for (_, w), (_, s) in sense_cases] + hsic_cases + step_cases
+    perfect = {"waviness_amplitude": 0.0, "bumps": 0}
+    plain_cases = [
+        variant(perfect, planning={"planner": p}, sensing={"enabled": False}) for p in ("scurve", "trapezoid")
+    ]
+    jobs = [variant(w, sensing=s) for (_, w), (_, s) in sense_cases] + hsic_cases + step_cases + plain_cases
     with ProcessPoolExecutor(args.jobs) as pool:
         out = list(pool.map(metrics, jobs))
     sense = out[: len(sense_cases)]
     hsic_pos, hsic_inc = out[len(sense_cases) : len(sense_cases) + 2]
-    sub1, sub4 = out[-2:]
+    sub1, sub4 = out[-4:-2]
+    plain_sc, plain_tr = out[-2:]
     elapsed = time.perf_counter() - t0
 
     sc, tr, st = cell["scurve", "hsic"], cell["trapezoid", "hsic"], cell["stop", "hsic"]
@@ -119,9 +124,11 @@ def main() -> None:
         f"{fmt(units.m_to_um(vib(sc) / 1e3))} µm (S-curve) against {fmt(units.m_to_um(vib(tr) / 1e3))} µm "
         f"(trapezoid), {100 * (1 - ratio):.0f} % less; peak jerk {fmt(sc['jerk_peak_m_s3'])} against "
         f"{fmt(tr['jerk_peak_m_s3'])} m/s³: {'holds' if holds_vib and holds_jerk else 'does not hold'}"
-        " in direction, but the effect is small here: both are far below a micrometre, because the"
-        " feed changes at the junctions are small (25 mm/s) and the 120 Hz wall mode is excited more"
-        " by the force loop and the wall's deviations than by the feed."
+        " in direction, and on a wall exactly as drawn too (without sensing: "
+        f"{fmt(units.m_to_um(vib(plain_sc) / 1e3))} µm against {fmt(units.m_to_um(vib(plain_tr) / 1e3))} µm),"
+        " but the effect is small: both are far below a micrometre. The feed changes at the junctions"
+        " are small (25 mm/s); what remains is presumably the knuckles' curvature jump, which both"
+        " profiles cross at about the same speed (not separately measured)."
     )
     w(
         f"- *Joining sections at non-zero speed saves time*: cycle {fmt(sc['cycle_time_s'], 5)} s blended "
