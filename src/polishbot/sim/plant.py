@@ -103,30 +103,20 @@ class ArmPlant:
         Runs on the plain-float right-hand side (:class:`~polishbot.sim.fast.FastRHS`), which
         ``tests/sim`` checks against :meth:`derivative`.
         """
-        h = dt / substeps
-        try:
-            out = self.fast.step(list(map(float, y)), (float(u[0]), float(u[1]), float(u[2])), dt, substeps)
-        except (OverflowError, ZeroDivisionError, ValueError) as exc:
-            raise IntegrationError(
-                f"the plant's integration is unstable at step {h:g} s: {exc} (raise simulation.substeps)"
-            ) from None
-        arr = np.array(out)
-        if not np.isfinite(arr).all():
-            raise IntegrationError(
-                f"the plant's state became non-finite at step {h:g} s (integration unstable;"
-                " raise simulation.substeps)"
-            )
-        return arr
+        u3 = (float(u[0]), float(u[1]), float(u[2]))
+        return np.array(self.step_floats(list(map(float, y)), u3, dt, substeps))
 
     def step_floats(
         self, y: list[float], u: tuple[float, float, float], dt: float, substeps: int = 4
     ) -> list[float]:
-        """Return :meth:`step` on plain floats (the control loop's fast path), same checks."""
+        """Return :meth:`step` on plain floats (the control loop's fast path); raise
+        :class:`IntegrationError` if the integration overflows or the state turns non-finite."""
         try:
             out = self.fast.step(y, u, dt, substeps)
         except (OverflowError, ZeroDivisionError, ValueError) as exc:
             raise IntegrationError(
                 f"the plant's integration is unstable at step {dt / substeps:g} s: {exc}"
+                " (raise simulation.substeps)"
             ) from None
         if not math.isfinite(sum(out)):
             raise IntegrationError(
