@@ -46,8 +46,9 @@ class FastRHS:
         self.ks, self.cs, self.ms = wall.stiffness, wall.damping, wall.modal_mass
         self.hint = -1
         self._observed = -1
-        # Outputs of the last evaluation, for logging: normal force, penetration, slip, normal.
-        self.last = (0.0, 0.0, 0.0, 0.0, 0.0)
+        # Outputs of the last evaluation, for logging: normal force, penetration, slip, normal
+        # (x, y) and tool centre (x, y).
+        self.last = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     def _nearest(self, px: float, py: float, exact: bool = False) -> tuple[float, float, float, float]:
         """Return (qx, qy, nx, ny): the wall point nearest to (px, py) and the normal there.
@@ -142,7 +143,7 @@ class FastRHS:
             slip = vx * tx + vy * ty
             ft = -self.mu * fn * slip / math.sqrt(slip * slip + self.veps * self.veps)
             fx, fy = fn * nx + ft * tx, fn * ny + ft * ty
-        self.last = (fn, delta, slip, nx, ny)
+        self.last = (fn, delta, slip, nx, ny, px, py)
         return fx, fy, fn
 
     def observe(self, y: list[float]) -> tuple[float, float, float, float, float]:
@@ -151,10 +152,8 @@ class FastRHS:
         s2, c2, s3, c3 = math.sin(th2), math.cos(th2), math.sin(th3), math.cos(th3)
         self._observed += 1
         # Every RESYNC_EVERY samples the walk restarts from the k-d tree (see _nearest).
-        fn = self._contact(y, s2, c2, s3, c3, self._observed % RESYNC_EVERY == 0)[2]
-        _, _, _, nx, ny = self.last
-        px = y[0] + self.l1 + self.l2 * c2 + self.l3 * c3
-        py = self.l2 * s2 + self.l3 * s3
+        self._contact(y, s2, c2, s3, c3, self._observed % RESYNC_EVERY == 0)
+        fn, _, _, nx, ny, px, py = self.last
         return fn, nx, ny, px, py
 
     def step(self, y: list[float], u: tuple[float, float, float], dt: float, substeps: int) -> list[float]:
