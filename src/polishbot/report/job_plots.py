@@ -110,9 +110,7 @@ def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
     fig, ax = plt.subplots(figsize=(10, 4.5))
     # Scaled to the largest removal outside the pole caps (where every pass overlaps and the
     # removal runs far above the rest; shown saturated).
-    first = result.passes[0]
-    rho = np.abs(np.interp(s, first.trajectory.s, first.trajectory.point[:, 1]))
-    body = m[rho >= 0.5 * result.scenario.coverage.footprint_width_m]
+    body = m[result.outside_pole_caps]
     rel = m / max(float(body.max()) if body.size else float(m.max()), 1e-300)
     img = ax.imshow(
         rel.T,

@@ -41,7 +41,7 @@ from polishbot.sim.deputy import DeputyBody, IndexMove
 from polishbot.sim.job import JobResult, run_job
 from polishbot.sim.scenario import Scenario
 
-__all__ = ["CoverageResult", "run_coverage"]
+__all__ = ["CoverageResult", "radius", "removal_map", "run_coverage"]
 
 Array = npt.NDArray[np.float64]
 #: Resolution of the removal map: arc length [m] and angle [rad] per cell.
@@ -63,6 +63,23 @@ class CoverageResult:
     #: (arc length bin centres [m], angle bin centres [rad], removal [N] per cell (s, φ)).
     removal_map: tuple[Array, Array, Array] = (np.zeros(0), np.zeros(0), np.zeros((0, 0)))
     metrics: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def map_radius(self) -> Array:
+        """Return ρ(s) [m] at the removal map's arc-length bins (see :func:`radius`)."""
+        return radius(self.passes[0], self.removal_map[0])
+
+    @property
+    def outside_pole_caps(self) -> npt.NDArray[np.bool_]:
+        """Return which rows (arc-length bins) of the removal map lie outside the pole caps,
+        ρ ≥ a, a half the track's width."""
+        return self.map_radius >= 0.5 * self.scenario.coverage.footprint_width_m
+
+
+def radius(job: JobResult, s: Array) -> Array:
+    """Return ρ(s) [m], the distance of the drawing's wall from the x axis (the shell's axis,
+    y = 0) at arc lengths s [m] of the job's path."""
+    return np.abs(np.interp(s, job.trajectory.s, job.trajectory.point[:, 1]))
 
 
 def pass_scenario(scenario: Scenario, i: int) -> Scenario:
@@ -137,8 +154,7 @@ def removal_map(result: CoverageResult) -> tuple[Array, Array, Array]:
     first = result.passes[0]
     s_centres = np.asarray(first.removal[0], dtype=np.float64)
     phi = (np.arange(round(2.0 * math.pi / MAP_DPHI)) + 0.5) * MAP_DPHI
-    # ρ(s): the distance of the drawing's wall from the x axis (the shell's axis is y = 0).
-    rho = np.abs(np.interp(s_centres, first.trajectory.s, first.trajectory.point[:, 1]))
+    rho = radius(first, s_centres)
     out = np.zeros((len(s_centres), len(phi)))
     for p, phi_i in zip(result.passes, result.angles, strict=True):
         depth = np.asarray(p.removal[1], dtype=np.float64)
@@ -149,6 +165,11 @@ def removal_map(result: CoverageResult) -> tuple[Array, Array, Array]:
     return s_centres, np.asarray(phi, dtype=np.float64), out
 
 
+def _min_over_max(cells: Array) -> float:
+    """Return min / max of the removal over ``cells`` (0 if empty or nothing removed)."""
+    return float(cells.min() / cells.max()) if cells.size and cells.max() > 0 else 0.0
+
+
 def _combine_rms(values: list[float], weights: list[int]) -> float:
     w = np.asarray(weights, dtype=np.float64)
     return float(np.sqrt(np.sum(w * np.asarray(values) ** 2) / np.sum(w)))
@@ -157,15 +178,11 @@ def _combine_rms(values: list[float], weights: list[int]) -> float:
 def _metrics(res: CoverageResult) -> dict[str, Any]:
     per = [p.metrics for p in res.passes]
     counts = [len(p.log.t) for p in res.passes]
-    s, _, m = res.removal_map
-    a = 0.5 * res.scenario.coverage.footprint_width_m
-    first = res.passes[0]
-    rho = np.abs(np.interp(s, first.trajectory.s, first.trajectory.point[:, 1]))
-    body = m[rho >= a]
-    uniformity = float(body.min() / body.max()) if body.size and body.max() > 0 else 0.0
+    m = res.removal_map[2]
+    rho = res.map_radius
+    uniformity = _min_over_max(m[res.outside_pole_caps])
     # Where ρ is within 5 % of its largest (the cylinder of the shell): how well the tracks join.
-    band = m[rho >= 0.95 * float(rho.max())]
-    uniformity_band = float(band.min() / band.max()) if band.size and band.max() > 0 else 0.0
+    uniformity_band = _min_over_max(m[rho >= 0.95 * float(rho.max())])
     faults: dict[str, int] = {}
     for pm in per:
         for k, v in pm["faults"].items():
