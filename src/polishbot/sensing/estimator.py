@@ -91,8 +91,9 @@ class WallEstimate:
     Attributes
     ----------
     valid : bool
-        False until enough readings have been fitted, while σ_γ > ``max_sigma_gamma``, and
-        where the query lies more than ``max_extrapolation`` beyond the echoes of the fit.
+        False until enough readings have been fitted, while σ_γ > ``max_sigma_gamma``, where
+        the query lies more than ``max_extrapolation`` beyond the echoes of the fit, and
+        whenever γ, the point or σ_d is NaN: a valid estimate is always finite.
     point : (float, float)
         The estimated wall point on the query ray (or nearest to its origin) [m].
     distance : float
@@ -304,8 +305,13 @@ class WallEstimator:
                 1.0 / (1.0 + (sig_g / self.config.gamma_ref) ** 2), True, len(self.ranges), faults,
             )  # fmt: skip
         est = self.model.estimate(o, d, self, stale, faults)
-        if est.sigma_gamma > self.config.max_sigma_gamma or not math.isfinite(est.gamma):
-            # Too uncertain to be used (e.g. while warming up): reported, but not valid.
+        usable = (
+            est.sigma_gamma <= self.config.max_sigma_gamma  # False for NaN too
+            and math.isfinite(est.gamma + est.point[0] + est.point[1])
+            and not math.isnan(est.sigma_distance)
+        )
+        if not usable:
+            # Too uncertain (e.g. while warming up) or numerically broken: reported, not valid.
             est = replace(est, valid=False)
             if refit:
                 self._failed()

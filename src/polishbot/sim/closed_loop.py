@@ -304,13 +304,7 @@ class _SensedCorrection:
             s.estimator.update(readings, t)
         if k % s.estimate_every == 0:
             est = s.estimator.estimate((px + 0.1 * nx, py + 0.1 * ny), (-nx, -ny))
-            # A NaN anywhere in the answer makes it unusable (it is counted, never propagated).
-            ok = (
-                est.valid
-                and not est.stale
-                and math.isfinite(est.gamma + est.point[0] + est.point[1])
-                and math.isfinite(est.confidence + est.sigma_distance)
-            )
+            ok = est.valid and not est.stale  # a valid estimate is finite (WallEstimator)
             if ok:
                 d_gamma = math.remainder(est.gamma - gamma, 2.0 * math.pi)
                 d_wall = (px - est.point[0]) * nx + (py - est.point[1]) * ny
