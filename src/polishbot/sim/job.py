@@ -183,14 +183,19 @@ def _gamma_errors(res: JobResult) -> tuple[float | None, float]:
     assert real is not None
     assert log.touch is not None and log.gamma_cmd is not None
     tool_s, _, _ = real.closest(log.touch)
-    tool_err = np.remainder(log.gamma_cmd - real.gamma(tool_s) + np.pi, 2 * np.pi) - np.pi
+    tool_err = _wrap(log.gamma_cmd - real.gamma(tool_s))
     tool_rms = units.rad_to_deg(float(np.sqrt(np.mean(tool_err**2))))
     if log.est_index is None or log.est_valid is None or log.est_gamma is None or not log.est_valid.any():
         return None, tool_rms
     idx = log.est_index[log.est_valid]
     s_true, _, _ = real.closest(res.trajectory.point[idx])
-    err = np.remainder(log.est_gamma[log.est_valid] - real.gamma(s_true) + np.pi, 2 * np.pi) - np.pi
+    err = _wrap(log.est_gamma[log.est_valid] - real.gamma(s_true))
     return units.rad_to_deg(float(np.sqrt(np.mean(err**2)))), tool_rms
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Return ``angle`` [rad] wrapped to [−π, π)."""
+    return np.asarray(np.remainder(angle + np.pi, 2.0 * np.pi) - np.pi)
 
 
 def _episodes(flag: np.ndarray) -> int:
