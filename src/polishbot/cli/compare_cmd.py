@@ -8,7 +8,7 @@ from typing import Any
 
 import click
 
-from polishbot.cli.simulate_cmd import EMBEDDED, load_scenario, progress_bar
+from polishbot.cli.simulate_cmd import load_scenario, progress_bar, scenario_source
 
 HEADERS = {
     "cycle_time_s": "cycle [s]",
@@ -43,8 +43,7 @@ def table_markdown(rows: list[Any]) -> str:
 
 
 @click.command()
-@click.option("--config", "config_file", type=click.Path(path_type=Path, dir_okay=False), default=None)
-@click.option("--scenario", "embedded", type=click.Choice(EMBEDDED), default=None)
+@scenario_source
 @click.option("--planners", default="scurve,trapezoid,stop", show_default=True, help="Comma-separated.")
 @click.option("--controllers", default="pid,hsic,extended-hsic", show_default=True, help="Comma-separated.")
 @click.option("--jobs", type=click.IntRange(min=0), default=0, help="Processes (0: one per CPU).")

@@ -37,21 +37,26 @@ def progress_bar(label: str, total: int) -> Iterator[Callable[[int, int], None]]
         yield update
 
 
+def scenario_source(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Add ``--config FILE`` and ``--scenario NAME`` (read by :func:`load_scenario`) to a command."""
+    command = click.option(
+        "--scenario",
+        "embedded",
+        type=click.Choice(EMBEDDED),
+        default=None,
+        help="An embedded scenario: the paper's job (default) or the whole surface with the deputy body.",
+    )(command)
+    return click.option(
+        "--config",
+        "config_file",
+        type=click.Path(path_type=Path, dir_okay=False),
+        default=None,
+        help="Scenario TOML (see `polishbot scenario show default` for every key).",
+    )(command)
+
+
 @click.command()
-@click.option(
-    "--config",
-    "config_file",
-    type=click.Path(path_type=Path, dir_okay=False),
-    default=None,
-    help="Scenario TOML (see `polishbot scenario show default` for every key).",
-)
-@click.option(
-    "--scenario",
-    "embedded",
-    type=click.Choice(EMBEDDED),
-    default=None,
-    help="An embedded scenario: the paper's job (default) or the whole surface with the deputy body.",
-)
+@scenario_source
 @click.option(
     "--out",
     "out_dir",
