@@ -189,3 +189,23 @@ def test_a_run_killed_midway_leaves_no_folder(tmp_path: Path) -> None:
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
     assert not out.exists()
+
+
+def test_compare_runs_the_matrix_and_refuses_unknown_names(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Each cell is the job with that planner and controller: the same metrics as simulate."""
+    cfg = tmp_path / "fast.toml"
+    cfg.write_text(FAST)
+    args = ["compare", "--config", str(cfg), "--planners", "scurve,trapezoid", "--controllers", "pid"]
+    assert main([*args, "--jobs", "1", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [(r["planner"], r["controller"]) for r in rows] == [("scurve", "pid"), ("trapezoid", "pid")]
+    assert rows[0]["jerk_peak_m_s3"] <= 20.0 * (1 + 1e-6) < rows[1]["jerk_peak_m_s3"]
+    out = tmp_path / "run"
+    assert main(["simulate", "--config", str(cfg), "--controller", "pid", "--out", str(out), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {
+        k: v for k, v in rows[0].items() if k not in ("planner", "controller")
+    }
+    assert main([*args[:3], "--planners", "scurve,zigzag"]) == 2
+    assert "zigzag" in capsys.readouterr().err
