@@ -20,6 +20,7 @@ from polishbot.sensing import (
     RangefinderArray,
     ScanConfig,
     SensorSpec,
+    WallEstimator,
     cone_range,
     scan_surface,
     sensor_poses,
@@ -157,3 +158,23 @@ def test_cli_sense_json_and_bad_options(tmp_path: Path, capsys: pytest.CaptureFi
         assert main(["sense", *args]) == 2
         err = capsys.readouterr().err
         assert word in err and err.count("\n") == 1
+
+
+def test_a_stale_spell_holds_the_last_valid_estimate_not_an_extrapolation() -> None:
+    """Echoes from x = 0.1..0.2 m only; a query far beyond them is not valid, and when the
+    echoes stop, the held estimate is the last valid one (inside the data), never that one."""
+    array = RangefinderArray(FLAT, sensors=SensorSpec(noise_std=0.0005), seed=4)
+    est = WallEstimator(initial_gamma=0.0)
+    t = 0.0
+    for k in range(1000):  # the array sweeps x = 0.1 → 0.2 m
+        t = k * 1e-3
+        est.update(array.step(t, ArrayPose(joint_x=0.1 + 0.1 * t - 0.15)), t)
+    inside = est.estimate((0.15, 0.0), (0.0, 1.0))
+    assert inside.valid
+    beyond = est.estimate((0.38, 0.0), (0.0, 1.0))
+    assert not beyond.valid and beyond.extrapolation > 0.01
+    for k in range(1, 400):  # no echoes for 0.4 s: stale
+        est.update([], t + k * 1e-3)
+    stale = est.estimate((0.38, 0.0), (0.0, 1.0))
+    assert stale.stale and stale.valid
+    assert stale.point == inside.point

@@ -316,8 +316,9 @@ class WallEstimator:
             if refit:
                 self._failed()
         else:
-            self.last = est
             self._bad = 0
+            if est.valid:  # not an extrapolation: the one a stale spell may hold
+                self.last = est
         return est
 
     def _failed(self) -> None:
