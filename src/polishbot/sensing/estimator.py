@@ -45,6 +45,11 @@ Array = npt.NDArray[np.float64]
 FAULT_KINDS = ("dropout", "out_of_range", "outlier", "stale", "restart")
 #: Consecutive failed or too uncertain refits after which the fit restarts from the raw echoes.
 RESTART_AFTER = 3
+# Regularization of the normal equations: a tiny ridge, and c2 pinned where it is not fitted.
+_REG_QUAD = 1e-12 * np.eye(3)
+_REG_LINE = np.diag([0.0, 0.0, 1e6]) + _REG_QUAD
+_REG_LINE_COV = np.diag([0.0, 0.0, 1e12]) + _REG_QUAD
+_REG_2 = 1e-12 * np.eye(2)
 
 
 class EstimatorConfig(FrozenModel):
@@ -151,12 +156,7 @@ class WallEstimator:
 
     def reset(self) -> None:
         """Forget every reading, fault count and fit."""
-        self.faces = np.empty((0, 2))
-        self.axes = np.empty((0, 2))
-        self.ranges = np.empty(0)
-        self.times = np.empty(0)
-        self.points = np.empty((0, 2))  # the latest wall point of each reading
-        self.flagged = np.empty(0, dtype=bool)
+        self._buf = _Readings(self.config.max_points + 64)
         self.faults = dict.fromkeys(FAULT_KINDS, 0)
         self.last_accept = -math.inf
         self.now = 0.0
@@ -169,25 +169,51 @@ class WallEstimator:
         self.last: WallEstimate | None = None
         self._last_trim = -math.inf
 
+    # The readings of the window, oldest first (views; the echo points and flags are updated
+    # in place by the fits).
+    @property
+    def faces(self) -> Array:
+        """Each reading's sensor face [m], (n, 2)."""
+        return self._buf.view(self._buf.faces)
+
+    @property
+    def axes(self) -> Array:
+        """Each reading's beam axis (unit), (n, 2)."""
+        return self._buf.view(self._buf.axes)
+
+    @property
+    def ranges(self) -> Array:
+        """Each reading's range [m], (n,)."""
+        return self._buf.view(self._buf.ranges)
+
+    @property
+    def times(self) -> Array:
+        """When each reading was taken [s], (n,)."""
+        return self._buf.view(self._buf.times)
+
+    @property
+    def points(self) -> Array:
+        """Each reading's latest wall point (its echo on the fitted wall) [m], (n, 2)."""
+        return self._buf.view(self._buf.points)
+
+    @property
+    def flagged(self) -> npt.NDArray[np.bool_]:
+        """Readings rejected as outliers, (n,)."""
+        return self._buf.view(self._buf.flagged)
+
     def update(self, readings: list[Reading], t: float, half_angle: float | None = None) -> None:
         """Take the readings delivered at time t [s]; ``half_angle`` is the beams' α [rad]."""
         if half_angle is not None:
             self.half_angle = half_angle
         self.now = t
-        new = [r for r in readings if r.status == "ok" and r.range is not None and math.isfinite(r.range)]
+        new = []
         for r in readings:
-            if r not in new:
+            if r.status == "ok" and r.range is not None and math.isfinite(r.range):
+                new.append(r)
+            else:
                 self.faults["dropout" if r.status == "dropout" else "out_of_range"] += 1
         if new:
-            faces = np.array([r.face for r in new])
-            axes = np.array([r.axis for r in new])
-            ranges = np.array([r.range for r in new], dtype=np.float64)
-            self.faces = np.vstack([self.faces, faces])
-            self.axes = np.vstack([self.axes, axes])
-            self.ranges = np.concatenate([self.ranges, ranges])
-            self.times = np.concatenate([self.times, [r.t for r in new]])
-            self.points = np.vstack([self.points, faces + ranges[:, None] * axes])
-            self.flagged = np.concatenate([self.flagged, np.zeros(len(new), dtype=bool)])
+            self._buf.append(new)
             self.last_accept = t
             self._new += len(new)
             if self._new >= self.config.refit_every or self.model is None:
@@ -202,12 +228,7 @@ class WallEstimator:
     def _trim(self, t: float) -> None:
         """Drop the readings older than the window, or beyond the most kept."""
         self._last_trim = t
-        keep = self.times >= t - self.config.window_time
-        if keep.sum() > self.config.max_points:
-            keep &= np.arange(len(keep)) >= len(keep) - self.config.max_points
-        if not keep.all():
-            for name in ("faces", "axes", "ranges", "times", "points", "flagged"):
-                setattr(self, name, getattr(self, name)[keep])
+        self._buf.trim(t - self.config.window_time, self.config.max_points)
 
     # -- the fit ---------------------------------------------------------------------------
     def _fit(self, focus: Array) -> _LocalFit | None:
@@ -218,25 +239,26 @@ class WallEstimator:
             angle = self.gamma_hint
         else:
             angle = None
+        # The fit sees the readings whose echoes lie within 2h of the focus (it weighs those
+        # within 1.5h) and returns the echoes of all of them from the fitted wall: only these
+        # readings' echo points are updated (the others keep theirs).
+        around = np.flatnonzero(np.hypot(*(self.points - focus).T) < 2.0 * cfg.bandwidth)
         fit = _LocalFit.fit_ranges(
-            self.faces, self.axes, self.ranges, self.points, focus, cfg, angle, self.half_angle, self.model
-        )
+            self.faces[around], self.axes[around], self.ranges[around], self.points[around], focus,
+            cfg, angle, self.half_angle, self.model,
+        )  # fmt: skip
         if fit is None:
             return None
-        # Update the echo points of the readings near the fit only (the others keep theirs).
-        around = np.flatnonzero(np.hypot(*(self.points - focus).T) < 2.0 * cfg.bandwidth)
-        pred, pts = fit.predict(self.faces[around], self.axes[around], self.half_angle)
+        pred, pts = fit.echoes
         ok = np.isfinite(pred)
-        self.points[around[ok]] = pts[ok]
-        res_all = np.full(len(self.ranges), 0.0)
-        res_all[around] = np.where(ok, np.abs(self.ranges[around] - pred), 0.0)
-        res = res_all
-        near = np.zeros(len(self.ranges), dtype=bool)
-        near[around[ok]] = np.hypot(*(self.points[around[ok]] - focus).T) < cfg.bandwidth
+        idx = around[ok]
+        self.points[idx] = pts[ok]
+        res = np.abs(self.ranges[idx] - pred[ok])
+        near = np.hypot(*(self.points[idx] - focus).T) < cfg.bandwidth
         gate = max(cfg.gate, 5.0 * fit.sigma)
-        out = near & (res > gate) & ~self.flagged
-        self.faults["outlier"] += int(out.sum())
-        self.flagged |= out
+        out = idx[near & (res > gate) & ~self.flagged[idx]]
+        self.faults["outlier"] += len(out)
+        self.flagged[out] = True
         return fit
 
     def _focus(self, origin: Array, direction: Array) -> Array | None:
@@ -258,20 +280,23 @@ class WallEstimator:
     # -- queries ---------------------------------------------------------------------------
     def estimate(self, origin: Any, direction: Any) -> WallEstimate:
         """Return the wall estimate where the ray origin + t·direction meets the wall."""
-        o = np.asarray(origin, dtype=np.float64)
-        d = np.asarray(direction, dtype=np.float64)
-        d = d / np.linalg.norm(d)
+        ox, oy = float(origin[0]), float(origin[1])
+        dx, dy = float(direction[0]), float(direction[1])
+        norm = math.hypot(dx, dy)
+        dx, dy = dx / norm, dy / norm
+        ray = (ox, oy, dx, dy)
         stale = self.now - self.last_accept > self.config.stale_after
         refit = False
-        if len(self.ranges) >= self.config.min_points and (self._dirty or self.model is None):
+        if len(self._buf) >= self.config.min_points and (self._dirty or self.model is None):
             refit = True
+            o, d = np.array((ox, oy)), np.array((dx, dy))
             focus = self._focus(o, d)
             fit = self._fit(focus) if focus is not None else None
             if fit is None and self.model is not None:
                 self._failed()
             if focus is not None and fit is not None:
                 # Refit once around the fit's own hit, which is closer to the query's.
-                hit = fit.hit(o, d)
+                hit = fit.hit(ray)
                 if hit is not None and math.dist(hit, focus) > 0.25 * self.config.bandwidth:
                     self.model = fit
                     fit = self._fit(hit) or fit
@@ -291,7 +316,7 @@ class WallEstimator:
                 math.inf,
                 0.0,
                 stale,
-                len(self.ranges),
+                len(self._buf),
                 faults,
             )
         if stale and self.last is not None:
@@ -302,9 +327,9 @@ class WallEstimator:
             sig_d = held.sigma_distance + self.config.distance_growth * age
             return WallEstimate(
                 True, held.point, held.distance, held.gamma, held.curvature, sig_g, sig_d,
-                1.0 / (1.0 + (sig_g / self.config.gamma_ref) ** 2), True, len(self.ranges), faults,
+                1.0 / (1.0 + (sig_g / self.config.gamma_ref) ** 2), True, len(self._buf), faults,
             )  # fmt: skip
-        est = self.model.estimate(o, d, self, stale, faults)
+        est = self.model.estimate(ray, self, stale, faults)
         usable = (
             est.sigma_gamma <= self.config.max_sigma_gamma  # False for NaN too
             and math.isfinite(est.gamma + est.point[0] + est.point[1])
@@ -330,10 +355,79 @@ class WallEstimator:
             self._bad = 0
             self.model = None
             self.gamma_hint = None
-            self.points = self.faces + self.ranges[:, None] * self.axes
+            self.points[:] = self.faces + self.ranges[:, None] * self.axes
             self.flagged[:] = False
             self._dirty = True
             self.faults["restart"] += 1
+
+
+class _Readings:
+    """The estimator's window of readings in preallocated arrays: rows lo..hi are live; new
+    readings go in at hi, old ones leave at lo (or, if they were not taken in delivery order,
+    by compaction)."""
+
+    def __init__(self, capacity: int) -> None:
+        self.faces = np.empty((capacity, 2))
+        self.axes = np.empty((capacity, 2))
+        self.ranges = np.empty(capacity)
+        self.times = np.empty(capacity)
+        self.points = np.empty((capacity, 2))
+        self.flagged = np.zeros(capacity, dtype=bool)
+        self.lo = self.hi = 0
+        self.in_order = True  # times non-decreasing over lo..hi
+
+    def __len__(self) -> int:
+        return self.hi - self.lo
+
+    def view(self, a: npt.NDArray[Any]) -> npt.NDArray[Any]:
+        return a[self.lo : self.hi]
+
+    def _columns(self) -> tuple[npt.NDArray[Any], ...]:
+        return self.faces, self.axes, self.ranges, self.times, self.points, self.flagged
+
+    def append(self, new: list[Reading]) -> None:
+        k = len(new)
+        if self.hi + k > len(self.ranges):
+            n = self.hi - self.lo
+            size = max(len(self.ranges), 2 * (n + k))
+            names = ("faces", "axes", "ranges", "times", "points", "flagged")
+            for name, col in zip(names, self._columns(), strict=True):
+                fresh = np.zeros((size, *col.shape[1:]), dtype=col.dtype)
+                fresh[:n] = col[self.lo : self.hi]
+                setattr(self, name, fresh)
+            self.lo, self.hi = 0, n
+        i, j = self.hi, self.hi + k
+        last = self.times[i - 1] if i > self.lo else -math.inf
+        for m, r in enumerate(new):
+            assert r.range is not None
+            self.faces[i + m] = r.face
+            self.axes[i + m] = r.axis
+            self.ranges[i + m] = r.range
+            self.times[i + m] = r.t
+            if r.t < last:
+                self.in_order = False
+            last = r.t
+        self.points[i:j] = self.faces[i:j] + self.ranges[i:j, None] * self.axes[i:j]
+        self.flagged[i:j] = False
+        self.hi = j
+
+    def trim(self, cutoff: float, most: int) -> None:
+        """Keep the readings taken at or after ``cutoff`` [s], at most the newest ``most``."""
+        n = self.hi - self.lo
+        if self.in_order:
+            old = int(np.searchsorted(self.times[self.lo : self.hi], cutoff, side="left"))
+            self.lo += max(old, n - most, 0)
+            return
+        keep = self.times[self.lo : self.hi] >= cutoff
+        if keep.sum() > most:
+            keep &= np.arange(n) >= n - most
+        if not keep.all():
+            m = int(keep.sum())
+            for col in self._columns():
+                col[self.lo : self.lo + m] = col[self.lo : self.hi][keep]
+            self.hi = self.lo + m
+            t = self.times[self.lo : self.hi]
+            self.in_order = bool(np.all(t[1:] >= t[:-1]))
 
 
 class _LocalFit:
@@ -348,17 +442,22 @@ class _LocalFit:
         self.n = n
         #: The span of the echoes that carry weight in the fit, along its frame's u [m].
         self.u_lo, self.u_hi = -math.inf, math.inf
+        #: (predicted range, echo point) of each reading the fit was given (set by the fit).
+        self.echoes: tuple[Array, Array] = (np.empty(0), np.empty((0, 2)))
+        self.freeze()
+
+    def _turn(self) -> Array:
+        """Return R with (u, v) = (p − origin) @ R: the frame's axes as columns."""
+        c, s = math.cos(self.angle), math.sin(self.angle)
+        return np.array([[c, -s], [s, c]])
 
     def local(self, p: Array) -> Array:
-        c, s = math.cos(self.angle), math.sin(self.angle)
-        d = p - self.origin
-        return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
+        """Return world points (..., 2) [m] in the fit's frame (u along, v across)."""
+        return (p - self.origin) @ self._turn()
 
     def world(self, uv: Array) -> Array:
-        c, s = math.cos(self.angle), math.sin(self.angle)
-        return self.origin + np.stack(
-            [c * uv[..., 0] - s * uv[..., 1], s * uv[..., 0] + c * uv[..., 1]], axis=-1
-        )
+        """Return points of the fit's frame (..., 2) in the world [m]."""
+        return self.origin + uv @ self._turn().T
 
     def gamma_at(self, p: Array, reach: float = math.inf) -> Array:
         """Return γ of the fit at the u of p, with u clipped to ±reach (no wild extrapolation)."""
@@ -372,61 +471,72 @@ class _LocalFit:
         perpendicular (found by Newton's method on the parabola) if it lies in the cone, else
         the nearer hit of the cone's two edge rays. NaN where the beam misses the wall.
         """
-        r, u, _ = self._predict_local(self.local(faces), self._rot(axes), half_angle)
+        r, u, _ = self._predict_local(self.local(faces), self._rot(axes), half_angle, jacobian=False)
         c0, c1, c2 = self.coef
         pts = self.world(np.stack([u, c0 + c1 * u + c2 * u * u], axis=-1))
         return r, pts
 
     def _rot(self, d: Array) -> Array:
-        c, s = math.cos(self.angle), math.sin(self.angle)
-        return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
+        """Return world directions (..., 2) in the fit's frame."""
+        return d @ self._turn()
 
-    def _predict_local(self, f: Array, a: Array, half_angle: float) -> tuple[Array, Array, Array]:
-        """Return (range, u of the echo, Jacobian (n, 3) of the range in the coefficients)."""
-        c0, c1, c2 = (float(x) for x in self.coef)
+    def _predict_local(
+        self, f: Array, a: Array, half_angle: float, jacobian: bool = True
+    ) -> tuple[Array, Array, Array]:
+        """Return (range, u of the echo, Jacobian (n, 3) of the range in the coefficients; empty
+        unless ``jacobian``). Each reading's Jacobian row is [1, u, u²] times a factor: the foot's
+        (v − fv)/h, or 1/(e_v − v'(u) e_u) for an edge hit; it is built once, at the end."""
+        c0, c1, c2 = self.coef.tolist()
         fu, fv = f[:, 0], f[:, 1]
         cos_a = math.cos(half_angle)
         # Perpendicular foot: minimize (u − fu)² + (v(u) − fv)², Newton from the foot on the
-        # tangent at u = fu.
+        # tangent at u = fu, until no foot moves by more than 1e-13 m (two or three steps).
         u = fu.copy()
-        for _ in range(4):
-            v = c0 + c1 * u + c2 * u * u
+        for _ in range(6):
+            dv = c0 + c1 * u + c2 * u * u - fv
             sl = c1 + 2.0 * c2 * u
-            g = (u - fu) + (v - fv) * sl
-            dg = 1.0 + sl * sl + (v - fv) * 2.0 * c2
-            u = u - g / np.where(np.abs(dg) > 1e-9, dg, 1e-9)
-        v = c0 + c1 * u + c2 * u * u
-        wu, wv = u - fu, v - fv
+            dg = 1.0 + sl * sl + dv * 2.0 * c2
+            step = ((u - fu) + dv * sl) / np.where(np.abs(dg) > 1e-9, dg, 1e-9)
+            u -= step
+            if not np.fmax.reduce(np.abs(step), initial=0.0) > 1e-13:  # NaN feet are left behind
+                break
+        wu, wv = u - fu, c0 + c1 * u + c2 * u * u - fv
         h_foot = np.hypot(wu, wv)
         in_cone = (wu * a[:, 0] + wv * a[:, 1]) >= cos_a * h_foot
-        jac_foot = np.stack([np.ones_like(u), u, u * u], axis=-1) * (wv / np.maximum(h_foot, 1e-12))[:, None]
         best = np.where(in_cone, h_foot, np.inf)
         best_u = np.where(in_cone, u, np.nan)
-        jac = np.where(in_cone[:, None], jac_foot, 0.0)
+        if jacobian:
+            mult = np.where(in_cone, wv / np.maximum(h_foot, 1e-12), 0.0)
+            div = np.ones_like(u)
         s = math.sin(half_angle)
-        np_err = np.errstate(divide="ignore", invalid="ignore")
-        np_err.__enter__()
-        for sgn in (1.0, -1.0):
-            eu = cos_a * a[:, 0] - sgn * s * a[:, 1]
-            ev = sgn * s * a[:, 0] + cos_a * a[:, 1]
-            # fv + t ev = c0 + c1 (fu + t eu) + c2 (fu + t eu)²
-            qa = c2 * eu * eu
-            qb = c1 * eu + 2.0 * c2 * fu * eu - ev
-            qc = c0 + c1 * fu + c2 * fu * fu - fv
-            t = _smallest_positive_root(qa, qb, qc)
-            uh = fu + t * eu
-            slope = c1 + 2.0 * c2 * uh
-            den = ev - slope * eu
-            better = np.isfinite(t) & (t < best)
-            jac_e = (
-                np.stack([np.ones_like(uh), uh, uh * uh], axis=-1)
-                / np.where(np.abs(den) > 1e-9, den, 1e-9)[:, None]
-            )
-            best = np.where(better, t, best)
-            best_u = np.where(better, uh, best_u)
-            jac = np.where(better[:, None], jac_e, jac)
-        np_err.__exit__(None, None, None)
+        # The cone's two edge rays: fv + t ev = c0 + c1 (fu + t eu) + c2 (fu + t eu)².
+        qc = c0 + c1 * fu + c2 * fu * fu - fv
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for sgn in (1.0, -1.0):
+                eu = cos_a * a[:, 0] - sgn * s * a[:, 1]
+                ev = sgn * s * a[:, 0] + cos_a * a[:, 1]
+                qb = c1 * eu + 2.0 * c2 * fu * eu - ev
+                t = _smallest_positive_root(c2 * eu * eu, qb, qc) if c2 != 0.0 else _positive_root(qb, qc)
+                better = t < best  # False where t is inf (no hit)
+                if not better.any():
+                    continue
+                uh = fu + t * eu
+                best = np.where(better, t, best)
+                best_u = np.where(better, uh, best_u)
+                if jacobian:
+                    den = ev - (c1 + 2.0 * c2 * uh) * eu
+                    mult = np.where(better, 1.0, mult)
+                    div = np.where(better, np.where(np.abs(den) > 1e-9, den, 1e-9), div)
         best = np.where(np.isfinite(best), best, np.nan)
+        if not jacobian:
+            return best, best_u, np.empty((0, 3))
+        uj = np.where(np.isfinite(best_u), best_u, 0.0)
+        jac = np.empty((len(uj), 3))
+        jac[:, 0] = mult / div
+        jac[:, 1] = uj * mult / div
+        jac[:, 2] = uj * uj * mult / div
+        if not np.isfinite(jac).all():  # a wall far out of reach: no gradient there
+            jac = np.nan_to_num(jac, nan=0.0, posinf=0.0, neginf=0.0)
         return best, best_u, jac
 
     @classmethod
@@ -445,24 +555,25 @@ class _LocalFit:
         """Fit the parabola to the ranges of the readings whose echoes fall near ``focus``, by
         Gauss-Newton on the predicted ranges, with tricube weights of the echo's distance to
         the focus and Huber weights of the range residuals; started from ``init`` (the last
-        fit) where given."""
+        fit) where given. The fit's ``echoes`` are (range, point) of every reading passed,
+        predicted from the fitted wall (NaN where its beam misses it)."""
         h = cfg.bandwidth
         near = np.hypot(points[:, 0] - focus[0], points[:, 1] - focus[1]) < 1.5 * h
         if near.sum() < cfg.min_points:
             return None
-        f_w, a_w, r_w, p_w = faces[near], axes[near], ranges[near], points[near]
+        r_w = ranges[near]
         if angle is None:
+            p_w = points[near]
             _, _, vt = np.linalg.svd(p_w - p_w.mean(axis=0), full_matrices=False)
             angle = math.atan2(vt[0, 1], vt[0, 0])
         model = cls(focus.copy(), float(angle), np.zeros(3), np.zeros((3, 3)), cfg.noise_std, int(near.sum()))
-        loc_f = model.local(f_w)
-        loc_a = model._rot(a_w)
+        all_f, all_a = model.local(faces), model._rot(axes)
         # Start: the line through the focus along the frame (c = 0); orient the frame so that the
-        # sensors are on the right of the tangent (at −v).
-        if np.mean(loc_f[:, 1]) > 0.0:
+        # sensors are on the right of the tangent (at −v): turning it by π negates both axes.
+        if np.mean(all_f[near, 1]) > 0.0:
             model.angle += math.pi
-            loc_f = model.local(f_w)
-            loc_a = model._rot(a_w)
+            all_f, all_a = -all_f, -all_a
+        loc_f, loc_a = all_f[near], all_a[near]
         if init is not None:
             model.coef = init.coefficients_in(model, h)
             if not cfg.quadratic:
@@ -481,7 +592,7 @@ class _LocalFit:
             res = np.where(ok, r_w - pred, 0.0)
             core = kern > 0.3
             if core.sum() >= 3:
-                sigma = max(cfg.noise_std, float(np.median(np.abs(res[core]))) * 1.4826)
+                sigma = max(cfg.noise_std, _median(np.abs(res[core])) * 1.4826)
             k = cfg.huber * sigma
             ar = np.abs(res)
             w = kern * np.where(ar <= k, 1.0, k / np.maximum(ar, 1e-300))
@@ -491,19 +602,20 @@ class _LocalFit:
             spread = float(np.ptp(p_u[w > 0]))
             quad = bool(cfg.quadratic and spread > 0.02 and np.count_nonzero(w) >= 8)
             jw = jac * w[:, None]
-            reg = np.diag([0.0, 0.0, 0.0 if quad else 1e6]) + 1e-12 * np.eye(3)
+            reg = _REG_QUAD if quad else _REG_LINE
             if not quad:
                 model.coef[2] = 0.0
             step = np.linalg.solve(jw.T @ jac + reg, jw.T @ res)
             model.coef = model.coef + step
             if abs(step[0]) < 1e-7 and abs(step[1]) < 1e-6 and abs(step[2]) < 1e-4:
                 break
-        pred, u, jac = model._predict_local(loc_f, loc_a, half_angle)
+        # One evaluation at the final coefficients over every reading passed: the covariance
+        # (from the weighed ones) and the echoes that the caller places from this wall.
+        pred_all, u_all, jac_all = model._predict_local(all_f, all_a, half_angle)
+        pred, jac = pred_all[near], jac_all[near]
         jw = jac * np.where(np.isfinite(pred), w, 0.0)[:, None]
-        reg = np.diag([0.0, 0.0, 0.0 if quad else 1e12]) + 1e-12 * np.eye(3)
-        model.cov = np.asarray(
-            sigma * sigma * np.linalg.inv(jw.T @ np.nan_to_num(jac) + reg), dtype=np.float64
-        )
+        reg = _REG_QUAD if quad else _REG_LINE_COV
+        model.cov = np.asarray(sigma * sigma * np.linalg.inv(jw.T @ jac + reg), dtype=np.float64)
         if not quad:
             model.cov[2, :] = model.cov[:, 2] = 0.0
         model.sigma = sigma
@@ -513,12 +625,10 @@ class _LocalFit:
         if quad and abs(model.coef[2]) < cfg.curvature_significance * math.sqrt(max(model.cov[2, 2], 0.0)):
             # The curvature is not significant: a line, whose slope is far less noisy, by one
             # Gauss-Newton step from the parabola with c2 held at 0.
-            pred, _, jac = model._predict_local(loc_f, loc_a, half_angle)
             ok = np.isfinite(pred)
             res = np.where(ok, r_w - pred, 0.0)
-            jac = np.nan_to_num(jac)
             jw = jac * np.where(ok, w, 0.0)[:, None]
-            j2 = jw[:, :2].T @ jac[:, :2] + 1e-12 * np.eye(2)
+            j2 = jw[:, :2].T @ jac[:, :2] + _REG_2
             # Remove the curvature: its effect on the ranges is jac[:, 2]·c2.
             rhs = jw[:, :2].T @ (res + jac[:, 2] * model.coef[2])
             step = np.linalg.solve(j2, rhs)
@@ -526,28 +636,56 @@ class _LocalFit:
             cov = np.zeros((3, 3))
             cov[:2, :2] = sigma * sigma * np.linalg.inv(j2)
             model.cov = cov
+            pred_all, u_all, _ = model._predict_local(all_f, all_a, half_angle, jacobian=False)
+        c0, c1, c2 = model.coef.tolist()
+        echo_v = c0 + c1 * u_all + c2 * u_all * u_all
+        model.echoes = (pred_all, model.world(np.stack([u_all, echo_v], axis=-1)))
+        model.freeze()
         return model
 
     def coefficients_in(self, other: _LocalFit, reach: float) -> Array:
         """Return this parabola's coefficients in ``other``'s frame, through three of its points
         near ``other``'s origin (exact when the frames differ by a shift and a small turn)."""
-        u0 = float(self.local(other.origin[None])[0, 0])
-        u = np.array([u0 - 0.5 * reach, u0, u0 + 0.5 * reach])
-        c0, c1, c2 = (float(x) for x in self.coef)
-        uv = other.local(self.world(np.stack([u, c0 + c1 * u + c2 * u * u], axis=-1)))
-        van = np.column_stack([np.ones(3), uv[:, 0], uv[:, 0] ** 2])
-        try:
-            return np.asarray(np.linalg.solve(van, uv[:, 1]), dtype=np.float64)
-        except np.linalg.LinAlgError:
-            return np.zeros(3)
-
-    def _ray(self, origin: Array, direction: Array) -> tuple[float, float]:
-        """Return (u of the ray's first hit on the parabola, ray parameter t; NaN if none)."""
+        # Plain floats (three points): the parabola's points at u0 − reach/2, u0, u0 + reach/2,
+        # u0 the other origin's u here, taken into the other frame; then the parabola through
+        # them by divided differences.
         ca, sa = math.cos(self.angle), math.sin(self.angle)
-        dx, dy = float(origin[0]) - float(self.origin[0]), float(origin[1]) - float(self.origin[1])
+        cb, sb = math.cos(other.angle), math.sin(other.angle)
+        ox, oy = self.origin.tolist()
+        px, py = other.origin.tolist()
+        u0 = ca * (px - ox) + sa * (py - oy)
+        c0, c1, c2 = self.coef.tolist()
+        uv = []
+        for u in (u0 - 0.5 * reach, u0, u0 + 0.5 * reach):
+            v = c0 + c1 * u + c2 * u * u
+            wx, wy = ox + ca * u - sa * v - px, oy + sa * u + ca * v - py
+            uv.append((cb * wx + sb * wy, -sb * wx + cb * wy))
+        (u1, v1), (u2, v2), (u3, v3) = uv
+        try:
+            d12, d23 = (v2 - v1) / (u2 - u1), (v3 - v2) / (u3 - u2)
+            k2 = (d23 - d12) / (u3 - u1)
+        except ZeroDivisionError:
+            return np.zeros(3)
+        k1 = d12 - k2 * (u1 + u2)
+        return np.array([v1 - k1 * u1 - k2 * u1 * u1, k1, k2])
+
+    def freeze(self) -> None:
+        """Cache the fit as plain floats for the queries at the control rate (call once the
+        coefficients and covariance are final)."""
+        c0, c1, c2 = self.coef.tolist()
+        self._c: tuple[float, float, float] = (c0, c1, c2)
+        self._cov: list[list[float]] = self.cov.tolist()
+        x0, y0 = self.origin.tolist()
+        self._frame: tuple[float, float, float, float] = (x0, y0, math.cos(self.angle), math.sin(self.angle))
+
+    def _ray(self, ray: tuple[float, float, float, float]) -> tuple[float, float]:
+        """Return (u of the ray's first hit on the parabola, ray parameter t; NaN if none) for
+        the ray (origin x, y, unit direction x, y)."""
+        x0, y0, ca, sa = self._frame
+        dx, dy = ray[0] - x0, ray[1] - y0
         ou, ov = ca * dx + sa * dy, -sa * dx + ca * dy
-        du = ca * float(direction[0]) + sa * float(direction[1])
-        dv = -sa * float(direction[0]) + ca * float(direction[1])
+        du = ca * ray[2] + sa * ray[3]
+        dv = -sa * ray[2] + ca * ray[3]
         c0, c1, c2 = self._c
         qa = c2 * du * du
         qb = c1 * du + 2.0 * c2 * ou * du - dv
@@ -558,29 +696,24 @@ class _LocalFit:
             return ou + t_hit * du, t_hit
         return ou, math.nan
 
-    @property
-    def _c(self) -> tuple[float, float, float]:
-        c = self.coef
-        return float(c[0]), float(c[1]), float(c[2])
-
     def _world_point(self, u: float) -> tuple[float, float]:
         c0, c1, c2 = self._c
         v = c0 + c1 * u + c2 * u * u
-        ca, sa = math.cos(self.angle), math.sin(self.angle)
-        return float(self.origin[0]) + ca * u - sa * v, float(self.origin[1]) + sa * u + ca * v
+        x0, y0, ca, sa = self._frame
+        return x0 + ca * u - sa * v, y0 + sa * u + ca * v
 
-    def hit(self, origin: Array, direction: Array) -> Array | None:
-        u, t_hit = self._ray(origin, direction)
+    def hit(self, ray: tuple[float, float, float, float]) -> Array | None:
+        u, t_hit = self._ray(ray)
         if math.isnan(t_hit):
             return None
         return np.array(self._world_point(u))
 
     def estimate(
-        self, origin: Array, direction: Array, est: WallEstimator, stale: bool, faults: dict[str, int]
+        self, ray: tuple[float, float, float, float], est: WallEstimator, stale: bool, faults: dict[str, int]
     ) -> WallEstimate:
         # Plain floats: this runs at the control rate.
         cfg = est.config
-        u, t_hit = self._ray(origin, direction)
+        u, t_hit = self._ray(ray)
         _, c1, c2 = self._c
         px, py = self._world_point(u)
         slope = c1 + 2.0 * c2 * u
@@ -588,7 +721,7 @@ class _LocalFit:
         gamma = math.atan2(math.sin(gamma), math.cos(gamma))
         k = 1.0 + slope * slope
         curvature = 2.0 * c2 / k**1.5
-        cv = self.cov.tolist()
+        cv = self._cov
         g1, g2 = 1.0 / k, 2.0 * u / k
         var_g = g1 * g1 * cv[1][1] + 2.0 * g1 * g2 * cv[1][2] + g2 * g2 * cv[2][2]
         uu = u * u
@@ -606,31 +739,47 @@ class _LocalFit:
             age = est.now - est.last_accept - cfg.stale_after
             sig_g += cfg.gamma_growth * age
             sig_d += cfg.distance_growth * age
-        dist = math.hypot(px - float(origin[0]), py - float(origin[1])) if math.isnan(t_hit) else t_hit
+        dist = math.hypot(px - ray[0], py - ray[1]) if math.isnan(t_hit) else t_hit
         conf = 1.0 / (1.0 + (sig_g / cfg.gamma_ref) ** 2)
         # How far the query lies beyond the echoes the fit rests on: a parabola extrapolated
         # past its data is not evidence of the wall there.
         extrap = max(self.u_lo - u, u - self.u_hi, 0.0)
         return WallEstimate(
             extrap <= cfg.max_extrapolation, (px, py), dist, gamma, curvature, sig_g, sig_d, conf, stale,
-            len(est.ranges), faults, extrap,
+            len(est._buf), faults, extrap,
         )  # fmt: skip
 
 
 def _smallest_positive_root(a: Array, b: Array, c: Array) -> Array:
-    """Return, per entry, the smallest t > 0 with a t² + b t + c = 0 (inf if none)."""
-    lin = np.abs(a) < 1e-12 * np.maximum(np.abs(b), 1e-300)
-    disc = b * b - 4.0 * a * c
-    sq = np.sqrt(np.maximum(disc, 0.0))
-    q = -0.5 * (b + np.where(b >= 0, sq, -sq))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    """Return, per entry, the smallest t > 1e-9 with a t² + b t + c = 0 (inf if none)."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        lin = np.abs(a) < 1e-12 * np.abs(b)
+        disc = b * b - 4.0 * a * c
+        q = -0.5 * (b + np.copysign(np.sqrt(disc), b))  # NaN where disc < 0
         r1 = np.where(lin, -c / b, q / a)
-        r2 = np.where(lin, np.inf, c / q)
-    r1 = np.where((disc >= 0) | lin, r1, np.inf)
-    r2 = np.where((disc >= 0) & ~lin, r2, np.inf)
-    r1 = np.where(np.isfinite(r1) & (r1 > 1e-9), r1, np.inf)
-    r2 = np.where(np.isfinite(r2) & (r2 > 1e-9), r2, np.inf)
-    return np.minimum(r1, r2)
+        r2 = c / q
+        r2[lin] = np.inf
+        r1[~(r1 > 1e-9)] = np.inf  # also NaN (no real root) and ±inf
+        r2[~(r2 > 1e-9)] = np.inf
+        return np.minimum(r1, r2)
+
+
+def _median(x: Array) -> float:
+    """Return the median of a non-empty 1-D array (as numpy's, without its overhead)."""
+    n = len(x)
+    k = n // 2
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    part = np.partition(x, (k - 1, k))
+    return 0.5 * (float(part[k - 1]) + float(part[k]))
+
+
+def _positive_root(b: Array, c: Array) -> Array:
+    """Return, per entry, t = −c/b where it exceeds 1e-9 (inf elsewhere): the line's case."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = -c / b
+    t[~(t > 1e-9)] = np.inf
+    return t
 
 
 def _quadratic_roots(a: float, b: float, c: float) -> list[float]:
