@@ -72,17 +72,39 @@ def main() -> None:
     t_lstsq = per_call(lambda: np.linalg.lstsq(a, pts[:, 1], rcond=None))
 
     # The chain the closed loop runs every 1 ms: due readings, the estimator's update, one
-    # estimate at the query (a refit every 6 readings). No ground truth inside the timing.
-    array = RangefinderArray(shell, sensors=spec, seed=1)
-    chain = WallEstimator(initial_gamma=0.0)
-    n = 3000
-    t0 = time.perf_counter()
-    for k in range(n):
-        t = k * 1e-3
-        x = 0.3 + 0.02 * t
-        chain.update(array.step(t, ArrayPose(joint_x=x)), t)
-        chain.estimate(np.array([x + 0.15, 0.06]), look)
-    per_sample = (time.perf_counter() - t0) / n
+    # estimate at the query (a refit every 12 readings), with the array carried along the wall
+    # at 120 mm standoff, 20 mm/s, as in `polishbot sense` (the poses are computed beforehand:
+    # no ground truth inside the timing). On the cylinder the wall is fitted by a line; on the
+    # near head by a parabola, its echoes off the beams' axes. Best of three fresh runs (the
+    # machine's other load only ever adds time).
+    geo = ArrayGeometry()
+
+    def poses(s_from: float) -> list[tuple[ArrayPose, np.ndarray, np.ndarray]]:
+        out = []
+        for k in range(3000):
+            s = s_from + 0.02 * k * 1e-3
+            centre = shell.point(s) + 0.12 * shell.normal(s)
+            d = -shell.normal(s)
+            pose = ArrayPose(float(centre[0] - geo.l0), math.atan2(d[1], d[0]), float(centre[1] - geo.a))
+            out.append((pose, centre, d))
+        return out
+
+    def chain(s_from: float, seed: int) -> float:
+        track = poses(s_from)
+        times = []
+        for rep in range(3):
+            array = RangefinderArray(shell.past_poles(), geometry=geo, sensors=spec, seed=seed + rep)
+            est_c = WallEstimator(initial_gamma=float(shell.gamma(s_from)))
+            t0 = time.perf_counter()
+            for k, (pose, centre, d) in enumerate(track):
+                t = k * 1e-3
+                est_c.update(array.step(t, pose), t)
+                est_c.estimate(centre, d)
+            times.append((time.perf_counter() - t0) / len(track))
+        return min(times)
+
+    per_sample = chain(0.7, 1)  # the cylinder, s = 0.70..0.76 m
+    per_head = chain(0.25, 1)  # the near head before the knuckle, s = 0.25..0.31 m
     # A scan with its ground truth (a ray cast per evaluation), for the real-time factor.
     cfg = ScanConfig(standoff=0.12, speed=0.05, eval_every=1)
     part = shell.with_vertices(shell.vertices[400:700], shell.tangents[400:700], "cylinder part")
@@ -98,7 +120,8 @@ def main() -> None:
     ]
     for name, ours, ref, ref_name in rows:
         print(f"{name:<32}{fmt(ours):>12}   vs {ref_name}: {fmt(ref)} ({ours / ref:.1f}x)")
-    print(f"per 1 kHz sample: readings + update + one estimate: {fmt(per_sample)}")
+    print(f"per 1 kHz sample: readings + update + one estimate, cylinder: {fmt(per_sample)}")
+    print(f"per 1 kHz sample: readings + update + one estimate, near head: {fmt(per_head)}")
     print(f"scan with ground truth every sample, real-time factor: {sim_time / wall:.2f}")
     print(f"readings in the estimator's window: {len(est.ranges)}")
     print("target: measurement plus estimation <= 50 µs per sample")

@@ -178,3 +178,30 @@ def test_a_stale_spell_holds_the_last_valid_estimate_not_an_extrapolation() -> N
     stale = est.estimate((0.38, 0.0), (0.0, 1.0))
     assert stale.stale and stale.valid
     assert stale.point == inside.point
+
+
+def test_a_fit_that_leaves_the_query_unanswered_counts_toward_a_restart() -> None:
+    """Refits that answer the query only by extrapolation (the fit left behind while the query
+    moved on: seen in the closed loop near the pole) fail, and three in a row restart the fit
+    from the raw echoes; before, a usable σ_γ alone reset the count and the estimator stayed
+    stuck for the whole job."""
+    array = RangefinderArray(FLAT, sensors=SensorSpec(noise_std=0.0005), seed=4)
+    est = WallEstimator(initial_gamma=0.0)
+    for k in range(1000):  # echoes from x = 0.1..0.2 m only
+        t = k * 1e-3
+        est.update(array.step(t, ArrayPose(joint_x=0.1 + 0.1 * t - 0.15)), t)
+        est.estimate((0.1 + 0.1 * t, 0.0), (0.0, 1.0))  # where the echoes are
+    assert est.faults["restart"] == 0
+    answers = []
+    for k in range(1000, 2000):  # the echoes go on there; the query is 0.2 m away
+        t = k * 1e-3
+        est.update(array.step(t, ArrayPose(joint_x=0.2 - 0.05)), t)
+        answers.append(est.estimate((0.45, 0.0), (0.0, 1.0)))
+    assert est.faults["restart"] >= 1
+    assert not any(a.valid for a in answers)
+    back = est.estimate((0.2, 0.0), (0.0, 1.0))  # where the echoes are, it answers again
+    for k in range(2000, 2100):
+        t = k * 1e-3
+        est.update(array.step(t, ArrayPose(joint_x=0.2 - 0.05)), t)
+        back = est.estimate((0.2, 0.0), (0.0, 1.0))
+    assert back.valid and abs(back.gamma) < math.radians(1.0)

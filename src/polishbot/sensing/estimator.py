@@ -45,6 +45,8 @@ Array = npt.NDArray[np.float64]
 FAULT_KINDS = ("dropout", "out_of_range", "outlier", "stale", "restart")
 #: Consecutive failed or too uncertain refits after which the fit restarts from the raw echoes.
 RESTART_AFTER = 3
+#: Gauss-Newton iterations added to a fit without a previous one to start from.
+COLD_START_EXTRA = 3
 # Regularization of the normal equations: a tiny ridge, and c2 pinned where it is not fitted.
 _REG_QUAD = 1e-12 * np.eye(3)
 _REG_LINE = np.diag([0.0, 0.0, 1e6]) + _REG_QUAD
@@ -67,7 +69,9 @@ class EstimatorConfig(FrozenModel):
     distance_growth: float = Field(0.02, ge=0, description="growth of σ_d when stale [m/s]")
     gamma_ref: float = Field(math.radians(1.0), gt=0, description="σ_γ at which confidence is 1/2 [rad]")
     bandwidth: float = Field(0.06, gt=0, description="radius of the local fit around the query [m]")
-    iterations: int = Field(2, ge=1, le=50, description="Gauss-Newton iterations per fit (warm-started)")
+    iterations: int = Field(
+        1, ge=1, le=50, description="Gauss-Newton iterations of a warm-started fit (cold: 3 more)"
+    )
     max_sigma_gamma: float = Field(
         math.radians(3.0), gt=0, description="largest σ_γ of a valid estimate [rad]"
     )
@@ -338,12 +342,13 @@ class WallEstimator:
         if not usable:
             # Too uncertain (e.g. while warming up) or numerically broken: reported, not valid.
             est = replace(est, valid=False)
-            if refit:
-                self._failed()
-        else:
+        if est.valid:  # usable and not an extrapolation: the one a stale spell may hold
             self._bad = 0
-            if est.valid:  # not an extrapolation: the one a stale spell may hold
-                self.last = est
+            self.last = est
+        elif refit:
+            # A refit that leaves the query unanswered — too uncertain, or beyond the echoes it
+            # rests on (a fit left behind while the query moved on) — counts as failed.
+            self._failed()
         return est
 
     def _failed(self) -> None:
@@ -489,10 +494,11 @@ class _LocalFit:
         c0, c1, c2 = self.coef.tolist()
         fu, fv = f[:, 0], f[:, 1]
         cos_a = math.cos(half_angle)
-        # Perpendicular foot: minimize (u − fu)² + (v(u) − fv)², Newton from the foot on the
-        # tangent at u = fu, until no foot moves by more than 1e-13 m (two or three steps).
-        u = fu.copy()
-        for _ in range(6):
+        # Perpendicular foot: minimize (u − fu)² + (v(u) − fv)²; on a line in closed form, on a
+        # parabola by Newton from the foot on the tangent at u = fu, until no foot moves by more
+        # than 1e-13 m (two or three steps).
+        u = (fu + c1 * (fv - c0)) / (1.0 + c1 * c1) if c2 == 0.0 else fu.copy()
+        for _ in range(6 if c2 != 0.0 else 0):
             dv = c0 + c1 * u + c2 * u * u - fv
             sl = c1 + 2.0 * c2 * u
             dg = 1.0 + sl * sl + dv * 2.0 * c2
@@ -581,7 +587,7 @@ class _LocalFit:
         sigma = cfg.noise_std
         w = np.ones(len(r_w))
         quad = False
-        for _ in range(cfg.iterations):
+        for _ in range(cfg.iterations + (0 if init is not None else COLD_START_EXTRA)):
             pred, u, jac = model._predict_local(loc_f, loc_a, half_angle)
             ok = np.isfinite(pred)
             if ok.sum() < cfg.min_points:
@@ -607,6 +613,8 @@ class _LocalFit:
                 model.coef[2] = 0.0
             step = np.linalg.solve(jw.T @ jac + reg, jw.T @ res)
             model.coef = model.coef + step
+            if not quad:
+                model.coef[2] = 0.0  # pinned by the regularization; exactly 0 keeps the line's fast path
             if abs(step[0]) < 1e-7 and abs(step[1]) < 1e-6 and abs(step[2]) < 1e-4:
                 break
         # One evaluation at the final coefficients over every reading passed: the covariance
@@ -751,17 +759,19 @@ class _LocalFit:
 
 
 def _smallest_positive_root(a: Array, b: Array, c: Array) -> Array:
-    """Return, per entry, the smallest t > 1e-9 with a t² + b t + c = 0 (inf if none)."""
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        lin = np.abs(a) < 1e-12 * np.abs(b)
-        disc = b * b - 4.0 * a * c
-        q = -0.5 * (b + np.copysign(np.sqrt(disc), b))  # NaN where disc < 0
-        r1 = np.where(lin, -c / b, q / a)
-        r2 = c / q
-        r2[lin] = np.inf
-        r1[~(r1 > 1e-9)] = np.inf  # also NaN (no real root) and ±inf
-        r2[~(r2 > 1e-9)] = np.inf
-        return np.minimum(r1, r2)
+    """Return, per entry, the smallest t > 1e-9 with a t² + b t + c = 0 (inf if none); call it
+    under ``np.errstate(divide="ignore", invalid="ignore")``.
+
+    The roots are q/a and c/q with q = −(b + sign(b)·√disc)/2, the stable pair: as a → 0 the
+    second tends to the line's root −c/b and the first runs off to infinity, so roots beyond
+    1 km (no sensor reaches that far) are dropped rather than the case treated apart.
+    """
+    q = -0.5 * (b + np.copysign(np.sqrt(b * b - 4.0 * a * c), b))  # NaN: no real root
+    r1 = q / a
+    r2 = c / q
+    r1[~((r1 > 1e-9) & (r1 < 1e3))] = np.inf
+    r2[~(r2 > 1e-9)] = np.inf
+    return np.minimum(r1, r2)
 
 
 def _median(x: Array) -> float:
@@ -775,9 +785,9 @@ def _median(x: Array) -> float:
 
 
 def _positive_root(b: Array, c: Array) -> Array:
-    """Return, per entry, t = −c/b where it exceeds 1e-9 (inf elsewhere): the line's case."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = -c / b
+    """Return, per entry, t = −c/b where it exceeds 1e-9 (inf elsewhere): the line's case; call
+    it under ``np.errstate(divide="ignore", invalid="ignore")``."""
+    t = -c / b
     t[~(t > 1e-9)] = np.inf
     return t
 
