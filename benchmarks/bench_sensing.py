@@ -81,7 +81,7 @@ def main() -> None:
 
     def poses(s_from: float) -> list[tuple[ArrayPose, np.ndarray, np.ndarray]]:
         out = []
-        for k in range(3000):
+        for k in range(6000):  # 6 s: the estimator's 3 s window full for half of it
             s = s_from + 0.02 * k * 1e-3
             centre = shell.point(s) + 0.12 * shell.normal(s)
             d = -shell.normal(s)
@@ -103,8 +103,8 @@ def main() -> None:
             times.append((time.perf_counter() - t0) / len(track))
         return min(times)
 
-    per_sample = chain(0.7, 1)  # the cylinder, s = 0.70..0.76 m
-    per_head = chain(0.25, 1)  # the near head before the knuckle, s = 0.25..0.31 m
+    per_sample = chain(0.7, 1)  # the cylinder, s = 0.70..0.82 m
+    per_head = chain(0.25, 1)  # the near head before the knuckle, s = 0.25..0.37 m
     # A scan with its ground truth (a ray cast per evaluation), for the real-time factor.
     cfg = ScanConfig(standoff=0.12, speed=0.05, eval_every=1)
     part = shell.with_vertices(shell.vertices[400:700], shell.tangents[400:700], "cylinder part")

@@ -200,7 +200,7 @@ def test_a_fit_that_leaves_the_query_unanswered_counts_toward_a_restart() -> Non
     assert est.faults["restart"] >= 1
     assert not any(a.valid for a in answers)
     back = est.estimate((0.2, 0.0), (0.0, 1.0))  # where the echoes are, it answers again
-    for k in range(2000, 2100):
+    for k in range(2000, 2500):  # within a few refits (every 24 readings: 0.16 s)
         t = k * 1e-3
         est.update(array.step(t, ArrayPose(joint_x=0.2 - 0.05)), t)
         back = est.estimate((0.2, 0.0), (0.0, 1.0))

@@ -47,21 +47,20 @@ FAULT_KINDS = ("dropout", "out_of_range", "outlier", "stale", "restart")
 RESTART_AFTER = 3
 #: Gauss-Newton iterations added to a fit without a previous one to start from.
 COLD_START_EXTRA = 3
-# Regularization of the normal equations: a tiny ridge, and c2 pinned where it is not fitted.
-_REG_QUAD = 1e-12 * np.eye(3)
-_REG_LINE = np.diag([0.0, 0.0, 1e6]) + _REG_QUAD
-_REG_LINE_COV = np.diag([0.0, 0.0, 1e12]) + _REG_QUAD
-_REG_2 = 1e-12 * np.eye(2)
+# A tiny ridge on the normal equations of the terms fitted.
+_RIDGE = {k: 1e-12 * np.eye(k + 1) for k in (1, 2, 3)}  # by the polynomial's order
 
 
 class EstimatorConfig(FrozenModel):
     """Settings of the wall estimator (SI)."""
 
     noise_std: float = Field(0.001, gt=0, description="assumed range noise σ [m]")
-    window_time: float = Field(1.5, gt=0, description="how long readings are kept [s]")
-    max_points: int = Field(400, ge=6, description="most readings kept")
+    window_time: float = Field(3.0, gt=0, description="how long readings are kept [s]")
+    max_points: int = Field(600, ge=6, description="most readings kept")
     min_points: int = Field(10, ge=3, description="readings needed near the query for a fit")
-    refit_every: int = Field(12, ge=1, description="refit after this many new readings")
+    refit_every: int = Field(
+        24, ge=1, description="refit after this many new readings (or a quarter of those kept, if fewer)"
+    )
     gate: float = Field(0.008, gt=0, description="largest residual accepted once fitted [m]")
     huber: float = Field(1.5, gt=0, description="Huber threshold in units of σ")
     stale_after: float = Field(0.15, gt=0, description="time without echoes before 'stale' [s]")
@@ -76,10 +75,15 @@ class EstimatorConfig(FrozenModel):
         math.radians(3.0), gt=0, description="largest σ_γ of a valid estimate [rad]"
     )
     curvature_significance: float = Field(1.5, ge=0, description="keep c2 only if |c2| > this × σ(c2)")
+    cubic_significance: float = Field(3.0, ge=0, description="keep c3 only if |c3| > this × σ(c3)")
+    cubic_reach: float = Field(
+        0.5, ge=0, description="fit c3 only where the echoes reach this × bandwidth to both sides"
+    )
     max_extrapolation: float = Field(
         0.01, ge=0, description="largest distance of a valid query beyond the fitted echoes [m]"
     )
-    quadratic: bool = Field(True, description="fit the wall's curvature (else a line)")
+    quadratic: bool = Field(True, description="fit the wall's curvature where significant (else a line)")
+    cubic: bool = Field(True, description="fit the change of the curvature along the wall where significant")
 
 
 @dataclass(frozen=True)
@@ -220,7 +224,9 @@ class WallEstimator:
             self._buf.append(new)
             self.last_accept = t
             self._new += len(new)
-            if self._new >= self.config.refit_every or self.model is None:
+            # Refit after refit_every new readings, or sooner while they are a large part of
+            # what the window holds (a quarter: the warm-up, after a blackout).
+            if self._new >= min(self.config.refit_every, max(1, len(self._buf) // 4)) or self.model is None:
                 self._dirty = True
         if new or t - self._last_trim >= 0.01:
             self._trim(t)
@@ -436,7 +442,8 @@ class _Readings:
 
 
 class _LocalFit:
-    """v = c0 + c1 u + c2 u² in a frame at ``origin`` turned by ``angle``, with covariance."""
+    """v = c0 + c1 u + c2 u² + c3 u³ in a frame at ``origin`` turned by ``angle``, with the
+    coefficients' covariance; the terms the data do not support are held at 0."""
 
     def __init__(self, origin: Array, angle: float, coef: Array, cov: Array, sigma: float, n: int) -> None:
         self.origin = origin
@@ -464,49 +471,49 @@ class _LocalFit:
         """Return points of the fit's frame (..., 2) in the world [m]."""
         return self.origin + uv @ self._turn().T
 
-    def gamma_at(self, p: Array, reach: float = math.inf) -> Array:
-        """Return γ of the fit at the u of p, with u clipped to ±reach (no wild extrapolation)."""
-        u = np.clip(self.local(p)[..., 0], -reach, reach)
-        return self.angle + np.arctan(self.coef[1] + 2.0 * self.coef[2] * u)  # type: ignore[no-any-return]
-
-    def predict(self, faces: Array, axes: Array, half_angle: float) -> tuple[Array, Array]:
-        """Return each sensor's predicted range to this wall and the echo point (world).
-
-        The echo is the wall point nearest to the face inside the beam: the foot of a
-        perpendicular (found by Newton's method on the parabola) if it lies in the cone, else
-        the nearer hit of the cone's two edge rays. NaN where the beam misses the wall.
-        """
-        r, u, _ = self._predict_local(self.local(faces), self._rot(axes), half_angle, jacobian=False)
-        c0, c1, c2 = self.coef
-        pts = self.world(np.stack([u, c0 + c1 * u + c2 * u * u], axis=-1))
-        return r, pts
-
     def _rot(self, d: Array) -> Array:
         """Return world directions (..., 2) in the fit's frame."""
         return d @ self._turn()
 
+    def height(self, u: Array) -> Array:
+        """Return v(u) [m]."""
+        c0, c1, c2, c3 = self.coef.tolist()
+        return c0 + u * (c1 + u * (c2 + u * c3))  # type: ignore[no-any-return]
+
+    def gamma_at(self, p: Array, reach: float = math.inf) -> Array:
+        """Return γ of the fit at the u of p, with u clipped to ±reach (no wild extrapolation)."""
+        _, c1, c2, c3 = self.coef.tolist()
+        u = np.clip(self.local(p)[..., 0], -reach, reach)
+        return self.angle + np.arctan(c1 + u * (2.0 * c2 + 3.0 * c3 * u))  # type: ignore[no-any-return]
+
     def _predict_local(
         self, f: Array, a: Array, half_angle: float, jacobian: bool = True
     ) -> tuple[Array, Array, Array]:
-        """Return (range, u of the echo, Jacobian (n, 3) of the range in the coefficients; empty
-        unless ``jacobian``). Each reading's Jacobian row is [1, u, u²] times a factor: the foot's
-        (v − fv)/h, or 1/(e_v − v'(u) e_u) for an edge hit; it is built once, at the end."""
-        c0, c1, c2 = self.coef.tolist()
+        """Return (range, u of the echo, Jacobian (n, 4) of the range in the coefficients; empty
+        unless ``jacobian``) for faces f and beam axes a in the fit's frame.
+
+        The echo is the wall point nearest to the face inside the beam: the foot of a
+        perpendicular if it lies in the cone, else the nearer hit of the cone's two edge rays;
+        NaN where the beam misses the wall. Each reading's Jacobian row is [1, u, u², u³] times a
+        factor: the foot's (v − fv)/h, or 1/(e_v − v'(u) e_u) for an edge hit.
+        """
+        c0, c1, c2, c3 = self.coef.tolist()
         fu, fv = f[:, 0], f[:, 1]
         cos_a = math.cos(half_angle)
-        # Perpendicular foot: minimize (u − fu)² + (v(u) − fv)²; on a line in closed form, on a
-        # parabola by Newton from the foot on the tangent at u = fu, until no foot moves by more
-        # than 1e-13 m (two or three steps).
-        u = (fu + c1 * (fv - c0)) / (1.0 + c1 * c1) if c2 == 0.0 else fu.copy()
-        for _ in range(6 if c2 != 0.0 else 0):
-            dv = c0 + c1 * u + c2 * u * u - fv
-            sl = c1 + 2.0 * c2 * u
-            dg = 1.0 + sl * sl + dv * 2.0 * c2
+        # Perpendicular foot: minimize (u − fu)² + (v(u) − fv)²; on a line in closed form, else
+        # by Newton from the foot on the tangent at u = fu, until no foot moves by more than
+        # 1e-13 m (two or three steps).
+        curved = c2 != 0.0 or c3 != 0.0
+        u = (fu + c1 * (fv - c0)) / (1.0 + c1 * c1) if not curved else fu.copy()
+        for _ in range(6 if curved else 0):
+            dv = c0 + u * (c1 + u * (c2 + u * c3)) - fv
+            sl = c1 + u * (2.0 * c2 + 3.0 * c3 * u)
+            dg = 1.0 + sl * sl + dv * (2.0 * c2 + 6.0 * c3 * u)
             step = ((u - fu) + dv * sl) / np.where(np.abs(dg) > 1e-9, dg, 1e-9)
             u -= step
             if not np.fmax.reduce(np.abs(step), initial=0.0) > 1e-13:  # NaN feet are left behind
                 break
-        wu, wv = u - fu, c0 + c1 * u + c2 * u * u - fv
+        wu, wv = u - fu, c0 + u * (c1 + u * (c2 + u * c3)) - fv
         h_foot = np.hypot(wu, wv)
         in_cone = (wu * a[:, 0] + wv * a[:, 1]) >= cos_a * h_foot
         best = np.where(in_cone, h_foot, np.inf)
@@ -515,14 +522,23 @@ class _LocalFit:
             mult = np.where(in_cone, wv / np.maximum(h_foot, 1e-12), 0.0)
             div = np.ones_like(u)
         s = math.sin(half_angle)
-        # The cone's two edge rays: fv + t ev = c0 + c1 (fu + t eu) + c2 (fu + t eu)².
-        qc = c0 + c1 * fu + c2 * fu * fu - fv
-        with np.errstate(divide="ignore", invalid="ignore"):
+        # The cone's two edge rays: fv + t ev = v(fu + t eu), a cubic in t whose coefficients
+        # are v's Taylor terms at fu: (v(fu) − fv) + (v'(fu) eu − ev) t + v''(fu)/2 eu² t² +
+        # c3 eu³ t³. Its smallest positive root: the quadratic's, then Newton on the cubic.
+        qc = c0 + fu * (c1 + fu * (c2 + fu * c3)) - fv
+        d1 = c1 + fu * (2.0 * c2 + 3.0 * c3 * fu)
+        d2 = c2 + 3.0 * c3 * fu
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for sgn in (1.0, -1.0):
                 eu = cos_a * a[:, 0] - sgn * s * a[:, 1]
                 ev = sgn * s * a[:, 0] + cos_a * a[:, 1]
-                qb = c1 * eu + 2.0 * c2 * fu * eu - ev
-                t = _smallest_positive_root(c2 * eu * eu, qb, qc) if c2 != 0.0 else _positive_root(qb, qc)
+                qb = d1 * eu - ev
+                t = _smallest_positive_root(d2 * eu * eu, qb, qc) if curved else _positive_root(qb, qc)
+                if c3 != 0.0:
+                    qa, q3 = d2 * eu * eu, c3 * eu * eu * eu
+                    for _ in range(3):
+                        t = t - (qc + t * (qb + t * (qa + t * q3))) / (qb + t * (2.0 * qa + 3.0 * q3 * t))
+                    t[~(t > 1e-9)] = np.inf  # also NaN: no root found
                 better = t < best  # False where t is inf (no hit)
                 if not better.any():
                     continue
@@ -530,17 +546,18 @@ class _LocalFit:
                 best = np.where(better, t, best)
                 best_u = np.where(better, uh, best_u)
                 if jacobian:
-                    den = ev - (c1 + 2.0 * c2 * uh) * eu
+                    den = ev - (c1 + uh * (2.0 * c2 + 3.0 * c3 * uh)) * eu
                     mult = np.where(better, 1.0, mult)
                     div = np.where(better, np.where(np.abs(den) > 1e-9, den, 1e-9), div)
         best = np.where(np.isfinite(best), best, np.nan)
         if not jacobian:
-            return best, best_u, np.empty((0, 3))
+            return best, best_u, np.empty((0, 4))
         uj = np.where(np.isfinite(best_u), best_u, 0.0)
-        jac = np.empty((len(uj), 3))
+        jac = np.empty((len(uj), 4))
         jac[:, 0] = mult / div
-        jac[:, 1] = uj * mult / div
-        jac[:, 2] = uj * uj * mult / div
+        jac[:, 1] = uj * jac[:, 0]
+        jac[:, 2] = uj * jac[:, 1]
+        jac[:, 3] = uj * jac[:, 2]
         if not np.isfinite(jac).all():  # a wall far out of reach: no gradient there
             jac = np.nan_to_num(jac, nan=0.0, posinf=0.0, neginf=0.0)
         return best, best_u, jac
@@ -558,11 +575,14 @@ class _LocalFit:
         half_angle: float,
         init: _LocalFit | None = None,
     ) -> _LocalFit | None:
-        """Fit the parabola to the ranges of the readings whose echoes fall near ``focus``, by
+        """Fit the wall to the ranges of the readings whose echoes fall near ``focus``, by
         Gauss-Newton on the predicted ranges, with tricube weights of the echo's distance to
         the focus and Huber weights of the range residuals; started from ``init`` (the last
-        fit) where given. The fit's ``echoes`` are (range, point) of every reading passed,
-        predicted from the fitted wall (NaN where its beam misses it)."""
+        fit) where given. The polynomial's order is as high as the echoes allow (a cubic where
+        they reach h/2 to both sides of the focus, a parabola where they spread over 20 mm) and
+        then lowered while its top term is not significant. The fit's ``echoes`` are (range,
+        point) of every reading passed, predicted from the fitted wall (NaN where its beam
+        misses it)."""
         h = cfg.bandwidth
         near = np.hypot(points[:, 0] - focus[0], points[:, 1] - focus[1]) < 1.5 * h
         if near.sum() < cfg.min_points:
@@ -572,7 +592,7 @@ class _LocalFit:
             p_w = points[near]
             _, _, vt = np.linalg.svd(p_w - p_w.mean(axis=0), full_matrices=False)
             angle = math.atan2(vt[0, 1], vt[0, 0])
-        model = cls(focus.copy(), float(angle), np.zeros(3), np.zeros((3, 3)), cfg.noise_std, int(near.sum()))
+        model = cls(focus.copy(), float(angle), np.zeros(4), np.zeros((4, 4)), cfg.noise_std, int(near.sum()))
         all_f, all_a = model.local(faces), model._rot(axes)
         # Start: the line through the focus along the frame (c = 0); orient the frame so that the
         # sensors are on the right of the tangent (at −v): turning it by π negates both axes.
@@ -580,13 +600,13 @@ class _LocalFit:
             model.angle += math.pi
             all_f, all_a = -all_f, -all_a
         loc_f, loc_a = all_f[near], all_a[near]
+        top = 3 if cfg.cubic and cfg.quadratic else (2 if cfg.quadratic else 1)
         if init is not None:
             model.coef = init.coefficients_in(model, h)
-            if not cfg.quadratic:
-                model.coef[2] = 0.0
+            model.coef[top + 1 :] = 0.0
         sigma = cfg.noise_std
         w = np.ones(len(r_w))
-        quad = False
+        order = 1
         for _ in range(cfg.iterations + (0 if init is not None else COLD_START_EXTRA)):
             pred, u, jac = model._predict_local(loc_f, loc_a, half_angle)
             ok = np.isfinite(pred)
@@ -603,110 +623,141 @@ class _LocalFit:
             ar = np.abs(res)
             w = kern * np.where(ar <= k, 1.0, k / np.maximum(ar, 1e-300))
             w = np.where(ar > max(cfg.gate, 5.0 * sigma), 0.0, w)
-            if np.count_nonzero(w) < cfg.min_points:
+            n_w = np.count_nonzero(w)
+            if n_w < cfg.min_points:
                 return None
-            spread = float(np.ptp(p_u[w > 0]))
-            quad = bool(cfg.quadratic and spread > 0.02 and np.count_nonzero(w) >= 8)
-            jw = jac * w[:, None]
-            reg = _REG_QUAD if quad else _REG_LINE
-            if not quad:
-                model.coef[2] = 0.0
-            step = np.linalg.solve(jw.T @ jac + reg, jw.T @ res)
-            model.coef = model.coef + step
-            if not quad:
-                model.coef[2] = 0.0  # pinned by the regularization; exactly 0 keeps the line's fast path
-            if abs(step[0]) < 1e-7 and abs(step[1]) < 1e-6 and abs(step[2]) < 1e-4:
+            held = p_u[w > 0]
+            # A cubic only where the echoes reach h/2 to both sides of the focus (at the edge of
+            # its data a cubic's slope is far noisier than a parabola's); a parabola where they
+            # spread over 20 mm.
+            if top >= 3 and n_w >= 12 and min(-float(held.min()), float(held.max())) > cfg.cubic_reach * h:
+                order = 3
+            elif top >= 2 and n_w >= 8 and float(np.ptp(held)) > 0.02:
+                order = 2
+            else:
+                order = 1
+            model.coef[order + 1 :] = 0.0
+            jw = jac[:, : order + 1] * w[:, None]
+            step = np.linalg.solve(jw.T @ jac[:, : order + 1] + _RIDGE[order], jw.T @ res)
+            model.coef[: order + 1] += step
+            if abs(step[0]) < 1e-7 and abs(step[1]) < 1e-6 and (order < 2 or abs(step[2]) < 1e-4):
                 break
         # One evaluation at the final coefficients over every reading passed: the covariance
         # (from the weighed ones) and the echoes that the caller places from this wall.
         pred_all, u_all, jac_all = model._predict_local(all_f, all_a, half_angle)
         pred, jac = pred_all[near], jac_all[near]
-        jw = jac * np.where(np.isfinite(pred), w, 0.0)[:, None]
-        reg = _REG_QUAD if quad else _REG_LINE_COV
-        model.cov = np.asarray(sigma * sigma * np.linalg.inv(jw.T @ jac + reg), dtype=np.float64)
-        if not quad:
-            model.cov[2, :] = model.cov[:, 2] = 0.0
+        ok = np.isfinite(pred)
+        w_ok = np.where(ok, w, 0.0)
+        normal = (jac * w_ok[:, None]).T @ jac
         model.sigma = sigma
         model.n = int(np.count_nonzero(w))
         support = p_u[w > 0]
         model.u_lo, model.u_hi = float(support.min()), float(support.max())
-        if quad and abs(model.coef[2]) < cfg.curvature_significance * math.sqrt(max(model.cov[2, 2], 0.0)):
-            # The curvature is not significant: a line, whose slope is far less noisy, by one
-            # Gauss-Newton step from the parabola with c2 held at 0.
-            ok = np.isfinite(pred)
+        # Lower the order while the top term is not significant (its σ from the model of that
+        # order); then one Gauss-Newton step of the lower model from the higher one.
+        kept = order
+        while kept >= 2:
+            cov_k = np.linalg.inv(normal[: kept + 1, : kept + 1] + _RIDGE[kept]) * sigma * sigma
+            z = cfg.curvature_significance if kept == 2 else cfg.cubic_significance
+            if abs(model.coef[kept]) >= z * math.sqrt(max(cov_k[kept, kept], 0.0)):
+                break
+            kept -= 1
+        cov = np.zeros((4, 4))
+        if kept < order:
             res = np.where(ok, r_w - pred, 0.0)
-            jw = jac * np.where(ok, w, 0.0)[:, None]
-            j2 = jw[:, :2].T @ jac[:, :2] + _REG_2
-            # Remove the curvature: its effect on the ranges is jac[:, 2]·c2.
-            rhs = jw[:, :2].T @ (res + jac[:, 2] * model.coef[2])
-            step = np.linalg.solve(j2, rhs)
-            model.coef = np.array([model.coef[0] + step[0], model.coef[1] + step[1], 0.0])
-            cov = np.zeros((3, 3))
-            cov[:2, :2] = sigma * sigma * np.linalg.inv(j2)
-            model.cov = cov
+            # Remove the dropped terms: their effect on the ranges is jac[:, dropped]·c[dropped].
+            res = res + jac[:, kept + 1 : order + 1] @ model.coef[kept + 1 : order + 1]
+            sub = normal[: kept + 1, : kept + 1] + _RIDGE[kept]
+            step = np.linalg.solve(sub, (jac[:, : kept + 1] * w_ok[:, None]).T @ res)
+            model.coef[kept + 1 :] = 0.0
+            model.coef[: kept + 1] += step
+            cov[: kept + 1, : kept + 1] = sigma * sigma * np.linalg.inv(sub)
             pred_all, u_all, _ = model._predict_local(all_f, all_a, half_angle, jacobian=False)
-        c0, c1, c2 = model.coef.tolist()
-        echo_v = c0 + c1 * u_all + c2 * u_all * u_all
-        model.echoes = (pred_all, model.world(np.stack([u_all, echo_v], axis=-1)))
+        else:
+            cov[: kept + 1, : kept + 1] = (
+                sigma * sigma * np.linalg.inv(normal[: kept + 1, : kept + 1] + _RIDGE[kept])
+            )
+        model.cov = cov
+        model.echoes = (pred_all, model.world(np.stack([u_all, model.height(u_all)], axis=-1)))
         model.freeze()
         return model
 
     def coefficients_in(self, other: _LocalFit, reach: float) -> Array:
-        """Return this parabola's coefficients in ``other``'s frame, through three of its points
-        near ``other``'s origin (exact when the frames differ by a shift and a small turn)."""
-        # Plain floats (three points): the parabola's points at u0 − reach/2, u0, u0 + reach/2,
-        # u0 the other origin's u here, taken into the other frame; then the parabola through
-        # them by divided differences.
+        """Return this wall's coefficients in ``other``'s frame, through four of its points
+        near ``other``'s origin (exact when the frames differ by a shift and a small turn and the
+        wall is at most a parabola)."""
+        # Plain floats: the points at u0 + (−1/2, −1/6, 1/6, 1/2)·reach, u0 the other origin's u
+        # here, taken into the other frame; then the cubic through them (divided differences).
         ca, sa = math.cos(self.angle), math.sin(self.angle)
         cb, sb = math.cos(other.angle), math.sin(other.angle)
         ox, oy = self.origin.tolist()
         px, py = other.origin.tolist()
         u0 = ca * (px - ox) + sa * (py - oy)
-        c0, c1, c2 = self.coef.tolist()
-        uv = []
-        for u in (u0 - 0.5 * reach, u0, u0 + 0.5 * reach):
-            v = c0 + c1 * u + c2 * u * u
+        c0, c1, c2, c3 = self.coef.tolist()
+        us, vs = [], []
+        for frac in (-0.5, -1.0 / 6.0, 1.0 / 6.0, 0.5):
+            u = u0 + frac * reach
+            v = c0 + u * (c1 + u * (c2 + u * c3))
             wx, wy = ox + ca * u - sa * v - px, oy + sa * u + ca * v - py
-            uv.append((cb * wx + sb * wy, -sb * wx + cb * wy))
-        (u1, v1), (u2, v2), (u3, v3) = uv
+            us.append(cb * wx + sb * wy)
+            vs.append(-sb * wx + cb * wy)
         try:
-            d12, d23 = (v2 - v1) / (u2 - u1), (v3 - v2) / (u3 - u2)
-            k2 = (d23 - d12) / (u3 - u1)
+            d = list(vs)
+            for level in range(1, 4):  # Newton's divided differences, in place
+                for i in range(3, level - 1, -1):
+                    d[i] = (d[i] - d[i - 1]) / (us[i] - us[i - level])
         except ZeroDivisionError:
-            return np.zeros(3)
-        k1 = d12 - k2 * (u1 + u2)
-        return np.array([v1 - k1 * u1 - k2 * u1 * u1, k1, k2])
+            return np.zeros(4)
+        # v = d0 + d1 (u − u0') + d2 (u − u0')(u − u1') + d3 (u − u0')(u − u1')(u − u2'): to monomials.
+        poly = [d[3]]
+        for i in (2, 1, 0):  # Horner on the Newton form: poly ← poly·(u − us[i]) + d[i]
+            shifted = [0.0, *poly]
+            for j in range(len(poly)):
+                shifted[j] -= us[i] * poly[j]
+            shifted[0] += d[i]
+            poly = shifted
+        return np.array(poly)
 
     def freeze(self) -> None:
         """Cache the fit as plain floats for the queries at the control rate (call once the
         coefficients and covariance are final)."""
-        c0, c1, c2 = self.coef.tolist()
-        self._c: tuple[float, float, float] = (c0, c1, c2)
+        c0, c1, c2, c3 = self.coef.tolist()
+        self._c: tuple[float, float, float, float] = (c0, c1, c2, c3)
         self._cov: list[list[float]] = self.cov.tolist()
         x0, y0 = self.origin.tolist()
         self._frame: tuple[float, float, float, float] = (x0, y0, math.cos(self.angle), math.sin(self.angle))
 
     def _ray(self, ray: tuple[float, float, float, float]) -> tuple[float, float]:
-        """Return (u of the ray's first hit on the parabola, ray parameter t; NaN if none) for
-        the ray (origin x, y, unit direction x, y)."""
+        """Return (u of the ray's first hit on the wall, ray parameter t; NaN if none) for the
+        ray (origin x, y, unit direction x, y)."""
         x0, y0, ca, sa = self._frame
         dx, dy = ray[0] - x0, ray[1] - y0
         ou, ov = ca * dx + sa * dy, -sa * dx + ca * dy
         du = ca * ray[2] + sa * ray[3]
         dv = -sa * ray[2] + ca * ray[3]
-        c0, c1, c2 = self._c
-        qa = c2 * du * du
-        qb = c1 * du + 2.0 * c2 * ou * du - dv
-        qc = c0 + c1 * ou + c2 * ou * ou - ov
-        pos = [r for r in _quadratic_roots(qa, qb, qc) if r > 0.0]
+        c0, c1, c2, c3 = self._c
+        # v(ou + t du) − (ov + t dv), by its Taylor terms at ou.
+        qc = c0 + ou * (c1 + ou * (c2 + ou * c3)) - ov
+        qb = (c1 + ou * (2.0 * c2 + 3.0 * c3 * ou)) * du - dv
+        qa = (c2 + 3.0 * c3 * ou) * du * du
+        q3 = c3 * du * du * du
+        pos = []
+        for r in _quadratic_roots(qa, qb, qc):
+            for _ in range(3 if q3 != 0.0 else 0):
+                slope = qb + r * (2.0 * qa + 3.0 * q3 * r)
+                if slope == 0.0:
+                    break
+                r -= (qc + r * (qb + r * (qa + r * q3))) / slope
+            if r > 0.0 and math.isfinite(r):
+                pos.append(r)
         if pos:
             t_hit = min(pos)
             return ou + t_hit * du, t_hit
         return ou, math.nan
 
     def _world_point(self, u: float) -> tuple[float, float]:
-        c0, c1, c2 = self._c
-        v = c0 + c1 * u + c2 * u * u
+        c0, c1, c2, c3 = self._c
+        v = c0 + u * (c1 + u * (c2 + u * c3))
         x0, y0, ca, sa = self._frame
         return x0 + ca * u - sa * v, y0 + sa * u + ca * v
 
@@ -722,25 +773,23 @@ class _LocalFit:
         # Plain floats: this runs at the control rate.
         cfg = est.config
         u, t_hit = self._ray(ray)
-        _, c1, c2 = self._c
+        _, c1, c2, c3 = self._c
         px, py = self._world_point(u)
-        slope = c1 + 2.0 * c2 * u
+        slope = c1 + u * (2.0 * c2 + 3.0 * c3 * u)
         gamma = self.angle + math.atan(slope)
         gamma = math.atan2(math.sin(gamma), math.cos(gamma))
         k = 1.0 + slope * slope
-        curvature = 2.0 * c2 / k**1.5
+        curvature = (2.0 * c2 + 6.0 * c3 * u) / k**1.5
         cv = self._cov
-        g1, g2 = 1.0 / k, 2.0 * u / k
-        var_g = g1 * g1 * cv[1][1] + 2.0 * g1 * g2 * cv[1][2] + g2 * g2 * cv[2][2]
         uu = u * u
-        var_d = (
-            cv[0][0]
-            + 2.0 * u * cv[0][1]
-            + 2.0 * uu * cv[0][2]
-            + uu * cv[1][1]
-            + 2.0 * u * uu * cv[1][2]
-            + uu * uu * cv[2][2]
-        )
+        # γ's gradient in the coefficients: (0, 1, 2u, 3u²)/k; the height's: (1, u, u², u³).
+        g = (0.0, 1.0 / k, 2.0 * u / k, 3.0 * uu / k)
+        e = (1.0, u, uu, uu * u)
+        var_g = var_d = 0.0
+        for i in range(4):
+            row = cv[i]
+            var_g += g[i] * (g[0] * row[0] + g[1] * row[1] + g[2] * row[2] + g[3] * row[3])
+            var_d += e[i] * (e[0] * row[0] + e[1] * row[1] + e[2] * row[2] + e[3] * row[3])
         sig_g = math.sqrt(max(var_g, 0.0))
         sig_d = math.sqrt(max(var_d, 0.0))
         if stale:
@@ -749,7 +798,7 @@ class _LocalFit:
             sig_d += cfg.distance_growth * age
         dist = math.hypot(px - ray[0], py - ray[1]) if math.isnan(t_hit) else t_hit
         conf = 1.0 / (1.0 + (sig_g / cfg.gamma_ref) ** 2)
-        # How far the query lies beyond the echoes the fit rests on: a parabola extrapolated
+        # How far the query lies beyond the echoes the fit rests on: a polynomial extrapolated
         # past its data is not evidence of the wall there.
         extrap = max(self.u_lo - u, u - self.u_hi, 0.0)
         return WallEstimate(

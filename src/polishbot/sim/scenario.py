@@ -7,7 +7,7 @@ import tomllib
 from importlib.resources import files
 from typing import Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from polishbot._model import FrozenModel
 from polishbot.environment import Deviations
@@ -107,6 +107,14 @@ class ControlConfig(FrozenModel):
         return g.e_thresholds_N, g.de_thresholds_N
 
 
+#: The estimator's settings in the loop where they differ from :class:`EstimatorConfig`'s (which
+#: suit a scan of a part at 20 mm/s, ``polishbot sense``): there the tool moves faster and the
+#: query with it, so a shorter window, refits twice as often and no cubic term do better — mean
+#: γ estimation RMS over seeds 0–7 of the default job 1.21° against 1.37° with the scan's
+#: settings (docs/sensing.md). Keys given in ``[sensing.estimator]`` override these.
+LOOP_ESTIMATOR: dict[str, Any] = {"window_time": 1.5, "max_points": 400, "refit_every": 12, "cubic": False}
+
+
 class SensingConfig(FrozenModel):
     """The rangefinder array in the loop (SI): its sensors, geometry and estimator, how often
     the estimator is asked, and whether its wall distance corrects the planned path."""
@@ -124,7 +132,13 @@ class SensingConfig(FrozenModel):
     seed_offset: int = 1
     sensor: SensorSpec = Field(default_factory=SensorSpec)
     geometry: ArrayGeometry = Field(default_factory=ArrayGeometry)
-    estimator: EstimatorConfig = Field(default_factory=EstimatorConfig)
+    estimator: EstimatorConfig = Field(default_factory=lambda: EstimatorConfig(**LOOP_ESTIMATOR))
+
+    @field_validator("estimator", mode="before")
+    @classmethod
+    def _loop_estimator(cls, value: Any) -> Any:
+        """Fill the keys a ``[sensing.estimator]`` table leaves out from the loop's settings."""
+        return {**LOOP_ESTIMATOR, **value} if isinstance(value, dict) else value
 
     @model_validator(mode="after")
     def _blackouts(self) -> SensingConfig:
