@@ -17,6 +17,7 @@ from polishbot.geometry import Path as GPath
 from polishbot.sensing import (
     ArrayGeometry,
     ArrayPose,
+    EstimatorConfig,
     RangefinderArray,
     ScanConfig,
     SensorSpec,
@@ -205,3 +206,25 @@ def test_a_fit_that_leaves_the_query_unanswered_counts_toward_a_restart() -> Non
         est.update(array.step(t, ArrayPose(joint_x=0.2 - 0.05)), t)
         back = est.estimate((0.2, 0.0), (0.0, 1.0))
     assert back.valid and abs(back.gamma) < math.radians(1.0)
+
+
+@pytest.mark.parametrize(("cubic", "tol_deg"), [(True, 0.02), (False, None)])
+def test_a_wall_whose_curvature_changes_is_fitted_by_the_cubic_term(
+    cubic: bool, tol_deg: float | None
+) -> None:
+    """y = 0.3 + 20 (x − 0.3)³: the curvature changes sign under the query. With echoes on both
+    sides a cubic is exact (noiseless); a parabola or a line is off by about a degree."""
+    wall = Surface.from_function(lambda s: np.column_stack([s, 0.3 + 20.0 * (s - 0.3) ** 3]), 0.6)
+    array = RangefinderArray(wall, sensors=SensorSpec(noise_std=0.0, quantization=0.0), seed=0)
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4, cubic=cubic), initial_gamma=0.0)
+    for k in range(2000):  # the echoes sweep x = 0.2 → 0.4 m, inside the 3 s window
+        t = k * 1e-3
+        est.update(array.step(t, ArrayPose(joint_x=0.05 + 0.1 * t)), t)
+    e = est.estimate((0.3, 0.0), (0.0, 1.0))
+    hit = wall.intersect_ray(np.array([0.3, 0.0]), np.array([0.0, 1.0]), 2.0)
+    assert e.valid and hit is not None
+    err = abs(math.degrees(e.gamma - float(wall.gamma(hit.s))))
+    if tol_deg is not None:
+        assert err < tol_deg and abs(e.distance - hit.distance) < 1e-5
+    else:
+        assert err > 0.5  # the lower orders cannot follow it: the cubic earns its place

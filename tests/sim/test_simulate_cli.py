@@ -209,3 +209,21 @@ def test_compare_runs_the_matrix_and_refuses_unknown_names(
     }
     assert main([*args[:3], "--planners", "scurve,zigzag"]) == 2
     assert "zigzag" in capsys.readouterr().err
+
+
+def test_a_partial_estimator_table_keeps_the_loops_settings_for_the_rest() -> None:
+    """[sensing.estimator] given in part: the keys left out take the loop's settings
+    (LOOP_ESTIMATOR), not the scan's defaults of EstimatorConfig; a bad key names its path."""
+    from polishbot.errors import ParameterError
+    from polishbot.sensing import EstimatorConfig
+    from polishbot.sim.scenario import LOOP_ESTIMATOR, Scenario, default_scenario_text
+
+    base = default_scenario_text().split("[sensing.estimator]")[0]
+    sc = Scenario.from_toml_text(base + "\n[sensing.estimator]\nbandwidth = 0.05\n")
+    est = sc.sensing.estimator
+    assert est.bandwidth == 0.05
+    assert {k: getattr(est, k) for k in LOOP_ESTIMATOR} == LOOP_ESTIMATOR
+    assert EstimatorConfig().window_time != LOOP_ESTIMATOR["window_time"]  # the scan's differ
+    assert Scenario.from_toml_text(base).sensing.estimator == EstimatorConfig(**LOOP_ESTIMATOR)
+    with pytest.raises(ParameterError, match=r"sensing\.estimator\.window_time"):
+        Scenario.from_toml_text(base + "\n[sensing.estimator]\nwindow_time = -1.0\n")
