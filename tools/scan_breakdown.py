@@ -2,11 +2,11 @@
 """Print where the wall estimator's γ error comes from along the shell.
 
 Runs the scan of ``polishbot sense`` (σ = 1 mm, 10 % dropouts, 2 % spikes, 20 mm/s at 120 mm
-standoff, sensors at 50 Hz, seed 0) and prints the γ RMS error over each stretch of 200
+standoff, sensors at 50 Hz, the wall 15 mm behind the bisector, seed 0) and prints the γ RMS error over each stretch of 200
 evaluations, with the arc length it covers. Used for docs/sensing.md.
 
 Usage:  python tools/scan_breakdown.py [--waviness-mm A] [--psi-deg PSI] [--standoff-mm D]
-                                      [--bandwidth-mm H] [--noise-mm S] [--seed N]
+                                      [--bandwidth-mm H] [--noise-mm S] [--lag-mm L] [--seed N]
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ def main() -> None:
     parser.add_argument("--standoff-mm", type=float, default=120.0, help="o' from the wall")
     parser.add_argument("--bandwidth-mm", type=float, default=60.0, help="the estimator's kernel radius")
     parser.add_argument("--noise-mm", type=float, default=1.0)
+    parser.add_argument("--lag-mm", type=float, default=15.0, help="the wall this far behind the bisector")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     surface = Surface.shell()
@@ -36,7 +37,9 @@ def main() -> None:
         ).apply(surface)
     spec = SensorSpec(noise_std=units.mm_to_m(args.noise_mm), dropout=0.1, spike=0.02, rate_hz=50.0)
     geometry = ArrayGeometry(psi=units.deg_to_rad(args.psi_deg))
-    config = ScanConfig(standoff=units.mm_to_m(args.standoff_mm), speed=0.02, eval_every=20)
+    config = ScanConfig(
+        standoff=units.mm_to_m(args.standoff_mm), speed=0.02, eval_every=20, lag=units.mm_to_m(args.lag_mm)
+    )
     est = EstimatorConfig(bandwidth=units.mm_to_m(args.bandwidth_mm), noise_std=max(spec.noise_std, 1e-4))
     result = scan_surface(surface, spec, geometry=geometry, config=config, estimator=est, seed=args.seed)
     err = np.degrees(np.abs(result.gamma_error))

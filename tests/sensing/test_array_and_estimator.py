@@ -151,7 +151,9 @@ def test_cli_sense_json_and_bad_options(tmp_path: Path, capsys: pytest.CaptureFi
     for key in ("samples", "gamma_rms_deg", "gamma_max_deg", "distance_rms_mm", "distance_max_mm", "faults"):
         assert key in doc
     assert png.exists() and png.stat().st_size > 1000
+    assert doc["lag_mm"] == 15.0
     for args, word in (
+        (["--lag-mm", "-1"], "--lag-mm"),
         (["--noise-mm", "-1"], "--noise-mm"),
         (["--dropout", "1.5"], "--dropout"),
         (["--beam-deg", "0"], "--beam-deg"),
@@ -228,3 +230,22 @@ def test_a_wall_whose_curvature_changes_is_fitted_by_the_cubic_term(
         assert err < tol_deg and abs(e.distance - hit.distance) < 1e-5
     else:
         assert err > 0.5  # the lower orders cannot follow it: the cubic earns its place
+
+
+def test_a_lagged_scan_profiles_the_wall_behind_the_bisector() -> None:
+    """With lag L the scan asks for the wall L behind the array's point: the evaluated wall
+    runs from the start to L short of the end, and at each evaluation the truth is the wall
+    point L behind (here on a flat wall: x = s)."""
+    spec = SensorSpec(noise_std=0.0, quantization=0.0)
+    now = scan_surface(FLAT, spec, config=FAST, seed=1)
+    lagged = scan_surface(
+        FLAT, spec, config=ScanConfig(standoff=0.12, speed=0.1, eval_every=10, lag=0.05), seed=1
+    )
+    assert now.s[0] == pytest.approx(0.0, abs=1e-9) and now.s[-1] == pytest.approx(0.4, abs=1e-3)
+    assert lagged.s[0] == pytest.approx(0.0, abs=2e-3) and lagged.s[-1] == pytest.approx(0.35, abs=1e-3)
+    # the same evaluation time, the truth 50 mm behind
+    t = lagged.t[10]
+    i = int(np.argmin(np.abs(now.t - t)))
+    assert now.s[i] - lagged.s[10] == pytest.approx(0.05, abs=1e-6)
+    steady = lagged.valid & (lagged.t > 0.8)
+    assert np.degrees(np.abs(lagged.gamma_error[steady])).max() < 1e-6

@@ -107,6 +107,15 @@ def _check(
     callback=_check("--standoff-mm", 0, None, open_low=True),
     help="Distance of the mount's swing centre from the wall [mm].",
 )
+@click.option(
+    "--lag-mm",
+    type=float,
+    default=15.0,
+    show_default=True,
+    callback=_check("--lag-mm", 0, None),
+    help="Estimate the wall this far behind the mount's bisector along the wall [mm]: a profile, "
+    "with echoes on both sides of each point. 0: at the bisector, online, as the loop asks.",
+)
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option(
     "--plot",
@@ -126,6 +135,7 @@ def sense(
     beam_deg: float,
     speed_mm_s: float,
     standoff_mm: float,
+    lag_mm: float,
     seed: int,
     plot_file: Path | None,
     as_json: bool,
@@ -154,7 +164,12 @@ def sense(
         beam_half_angle=units.deg_to_rad(beam_deg),
         rate_hz=50.0,
     )
-    cfg = ScanConfig(standoff=units.mm_to_m(standoff_mm), speed=units.mm_to_m(speed_mm_s), eval_every=20)
+    cfg = ScanConfig(
+        standoff=units.mm_to_m(standoff_mm),
+        speed=units.mm_to_m(speed_mm_s),
+        eval_every=20,
+        lag=units.mm_to_m(lag_mm),
+    )
     result = scan_surface(surface, spec, config=cfg, seed=seed)
     summary = result.summary()
     from polishbot import __version__
@@ -166,6 +181,7 @@ def sense(
             "noise_mm": noise_mm,
             "dropout": dropout,
             "spike": spike,
+            "lag_mm": lag_mm,
             "seed": seed,
             "version": __version__,
         }
@@ -182,7 +198,8 @@ def sense(
         click.echo(json.dumps(summary, indent=2))
         return
     click.echo(
-        f"scan of {summary['surface']}: {summary['samples']} samples ({summary['valid_samples']} valid)"
+        f"scan of {summary['surface']}: {summary['samples']} samples ({summary['valid_samples']} valid), "
+        f"the wall {lag_mm:g} mm behind the mount's bisector"
     )
     click.echo(f"  γ error: RMS {summary['gamma_rms_deg']:.3f} deg, max {summary['gamma_max_deg']:.3f} deg")
     click.echo(

@@ -4,7 +4,10 @@ As in a scan of a new workpiece, the array's pose comes from the true surface: t
 swing centre o' travels at ``standoff`` from the wall along its normal, the mount's bisector
 looking straight at the wall (φ = angle of −n̂); the array is translated, not turned, so sensor 1
 keeps looking along +y. At each evaluation the estimator is asked where the bisector's ray meets
-the wall; the truth is that ray's first hit on the true surface and γ there.
+the wall — or, with ``lag`` > 0, where the ray along the normal from the point ``lag`` behind
+on the wall meets it (a profile: there the echoes lie on both sides of the point, while ahead of
+the bisector the beams reach only ~20 mm); the truth is that ray's first hit on the true surface
+and γ there. With a lag, the last ``lag`` of the wall is not profiled.
 """
 
 from __future__ import annotations
@@ -34,6 +37,12 @@ class ScanConfig(FrozenModel):
     dt: float = Field(0.001, gt=0, description="time step of the sensors' clocks [s]")
     eval_every: int = Field(10, ge=1, description="evaluate the estimate every N steps")
     margin: float = Field(0.0, ge=0, description="wall length skipped at each end [m]")
+    lag: float = Field(
+        0.0,
+        ge=0,
+        description="ask for the wall this far behind the array's point along the wall [m] (a profile "
+        "with echoes on both sides); 0: at the mount's bisector, where the loop asks",
+    )
 
 
 @dataclass(frozen=True)
@@ -123,6 +132,11 @@ def scan_surface(
             est.update(readings, t)
         if k % cfg.eval_every:
             continue
+        if cfg.lag > 0.0:
+            if s - cfg.lag < s0:
+                continue
+            n_q = surface.normal(s - cfg.lag)
+            centre, look = surface.point(s - cfg.lag) + cfg.standoff * n_q, -n_q
         truth = surface.intersect_ray(centre, look, 2.0)
         e = est.estimate(centre, look)
         if truth is None:

@@ -109,10 +109,16 @@ class ControlConfig(FrozenModel):
 
 #: The estimator's settings in the loop where they differ from :class:`EstimatorConfig`'s (which
 #: suit a scan of a part at 20 mm/s, ``polishbot sense``): there the tool moves faster and the
-#: query with it, so a shorter window, refits twice as often and no cubic term do better — mean
-#: γ estimation RMS over seeds 0–7 of the default job 1.21° against 1.37° with the scan's
-#: settings (docs/sensing.md). Keys given in ``[sensing.estimator]`` override these.
-LOOP_ESTIMATOR: dict[str, Any] = {"window_time": 1.5, "max_points": 400, "refit_every": 12, "cubic": False}
+#: query with it, so a shorter window, refits twice as often, two Gauss-Newton iterations and no
+#: cubic term do better (docs/sensing.md, "In the closed loop", measured over seeds of the default
+#: job). Keys given in ``[sensing.estimator]`` override these.
+LOOP_ESTIMATOR: dict[str, Any] = {
+    "window_time": 1.5,
+    "max_points": 400,
+    "refit_every": 12,
+    "iterations": 2,
+    "cubic": False,
+}
 
 
 class SensingConfig(FrozenModel):
