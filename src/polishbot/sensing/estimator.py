@@ -723,7 +723,9 @@ class _LocalFit:
         coefficients and covariance are final)."""
         c0, c1, c2, c3 = self.coef.tolist()
         self._c: tuple[float, float, float, float] = (c0, c1, c2, c3)
-        self._cov: list[list[float]] = self.cov.tolist()
+        cv = self.cov.tolist()
+        #: The covariance's upper triangle: C00, C01, C02, C03, C11, C12, C13, C22, C23, C33.
+        self._cov: tuple[float, ...] = tuple(cv[i][j] for i in range(4) for j in range(i, 4))
         x0, y0 = self.origin.tolist()
         self._frame: tuple[float, float, float, float] = (x0, y0, math.cos(self.angle), math.sin(self.angle))
 
@@ -741,15 +743,19 @@ class _LocalFit:
         qb = (c1 + ou * (2.0 * c2 + 3.0 * c3 * ou)) * du - dv
         qa = (c2 + 3.0 * c3 * ou) * du * du
         q3 = c3 * du * du * du
-        pos = []
-        for r in _quadratic_roots(qa, qb, qc):
-            for _ in range(3 if q3 != 0.0 else 0):
-                slope = qb + r * (2.0 * qa + 3.0 * q3 * r)
-                if slope == 0.0:
-                    break
-                r -= (qc + r * (qb + r * (qa + r * q3))) / slope
-            if r > 0.0 and math.isfinite(r):
-                pos.append(r)
+        roots = _quadratic_roots(qa, qb, qc)
+        if q3 != 0.0:  # the cubic's roots near the quadratic's, by Newton
+            for i, r in enumerate(roots):
+                for _ in range(4):
+                    slope = qb + r * (2.0 * qa + 3.0 * q3 * r)
+                    if slope == 0.0:
+                        break
+                    step = (qc + r * (qb + r * (qa + r * q3))) / slope
+                    r -= step
+                    if abs(step) < 1e-13:
+                        break
+                roots[i] = r
+        pos = [r for r in roots if r > 0.0 and math.isfinite(r)]
         if pos:
             t_hit = min(pos)
             return ou + t_hit * du, t_hit
@@ -776,20 +782,24 @@ class _LocalFit:
         _, c1, c2, c3 = self._c
         px, py = self._world_point(u)
         slope = c1 + u * (2.0 * c2 + 3.0 * c3 * u)
-        gamma = self.angle + math.atan(slope)
-        gamma = math.atan2(math.sin(gamma), math.cos(gamma))
+        gamma = math.remainder(self.angle + math.atan(slope), math.tau)
         k = 1.0 + slope * slope
         curvature = (2.0 * c2 + 6.0 * c3 * u) / k**1.5
-        cv = self._cov
-        uu = u * u
+        c00, c01, c02, c03, c11, c12, c13, c22, c23, c33 = self._cov
         # γ's gradient in the coefficients: (0, 1, 2u, 3u²)/k; the height's: (1, u, u², u³).
-        g = (0.0, 1.0 / k, 2.0 * u / k, 3.0 * uu / k)
-        e = (1.0, u, uu, uu * u)
-        var_g = var_d = 0.0
-        for i in range(4):
-            row = cv[i]
-            var_g += g[i] * (g[0] * row[0] + g[1] * row[1] + g[2] * row[2] + g[3] * row[3])
-            var_d += e[i] * (e[0] * row[0] + e[1] * row[1] + e[2] * row[2] + e[3] * row[3])
+        g1, g2, g3 = 1.0 / k, 2.0 * u / k, 3.0 * u * u / k
+        var_g = (
+            g1 * g1 * c11
+            + g2 * g2 * c22
+            + g3 * g3 * c33
+            + 2.0 * (g1 * g2 * c12 + g1 * g3 * c13 + g2 * g3 * c23)
+        )
+        u2 = u * u
+        u3 = u2 * u
+        var_d = (
+            c00 + u2 * c11 + u2 * u2 * c22 + u3 * u3 * c33
+            + 2.0 * (u * c01 + u2 * c02 + u3 * (c03 + c12) + u2 * u2 * c13 + u2 * u3 * c23)
+        )  # fmt: skip
         sig_g = math.sqrt(max(var_g, 0.0))
         sig_d = math.sqrt(max(var_d, 0.0))
         if stale:
