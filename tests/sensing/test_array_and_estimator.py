@@ -154,6 +154,7 @@ def test_cli_sense_json_and_bad_options(tmp_path: Path, capsys: pytest.CaptureFi
     assert doc["lag_mm"] == 15.0
     for args, word in (
         (["--lag-mm", "-1"], "--lag-mm"),
+        (["--lag-mm", "5000"], "shorter than the wall"),
         (["--noise-mm", "-1"], "--noise-mm"),
         (["--dropout", "1.5"], "--dropout"),
         (["--beam-deg", "0"], "--beam-deg"),

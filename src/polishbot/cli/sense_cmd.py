@@ -157,6 +157,10 @@ def sense(
             waviness_wavelength=units.mm_to_m(wavelength_mm),
             seed=seed,
         ).apply(surface)
+    if units.mm_to_m(lag_mm) >= surface.length:
+        raise ParameterError(
+            "--lag-mm", lag_mm, f"must be shorter than the wall ({units.m_to_mm(surface.length):.0f} mm)"
+        )
     spec = SensorSpec(
         noise_std=units.mm_to_m(noise_mm),
         dropout=dropout,
@@ -186,12 +190,17 @@ def sense(
             "version": __version__,
         }
     )
+    g_rms = summary["gamma_rms_deg"]
     if plot_file is not None:
         from polishbot.report.figures import save_png
         from polishbot.report.sensing_plots import plot_scan
 
         save_png(
-            plot_scan(surface, result, f"{summary['surface']}: γ RMS {summary['gamma_rms_deg']:.3f}°"),
+            plot_scan(
+                surface,
+                result,
+                f"{summary['surface']}: " + ("no valid estimate" if g_rms is None else f"γ RMS {g_rms:.3f}°"),
+            ),
             plot_file,
         )
     if as_json:
@@ -201,9 +210,11 @@ def sense(
         f"scan of {summary['surface']}: {summary['samples']} samples ({summary['valid_samples']} valid), "
         f"the wall {lag_mm:g} mm behind the mount's bisector"
     )
-    click.echo(f"  γ error: RMS {summary['gamma_rms_deg']:.3f} deg, max {summary['gamma_max_deg']:.3f} deg")
-    click.echo(
-        f"  distance error: RMS {summary['distance_rms_mm']:.3f} mm, max {summary['distance_max_mm']:.3f} mm"
-    )
+    if g_rms is None:
+        click.echo("  no valid estimate")
+    else:
+        g_max, d_rms, d_max = summary["gamma_max_deg"], summary["distance_rms_mm"], summary["distance_max_mm"]
+        click.echo(f"  γ error: RMS {g_rms:.3f} deg, max {g_max:.3f} deg")
+        click.echo(f"  distance error: RMS {d_rms:.3f} mm, max {d_max:.3f} mm")
     faults = result.faults
     click.echo("  faults: " + ", ".join(f"{k} {v}" for k, v in faults.items()))

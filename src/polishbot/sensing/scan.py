@@ -21,6 +21,7 @@ from pydantic import Field
 
 from polishbot._model import FrozenModel
 from polishbot.environment import Surface
+from polishbot.errors import ParameterError
 from polishbot.sensing.array import ArrayGeometry, ArrayPose, RangefinderArray, SensorSpec
 from polishbot.sensing.estimator import EstimatorConfig, WallEstimator
 
@@ -109,6 +110,8 @@ def scan_surface(
         half_angle=spec.beam_half_angle,
     )
     s0, s1 = cfg.margin, surface.length - cfg.margin
+    if cfg.lag >= s1 - s0:
+        raise ParameterError("lag", cfg.lag, f"must be shorter than the wall scanned ({s1 - s0:.4g} m)")
     n_steps = int((s1 - s0) / (cfg.speed * cfg.dt))
     rows: dict[str, list[float]] = {k: [] for k in ("t", "s", "tx", "ty", "ex", "ey", "tg", "eg", "de", "sg")}
     valid: list[bool] = []
