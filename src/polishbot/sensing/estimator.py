@@ -1,15 +1,22 @@
 """Online estimation of the wall from the three ranges: distance, angle γ and curvature.
 
-Method: **a local parabola fitted to the ranges themselves, by robust Gauss-Newton.** The
+Method: **a local polynomial fitted to the ranges themselves, by robust Gauss-Newton.** The
 estimator keeps the raw readings of a sliding window (sensor face, axis, range, time: the arm's
 pose at each reading is known). To answer a query (a ray, e.g. the mount's bisector), it fits,
-in a frame at the query's neighbourhood turned to the wall, the wall v = c0 + c1 u + c2 u² so
-that the range each sensor *would* read from that wall — the distance to the wall's nearest
-point inside its beam: the foot of a perpendicular if it lies in the cone, else the nearer hit
-of the cone's edges — matches the range it did read. Readings whose echoes fall farther than
-``bandwidth`` from the query get no weight (tricube kernel); Huber weights and a hard gate
-reject multipath spikes (always too long); the curvature term is kept only where it is
-significant (|c2| > 1.5σ), so that flat stretches are fitted by a line with far less noise.
+in a frame at the query's neighbourhood turned to the wall, the wall v = c0 + c1 u + c2 u² +
+c3 u³ so that the range each sensor *would* read from that wall — the distance to the wall's
+nearest point inside its beam: the foot of a perpendicular if it lies in the cone, else the
+nearer hit of the cone's edges — matches the range it did read. Readings whose echoes fall
+farther than ``bandwidth`` from the query get no weight (tricube kernel); Huber weights and a
+hard gate reject multipath spikes (always too long). The order is as high as the data allow
+and support: the cubic term only where the echoes reach ``cubic_reach``·h to both sides of the
+query and |c3| > 3σ (it follows the curvature's change toward a knuckle; at the edge of its
+data it would only add noise), the curvature only where |c2| > 1.5σ, so that flat stretches are
+fitted by a line with far less noise.
+
+The defaults suit a scan of a part at 20 mm/s (``polishbot sense``: the 3 s window holds the
+kernel's 60 mm of wall behind the query); the closed loop uses its own settings
+(``polishbot.sim.scenario.LOOP_ESTIMATOR``; docs/sensing.md).
 
 Why this method: ultrasonic sensors have wide beams, so *which* part of the beam answered is
 not known from the range alone — on a wall curving tighter than the sensor's distance (the
@@ -52,7 +59,7 @@ _RIDGE = {k: 1e-12 * np.eye(k + 1) for k in (1, 2, 3)}  # by the polynomial's or
 
 
 class EstimatorConfig(FrozenModel):
-    """Settings of the wall estimator (SI)."""
+    """Settings of the wall estimator (SI); the defaults suit a scan at 20 mm/s."""
 
     noise_std: float = Field(0.001, gt=0, description="assumed range noise σ [m]")
     window_time: float = Field(3.0, gt=0, description="how long readings are kept [s]")
