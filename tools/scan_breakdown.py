@@ -7,11 +7,13 @@ evaluations, with the arc length it covers. Used for docs/sensing.md.
 
 Usage:  python tools/scan_breakdown.py [--waviness-mm A] [--psi-deg PSI] [--standoff-mm D]
                                       [--bandwidth-mm H] [--noise-mm S] [--lag-mm L] [--seed N]
+                                      [--set KEY=VALUE ...]   (an EstimatorConfig setting, TOML value)
 """
 
 from __future__ import annotations
 
 import argparse
+import tomllib
 
 import numpy as np
 
@@ -29,6 +31,9 @@ def main() -> None:
     parser.add_argument("--noise-mm", type=float, default=1.0)
     parser.add_argument("--lag-mm", type=float, default=15.0, help="the wall this far behind the bisector")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="an estimator setting"
+    )
     args = parser.parse_args()
     surface = Surface.shell()
     if args.waviness_mm > 0:
@@ -40,7 +45,10 @@ def main() -> None:
     config = ScanConfig(
         standoff=units.mm_to_m(args.standoff_mm), speed=0.02, eval_every=20, lag=units.mm_to_m(args.lag_mm)
     )
-    est = EstimatorConfig(bandwidth=units.mm_to_m(args.bandwidth_mm), noise_std=max(spec.noise_std, 1e-4))
+    settings = {k: tomllib.loads(f"v = {v}")["v"] for k, _, v in (item.partition("=") for item in args.set)}
+    est = EstimatorConfig(
+        **{"bandwidth": units.mm_to_m(args.bandwidth_mm), "noise_std": max(spec.noise_std, 1e-4), **settings}
+    )
     result = scan_surface(surface, spec, geometry=geometry, config=config, estimator=est, seed=args.seed)
     err = np.degrees(np.abs(result.gamma_error))
     print(f"γ RMS over the valid estimates: {np.sqrt(np.nanmean(err**2)):.3f} deg")
