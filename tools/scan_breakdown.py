@@ -6,7 +6,8 @@ standoff, sensors at 50 Hz, the wall 15 mm behind the bisector, seed 0) and prin
 evaluations, with the arc length it covers. Used for docs/sensing.md.
 
 Usage:  python tools/scan_breakdown.py [--waviness-mm A] [--psi-deg PSI] [--standoff-mm D]
-                                      [--bandwidth-mm H] [--noise-mm S] [--lag-mm L] [--seed N]
+                                      [--bandwidth-mm H] [--noise-mm S] [--quantization-mm Q]
+                                      [--lag-mm L] [--seed N]
                                       [--set KEY=VALUE ...]   (an EstimatorConfig setting, TOML value)
 """
 
@@ -29,6 +30,7 @@ def main() -> None:
     parser.add_argument("--standoff-mm", type=float, default=120.0, help="o' from the wall")
     parser.add_argument("--bandwidth-mm", type=float, default=60.0, help="the estimator's kernel radius")
     parser.add_argument("--noise-mm", type=float, default=1.0)
+    parser.add_argument("--quantization-mm", type=float, default=0.3)
     parser.add_argument("--lag-mm", type=float, default=15.0, help="the wall this far behind the bisector")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
@@ -40,7 +42,13 @@ def main() -> None:
         surface = Deviations(
             waviness_amplitude=args.waviness_mm / 1e3, waviness_wavelength=0.2, seed=0
         ).apply(surface)
-    spec = SensorSpec(noise_std=units.mm_to_m(args.noise_mm), dropout=0.1, spike=0.02, rate_hz=50.0)
+    spec = SensorSpec(
+        noise_std=units.mm_to_m(args.noise_mm),
+        quantization=units.mm_to_m(args.quantization_mm),
+        dropout=0.1,
+        spike=0.02,
+        rate_hz=50.0,
+    )
     geometry = ArrayGeometry(psi=units.deg_to_rad(args.psi_deg))
     config = ScanConfig(
         standoff=units.mm_to_m(args.standoff_mm), speed=0.02, eval_every=20, lag=units.mm_to_m(args.lag_mm)
