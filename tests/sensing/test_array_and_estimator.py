@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from pathlib import Path
@@ -250,3 +251,27 @@ def test_a_lagged_scan_profiles_the_wall_behind_the_bisector() -> None:
     assert now.s[i] - lagged.s[10] == pytest.approx(0.05, abs=1e-6)
     steady = lagged.valid & (lagged.t > 0.8)
     assert np.degrees(np.abs(lagged.gamma_error[steady])).max() < 1e-6
+
+
+def test_the_window_keeps_exactly_the_recent_readings_even_out_of_order() -> None:
+    """Sensors with different latencies deliver out of the order they were taken: the window
+    (preallocated buffers, trimmed from the front while in order, compacted otherwise) must hold
+    exactly the readings taken within ``window_time`` of now, at most ``max_points`` of them."""
+    specs = (
+        SensorSpec(noise_std=0.0005, latency=0.030),
+        SensorSpec(noise_std=0.0005, latency=0.002),
+        SensorSpec(noise_std=0.0005, latency=0.015),
+    )
+    array = RangefinderArray(FLAT, sensors=specs, seed=5)
+    cfg = EstimatorConfig(window_time=0.5, max_points=50)
+    est = WallEstimator(cfg, initial_gamma=0.0)
+    delivered: list[tuple[float, float]] = []  # (taken at, range) in delivery order
+    for k in range(3000):
+        t = k * 1e-3
+        readings = array.step(t, ArrayPose(joint_x=0.05 + 0.05 * t))
+        est.update(readings, t)
+        delivered += [(r.t, r.range) for r in readings if r.range is not None]
+        if k % 97 == 0 and readings:  # just after a trim (one follows every delivery)
+            recent = [(tr, rr) for tr, rr in delivered if tr >= t - cfg.window_time][-cfg.max_points :]
+            assert list(zip(est.times.tolist(), est.ranges.tolist(), strict=True)) == recent
+    assert not all(a <= b for (a, _), (b, _) in itertools.pairwise(delivered))  # out of order
