@@ -400,16 +400,17 @@ class _Readings:
     def view(self, a: npt.NDArray[Any]) -> npt.NDArray[Any]:
         return a[self.lo : self.hi]
 
+    _NAMES = ("faces", "axes", "ranges", "times", "points", "flagged")
+
     def _columns(self) -> tuple[npt.NDArray[Any], ...]:
-        return self.faces, self.axes, self.ranges, self.times, self.points, self.flagged
+        return tuple(getattr(self, name) for name in self._NAMES)
 
     def append(self, new: list[Reading]) -> None:
         k = len(new)
         if self.hi + k > len(self.ranges):
             n = self.hi - self.lo
             size = max(len(self.ranges), 2 * (n + k))
-            names = ("faces", "axes", "ranges", "times", "points", "flagged")
-            for name, col in zip(names, self._columns(), strict=True):
+            for name, col in zip(self._NAMES, self._columns(), strict=True):
                 fresh = np.zeros((size, *col.shape[1:]), dtype=col.dtype)
                 fresh[:n] = col[self.lo : self.hi]
                 setattr(self, name, fresh)
@@ -663,27 +664,25 @@ class _LocalFit:
         # Lower the order while the top term is not significant (its σ from the model of that
         # order); then one Gauss-Newton step of the lower model from the higher one.
         kept = order
+        sub = normal[: kept + 1, : kept + 1] + _RIDGE[kept]
+        cov_sub = sigma * sigma * np.linalg.inv(sub)
         while kept >= 2:
-            cov_k = np.linalg.inv(normal[: kept + 1, : kept + 1] + _RIDGE[kept]) * sigma * sigma
             z = cfg.curvature_significance if kept == 2 else cfg.cubic_significance
-            if abs(model.coef[kept]) >= z * math.sqrt(max(cov_k[kept, kept], 0.0)):
+            if abs(model.coef[kept]) >= z * math.sqrt(max(cov_sub[kept, kept], 0.0)):
                 break
             kept -= 1
-        cov = np.zeros((4, 4))
+            sub = normal[: kept + 1, : kept + 1] + _RIDGE[kept]
+            cov_sub = sigma * sigma * np.linalg.inv(sub)
         if kept < order:
             res = np.where(ok, r_w - pred, 0.0)
             # Remove the dropped terms: their effect on the ranges is jac[:, dropped]·c[dropped].
             res = res + jac[:, kept + 1 : order + 1] @ model.coef[kept + 1 : order + 1]
-            sub = normal[: kept + 1, : kept + 1] + _RIDGE[kept]
             step = np.linalg.solve(sub, (jac[:, : kept + 1] * w_ok[:, None]).T @ res)
             model.coef[kept + 1 :] = 0.0
             model.coef[: kept + 1] += step
-            cov[: kept + 1, : kept + 1] = sigma * sigma * np.linalg.inv(sub)
             pred_all, u_all, _ = model._predict_local(all_f, all_a, half_angle, jacobian=False)
-        else:
-            cov[: kept + 1, : kept + 1] = (
-                sigma * sigma * np.linalg.inv(normal[: kept + 1, : kept + 1] + _RIDGE[kept])
-            )
+        cov = np.zeros((4, 4))
+        cov[: kept + 1, : kept + 1] = cov_sub
         model.cov = cov
         model.echoes = (pred_all, model.world(np.stack([u_all, model.height(u_all)], axis=-1)))
         model.freeze()
