@@ -71,7 +71,8 @@ def test_bad_config_exits_2_and_leaves_no_folder(tmp_path: Path, capsys: pytest.
 
 def test_actual_surface_from_csv(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """The real wall from a profile file, shifted 1 mm along x (into the free side at the near
-    pole, where the pass starts): the first bite is harder."""
+    pole, where the pass starts): the approach meets it 1 mm early, so the tracked offset of the
+    wall from the drawing starts near −1 mm, and the landing is as soft as on the drawn wall."""
     from polishbot.environment import Deviations, Surface
     from polishbot.io import write_profile_csv
 
@@ -93,7 +94,13 @@ def test_actual_surface_from_csv(tmp_path: Path, capsys: pytest.CaptureFixture[s
     ]
     assert main(args) == 0
     actual = json.loads(capsys.readouterr().out)
-    assert actual["force_error_max_N"] > drawing["force_error_max_N"] + 10.0
+    assert actual["status"] == drawing["status"] == "completed"
+    assert actual["first_touch_peak_N"] <= 1.2 * 20.0
+    import pyarrow.parquet as pq
+
+    ts = pq.read_table(tmp_path / "b" / "timeseries.parquet").to_pydict()
+    polish = [i for i, p in enumerate(ts["phase"]) if p == "polish"]
+    assert -1.3 < ts["distance_correction_mm"][polish[0]] < -0.7
 
 
 def test_full_coverage_runs_the_passes_in_parallel_with_the_same_results(

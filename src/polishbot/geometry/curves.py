@@ -7,6 +7,7 @@ i.e. counter-clockwise). All methods take a float or an array of s and return ar
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -26,6 +27,7 @@ __all__ = [
     "Path",
     "PathJoinError",
     "Section",
+    "SplineCurve",
 ]
 
 Array = npt.NDArray[np.float64]
@@ -235,6 +237,96 @@ class EllipticalArc:
         return self._sign * self.ax * self.by / self._speed(t) ** 3
 
 
+class SplineCurve:
+    """A smooth section along a parametric cubic spline (scipy's ``splprep`` form), between
+    spline parameters ``u0`` < ``u1``, parameterized by arc length.
+
+    The arc length s(u) is integrated by Gauss-Legendre quadrature on 4096 panels and inverted by
+    interpolation then two Newton steps, so that point(s) lies on the spline and s is exact to
+    ~1e-12 relative. Tangent and signed curvature come from the spline's derivatives.
+    Build one through ordered points with :meth:`through_points`.
+    """
+
+    def __init__(self, tck: Any, u0: float = 0.0, u1: float = 1.0, panels: int = 4096) -> None:
+        from scipy.interpolate import splev
+
+        if not (math.isfinite(u0) and math.isfinite(u1) and u1 > u0):
+            raise ParameterError("u1", u1, "must be finite and above u0")
+        self._splev = splev
+        self.tck = tck
+        self.u0, self.u1 = float(u0), float(u1)
+        edges = np.linspace(self.u0, self.u1, panels + 1)
+        gx, gw = np.polynomial.legendre.leggauss(5)
+        mid, half = 0.5 * (edges[1:] + edges[:-1]), 0.5 * np.diff(edges)
+        nodes = mid[:, None] + half[:, None] * gx[None, :]
+        speed = self._speed(nodes.ravel()).reshape(nodes.shape)
+        cum = np.concatenate([[0.0], np.cumsum((speed * gw[None, :]).sum(axis=1) * half)])
+        if not (np.isfinite(cum).all() and cum[-1] > 0.0):
+            raise ParameterError("points", "spline", "the curve has no finite, positive length")
+        self._u_table, self._s_table = edges, cum
+
+    @classmethod
+    def through_points(cls, points: Any, smoothing: float = 0.0) -> SplineCurve:
+        """Return the cubic spline through ordered points (n >= 4, (n, 2) [m]), chord-length
+        parameterized; ``smoothing`` [m] is the expected RMS scatter (0 interpolates)."""
+        from scipy.interpolate import splprep
+
+        pts = np.asarray(points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 4:
+            raise ParameterError("points", f"shape {pts.shape}", "must be (n, 2) with n >= 4")
+        if not np.isfinite(pts).all():
+            raise ParameterError("points", "array", "must be finite")
+        chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        if not (np.diff(chord) > 0).all():
+            raise ParameterError("points", "array", "must not repeat a point")
+        tck, _ = splprep(pts.T, u=chord / chord[-1], s=len(pts) * smoothing**2, k=3)
+        return cls(tck, 0.0, 1.0)
+
+    def _speed(self, u: Array) -> Array:
+        dx, dy = self._splev(u, self.tck, der=1)
+        return np.hypot(dx, dy)  # type: ignore[no-any-return]
+
+    @property
+    def length(self) -> float:
+        """Return the section's length [m]."""
+        return float(self._s_table[-1])
+
+    def split(self, s_cut: Any) -> list[SplineCurve]:
+        """Return the pieces of this curve between the arc lengths ``s_cut`` [m] (inner cuts)."""
+        u = self.parameter(np.sort(np.asarray(s_cut, dtype=np.float64)))
+        bounds = [self.u0, *(float(x) for x in u), self.u1]
+        return [SplineCurve(self.tck, a, b) for a, b in itertools.pairwise(bounds)]
+
+    def parameter(self, s: Any) -> Array:
+        """Return the spline parameter u at arc length s [m]."""
+        ss = _s_array(s, self.length)
+        u = np.interp(ss, self._s_table, self._u_table)
+        for _ in range(2):  # Newton on s(u) = ss, s(u) from the table's panel plus the local speed
+            s_u = np.interp(u, self._u_table, self._s_table)
+            u = np.clip(u - (s_u - ss) / np.maximum(self._speed(u), 1e-300), self.u0, self.u1)
+        return u
+
+    def point(self, s: Any) -> Array:
+        """Return (x, y) [m] at arc length s, shape (..., 2)."""
+        u = self.parameter(s)
+        x, y = self._splev(u, self.tck)
+        return np.stack([np.asarray(x), np.asarray(y)], axis=-1)
+
+    def tangent(self, s: Any) -> Array:
+        """Return the unit tangent at s, shape (..., 2)."""
+        u = self.parameter(s)
+        dx, dy = self._splev(u, self.tck, der=1)
+        d = np.stack([np.asarray(dx), np.asarray(dy)], axis=-1)
+        return d / np.linalg.norm(d, axis=-1, keepdims=True)  # type: ignore[no-any-return]
+
+    def curvature(self, s: Any) -> Array:
+        """Return the signed curvature (x'y'' − y'x'')/|P'|³ [1/m]."""
+        u = self.parameter(s)
+        dx, dy = self._splev(u, self.tck, der=1)
+        ddx, ddy = self._splev(u, self.tck, der=2)
+        return (np.asarray(dx) * ddy - np.asarray(dy) * ddx) / np.hypot(dx, dy) ** 3  # type: ignore[no-any-return]
+
+
 def _angle_between(a: Array, b: Array) -> float:
     return abs(math.atan2(float(a[0] * b[1] - a[1] * b[0]), float(a @ b)))
 
@@ -243,12 +335,16 @@ def _angle_between(a: Array, b: Array) -> float:
 class Path:
     """Sections joined end to start, with continuous position and tangent.
 
-    Raises :class:`PathJoinError` if a joint has a gap > ``JOINT_POSITION_TOL`` (1e-9 m) or a
-    change of tangent direction > ``JOINT_TANGENT_TOL`` (1e-6 rad). The curvature may jump at a
-    joint (line to arc); the feed planner bounds the speed there.
+    Raises :class:`PathJoinError` if a joint has a gap > ``position_tol`` (default
+    ``JOINT_POSITION_TOL``, 1e-9 m) or a change of tangent direction > ``tangent_tol`` (default
+    ``JOINT_TANGENT_TOL``, 1e-6 rad); a drawing read from a file is joined with the file's own
+    tolerances. The curvature may jump at a joint (line to arc); the feed planner bounds the
+    speed there.
     """
 
     sections: tuple[Section, ...]
+    position_tol: float = JOINT_POSITION_TOL
+    tangent_tol: float = JOINT_TANGENT_TOL
 
     def __post_init__(self) -> None:
         secs = tuple(self.sections)
@@ -258,14 +354,14 @@ class Path:
         for i in range(len(secs) - 1):
             a, b = secs[i], secs[i + 1]
             gap = float(np.linalg.norm(a.point(a.length) - b.point(0.0)))
-            if gap > JOINT_POSITION_TOL:
+            if gap > self.position_tol:
                 raise PathJoinError(
-                    f"sections {i} and {i + 1} do not join: gap {gap:.3g} m > {JOINT_POSITION_TOL:g} m"
+                    f"sections {i} and {i + 1} do not join: gap {gap:.3g} m > {self.position_tol:g} m"
                 )
             kink = _angle_between(a.tangent(a.length), b.tangent(0.0))
-            if kink > JOINT_TANGENT_TOL:
+            if kink > self.tangent_tol:
                 raise PathJoinError(
-                    f"sections {i} and {i + 1} meet at a kink of {kink:.3g} rad > {JOINT_TANGENT_TOL:g} rad"
+                    f"sections {i} and {i + 1} meet at a kink of {kink:.3g} rad > {self.tangent_tol:g} rad"
                 )
 
     @property

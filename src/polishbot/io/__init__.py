@@ -1,6 +1,7 @@
-"""File formats and atomic output: TOML parameter files, CSV profiles, run folders."""
+"""File formats and atomic output: TOML parameter files, CSV and DXF profiles, run folders."""
 
 from polishbot.io.atomic import atomic_directory, write_bytes_atomic, write_text_atomic
+from polishbot.io.drawing import Drawing, load_drawing
 from polishbot.io.profile_csv import (
     ProfileFileError,
     load_profile_csv,
@@ -17,8 +18,10 @@ from polishbot.io.toml_files import (
 
 __all__ = [
     "ConfigFileError",
+    "Drawing",
     "ProfileFileError",
     "atomic_directory",
+    "load_drawing",
     "load_profile_csv",
     "load_robot_params",
     "read_profile_points",

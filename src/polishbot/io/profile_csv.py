@@ -1,4 +1,7 @@
-"""Wall profiles from CSV files: two columns named with their units, ``x_m,y_m`` or ``x_mm,y_mm``.
+"""Wall profiles from CSV files: two columns named with their units, ``x_m,y_m`` or ``x_mm,y_mm``,
+and optionally a third, ``sigma_m`` or ``sigma_mm``, the 1-σ uncertainty of each point along
+the wall's normal (a measured profile, ``measured_profile.csv``, carries it). A spreadsheet's
+UTF-8 byte-order mark is accepted.
 
 Errors name the file, the line and the problem (a :class:`ProfileFileError`, which the CLI
 prints as one line with exit code 2).
@@ -18,9 +21,16 @@ from polishbot.environment import Surface
 from polishbot.environment.surface import folds_back
 from polishbot.errors import PolishbotError
 
-__all__ = ["ProfileFileError", "load_profile_csv", "read_profile_points", "write_profile_csv"]
+__all__ = [
+    "ProfileFileError",
+    "load_profile_csv",
+    "read_profile_points",
+    "read_profile_table",
+    "write_profile_csv",
+]
 
 HEADERS = {("x_m", "y_m"): 1.0, ("x_mm", "y_mm"): None}
+SIGMA = {"sigma_m": 1.0, "sigma_mm": 1e-3}
 
 
 class ProfileFileError(PolishbotError, ValueError):
@@ -29,9 +39,15 @@ class ProfileFileError(PolishbotError, ValueError):
 
 def read_profile_points(path: str | os.PathLike[str]) -> np.ndarray:
     """Return the points (n, 2) [m] of the profile CSV at ``path``, checked."""
+    return read_profile_table(path)[0]
+
+
+def read_profile_table(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray | None]:
+    """Return the points (n, 2) [m] of the profile CSV at ``path`` and their σ (n,) [m] if the
+    file has a sigma column (else None), checked."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise ProfileFileError(f"{p}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -42,22 +58,30 @@ def read_profile_points(path: str | os.PathLike[str]) -> np.ndarray:
         raise ProfileFileError(f"{p}: line 1: the file is empty")
     head_line, head = lines[0]
     key = tuple(h.strip().lower() for h in head)
-    if key not in HEADERS:
+    sigma_scale = SIGMA.get(key[2]) if len(key) == 3 else None
+    if key[:2] not in HEADERS or len(key) not in (2, 3) or (len(key) == 3 and sigma_scale is None):
         raise ProfileFileError(
             f"{p}: line {head_line}: unknown columns {','.join(head)!r}; expected x_m,y_m or x_mm,y_mm"
+            " (and optionally sigma_m or sigma_mm)"
         )
-    in_mm = key == ("x_mm", "y_mm")
+    in_mm = key[:2] == ("x_mm", "y_mm")
+    width = len(key)
     pts = []
+    sig = []
     for line, row in lines[1:]:
-        if len(row) != 2:
-            raise ProfileFileError(f"{p}: line {line}: expected 2 values, found {len(row)}")
+        if len(row) != width:
+            raise ProfileFileError(f"{p}: line {line}: expected {width} values, found {len(row)}")
         try:
-            x, y = float(row[0]), float(row[1])
+            vals = [float(v) for v in row]
         except ValueError:
             raise ProfileFileError(f"{p}: line {line}: not a number: {','.join(row)!r}") from None
-        if not (math.isfinite(x) and math.isfinite(y)):
+        if not all(math.isfinite(v) for v in vals):
             raise ProfileFileError(f"{p}: line {line}: NaN or infinite value")
-        pts.append((x, y))
+        if width == 3 and vals[2] < 0:
+            raise ProfileFileError(f"{p}: line {line}: {key[2]} = {vals[2]!r} must be >= 0")
+        pts.append((vals[0], vals[1]))
+        if width == 3:
+            sig.append(vals[2] * sigma_scale)  # type: ignore[operator]
     if len(pts) < 4:
         raise ProfileFileError(f"{p}: line {lines[-1][0]}: {len(pts)} points, at least 4 are needed")
     arr = np.array(pts)
@@ -68,7 +92,7 @@ def read_profile_points(path: str | os.PathLike[str]) -> np.ndarray:
         raise ProfileFileError(
             f"{p}: line {lines[1 + fold][0]}: the profile folds back on itself (or repeats a point)"
         )
-    return arr
+    return arr, (np.array(sig) if width == 3 else None)
 
 
 def load_profile_csv(path: str | os.PathLike[str], smoothing: float = 0.0) -> Surface:
@@ -77,8 +101,11 @@ def load_profile_csv(path: str | os.PathLike[str], smoothing: float = 0.0) -> Su
     return Surface.from_points(pts, smoothing=smoothing, name=Path(path).stem)
 
 
-def write_profile_csv(surface: Surface, path: str | os.PathLike[str], step: float = 0.005) -> Path:
-    """Write ``surface`` sampled every ``step`` [m] as ``x_mm,y_mm`` (atomically)."""
+def write_profile_csv(
+    surface: Surface, path: str | os.PathLike[str], step: float = 0.005, sigma: np.ndarray | None = None
+) -> Path:
+    """Write ``surface`` sampled every ``step`` [m] as ``x_mm,y_mm`` (atomically); with ``sigma``
+    (σ [m] at each of the surface's vertices) a ``sigma_mm`` column too."""
     from polishbot.io.atomic import write_text_atomic
 
     s = np.arange(0.0, surface.length, step)
@@ -86,5 +113,9 @@ def write_profile_csv(surface: Surface, path: str | os.PathLike[str], step: floa
         s = s[:-1]
     s = np.append(s, surface.length)  # end exactly at the wall's end
     pts = units.m_to_mm(surface.point(s))
-    body = "\n".join(f"{x:.4f},{y:.4f}" for x, y in pts)
-    return write_text_atomic(path, "x_mm,y_mm\n" + body + "\n")
+    if sigma is None:
+        body = "\n".join(f"{x:.4f},{y:.4f}" for x, y in pts)
+        return write_text_atomic(path, "x_mm,y_mm\n" + body + "\n")
+    sig = units.m_to_mm(np.interp(s, surface.s, sigma))
+    body = "\n".join(f"{x:.4f},{y:.4f},{e:.4f}" for (x, y), e in zip(pts, sig, strict=True))
+    return write_text_atomic(path, "x_mm,y_mm,sigma_mm\n" + body + "\n")

@@ -51,18 +51,34 @@ def resolved_scenario_toml(scenario: Scenario) -> str:
     return head + tomli_w.dumps(resolved)
 
 
+#: The time base of the logged rows, written at the head of the CSV and in the Parquet metadata.
+TIME_BASE = (
+    "row k: t_s = k*dt; the state (joints, force, wall mode, tool) measured at t_s, and what the "
+    "loop commanded at that sample (references, bite, motor forces held over [t_s, t_s + dt))"
+)
+#: The phases by name, as in the ``phase`` column.
+PHASE_NAMES = ("approach", "landing", "polish", "retract")
+
+
 def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: float = 0.0) -> dict[str, Any]:
-    """Return the job's time series as columns, the unit in each name (mm and deg at this edge)."""
+    """Return the job's time series as columns, the unit in each name (mm and deg at this edge);
+    the time base is :data:`TIME_BASE`."""
     log = result.log
     n = len(log.t)
     gamma_cmd = log.gamma_cmd if log.gamma_cmd is not None else np.zeros(n)
     corr = log.correction if log.correction is not None else np.zeros(n)
+    plan = log.plan_index if log.plan_index is not None else np.arange(n)
+    phase = log.phase if log.phase is not None else np.full(n, 2, dtype=np.int8)
+    traj = result.trajectory
     return {
         "t_s": log.t + t0,
         "pass": np.full(n, pass_index, dtype=np.int64),
         "shell_angle_deg": np.full(n, units.rad_to_deg(angle)),
-        "s_mm": units.m_to_mm(result.trajectory.s),
-        "feed_mm_s": units.m_to_mm(result.trajectory.v),
+        "phase": np.array([PHASE_NAMES[int(p)] for p in phase], dtype=object),
+        "s_mm": units.m_to_mm(traj.s[plan]),
+        "feed_mm_s": np.where(phase == 2, units.m_to_mm(traj.v[plan]), 0.0),
+        "planned_x_mm": units.m_to_mm(traj.point[plan, 0]),
+        "planned_y_mm": units.m_to_mm(traj.point[plan, 1]),
         "d1_m": log.q[:, 0],
         "theta2_rad": log.q[:, 1],
         "theta3_rad": log.q[:, 2],
@@ -81,6 +97,8 @@ def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: f
         "saturated": log.saturated.astype(np.int64),
         "sensed": log.sensed.astype(np.int64),
         "force_mode": np.array(log.force_mode if log.force_mode else [""] * n, dtype=object),
+        "tool_x_mm": units.m_to_mm(log.tool_centre[:, 0]) if log.tool_centre is not None else np.zeros(n),
+        "tool_y_mm": units.m_to_mm(log.tool_centre[:, 1]) if log.tool_centre is not None else np.zeros(n),
     }
 
 
@@ -140,10 +158,15 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
     with atomic_directory(target) as tmp:
         (tmp / "scenario.toml").write_text(toml_text, encoding="utf-8")
         (tmp / "summary.json").write_text(json.dumps(metrics, indent=2), encoding="utf-8")
-        comment = [f"polishbot {__version__} time series (seed {scenario.seed}); units in the column names"]
+        comment = [
+            f"polishbot {__version__} time series (seed {scenario.seed}); units in the column names",
+            f"time base: {TIME_BASE}",
+        ]
         write_table_csv(tmp / "timeseries.csv", table, comment)
         write_table_parquet(
-            tmp / "timeseries.parquet", table, {"polishbot_version": __version__, "seed": str(scenario.seed)}
+            tmp / "timeseries.parquet",
+            table,
+            {"polishbot_version": __version__, "seed": str(scenario.seed), "time_base": TIME_BASE},
         )
         if isinstance(result, CoverageResult):
             write_table_csv(

@@ -12,13 +12,23 @@ from polishbot import __version__, units
 from polishbot.control import HSIC, PID, ExtendedHSIC
 from polishbot.control.base import Controller
 from polishbot.environment import Surface
-from polishbot.planning import Path, PathLimits, PathPlan, PathTrajectory, plan_path, shell_inner_wall_path
+from polishbot.errors import ParameterError
+from polishbot.planning import (
+    Path,
+    PathLimits,
+    PathPlan,
+    PathTrajectory,
+    max_curvature,
+    plan_path,
+    shell_inner_wall_path,
+)
 from polishbot.sensing import RangefinderArray, WallEstimator
-from polishbot.sim.closed_loop import LoopLog, SensingLoop, run_closed_loop
+from polishbot.sim.blocks import SensingLoop, SupervisorLimits, TrackParams
+from polishbot.sim.closed_loop import ApproachParams, LoopLog, RetractParams, run_closed_loop
 from polishbot.sim.plant import ArmPlant
 from polishbot.sim.scenario import Scenario
 
-__all__ = ["JobResult", "plan_job", "run_job"]
+__all__ = ["JobResult", "drawing_path", "plan_job", "run_job"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +45,13 @@ class JobResult:
     removal: tuple[Any, Any] = ((), ())
     #: The real wall the job ran on (the drawing with the deviations, or the given surface).
     real_wall: Surface | None = None
+    #: The drawing the job was planned on.
+    drawing: Surface | None = None
+
+    @property
+    def status(self) -> str:
+        """Return "completed" or "aborted" (by the supervisor)."""
+        return self.log.status
 
 
 def _controller(scenario: Scenario, dt: float) -> Controller:
@@ -61,30 +78,57 @@ def _sensing(scenario: Scenario, real: Surface, initial_gamma: float) -> Sensing
     seen = real.past_poles()
     array = RangefinderArray(seen, cfg.geometry, cfg.sensor, scenario.seed + cfg.seed_offset, cfg.blackouts_s)
     estimator = WallEstimator(cfg.estimator, initial_gamma, cfg.sensor.beam_half_angle)
+    distance = TrackParams(
+        initial_sigma=0.05,
+        initial_slope_sigma=0.5,
+        q=cfg.distance_slope_noise,
+        sigma_floor=cfg.distance_sigma_floor_m,
+        gate=cfg.track_gate,
+        reset_after=cfg.track_reset_after,
+        max_rate=cfg.correction_rate_max_m_s,
+    )
+    angle = TrackParams(
+        initial_sigma=0.1,
+        initial_slope_sigma=5.0,
+        q=cfg.angle_slope_noise,
+        sigma_floor=cfg.angle_sigma_floor_rad,
+        gate=cfg.track_gate,
+        reset_after=cfg.track_reset_after,
+        max_rate=cfg.angle_rate_max_rad_s,
+        output_time_constant=cfg.angle_time_constant_s,
+    )
     return SensingLoop(
-        array,
-        estimator,
-        cfg.estimate_every,
-        cfg.correct_distance,
-        cfg.angle_time_constant_s,
-        cfg.distance_time_constant_s,
-        cfg.max_correction_m,
-        cfg.max_angle_correction_rad,
-        cfg.look_ahead_s,
-        cfg.distance_sigma_ref_m,
+        array, estimator, cfg.estimate_every, cfg.correct_distance, cfg.look_ahead_s, distance, angle
     )
 
 
-def plan_job(scenario: Scenario) -> tuple[PathPlan, Path]:
-    """Return the job's feed plan along the drawing's inner wall, and the path."""
+def drawing_path(scenario: Scenario, drawing: Path | None = None) -> Path:
+    """Return the drawing's path: ``drawing`` if given (a file read by the caller, e.g.
+    :func:`polishbot.io.load_drawing`), else the scenario's ``[shell]``."""
+    if drawing is not None:
+        return drawing
+    wp = scenario.workpiece
+    if wp.is_file:
+        raise ParameterError(
+            "workpiece.drawing",
+            wp.drawing,
+            "is a file: read it with polishbot.io.load_drawing and pass its path",
+        )
     sh = scenario.shell
-    path = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
+    return shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
+
+
+def plan_job(scenario: Scenario, drawing: Path | None = None) -> tuple[PathPlan, Path]:
+    """Return the job's feed plan along the drawing's inner wall (see :func:`drawing_path`),
+    and the path; each section's feed from ``[planning]``."""
+    path = drawing_path(scenario, drawing)
     pl = scenario.planning
     kind: Literal["scurve", "trapezoid"] = "trapezoid" if pl.planner == "trapezoid" else "scurve"
     junctions: Literal["blend", "stop"] = "stop" if pl.planner == "stop" else "blend"
+    feeds = pl.section_feeds([_typical_curvature(sec) for sec in path.sections])
     plan = plan_path(
         path,
-        pl.feeds_m_s,
+        feeds,
         PathLimits(amax=pl.amax_m_s2, jmax=pl.jmax_m_s3),
         profile=kind,
         junctions=junctions,
@@ -92,22 +136,52 @@ def plan_job(scenario: Scenario) -> tuple[PathPlan, Path]:
     return plan, path
 
 
+def _typical_curvature(section: Any) -> float:
+    """Return the 90th percentile of |κ| along a section [1/m] (0 for a line)."""
+    if max_curvature(section) == 0.0:
+        return 0.0
+    s = np.linspace(0.0, section.length, 401)
+    return float(np.quantile(np.abs(section.curvature(s)), 0.9))
+
+
+def _limits(scenario: Scenario, real: Surface) -> SupervisorLimits | None:
+    sv = scenario.supervisor
+    if not sv.enabled:
+        return None
+    rb = scenario.robot
+    fd = scenario.control.desired_force_N
+    return SupervisorLimits(
+        force_max=sv.force_max_N if sv.force_max_N is not None else 2.0 * fd,
+        penetration_max=sv.penetration_max_m,
+        tool_angle_max=sv.tool_angle_max_rad,
+        contact_loss_s=sv.contact_loss_max_s,
+        joint_ranges=(rb.d1_range, rb.theta2_range, rb.theta3_range),
+        joint_margin=sv.joint_margin,
+        approach_timeout_s=sv.approach_timeout_s,
+        dt=scenario.simulation.control_period_s,
+    )
+
+
 def run_job(
     scenario: Scenario,
     actual_surface: Surface | None = None,
     progress: Callable[[int, int], None] | None = None,
+    drawing: Path | None = None,
 ) -> JobResult:
     """Return the job simulated (at the scenario's control period and RK4 substeps).
 
-    ``actual_surface`` replaces the real wall (by default the drawing with the scenario's
-    deviations); the planning always uses the drawing. ``progress(done, total)`` is called as
-    control samples complete.
+    ``drawing`` is the drawing's path when ``[workpiece] drawing`` names a file (read it with
+    :func:`polishbot.io.load_drawing`); otherwise the ``[shell]`` section's. ``actual_surface``
+    replaces the real wall (by default the drawing with the scenario's deviations); the planning
+    always uses the drawing. ``progress(done, total)`` is called as control samples complete.
     """
-    plan, path = plan_job(scenario)
+    plan, path = plan_job(scenario, drawing)
     dt = scenario.simulation.control_period_s
     traj = plan.sample(dt, hold=scenario.simulation.settle_s)
-    drawing = Surface.from_path(path, name="shell")
-    real = actual_surface if actual_surface is not None else scenario.deviations.apply(drawing)
+    surface = Surface.from_path(path, name="drawing")
+    real = actual_surface if actual_surface is not None else scenario.deviations.apply(surface)
+    ap, rt = scenario.approach, scenario.retract
+    total = len(traj.t) + round((ap.standoff_m / ap.touch_speed_m_s + ap.max_landing_s) / dt)
     log = run_closed_loop(
         scenario.robot,
         real,
@@ -120,47 +194,87 @@ def run_job(
         joint_control=scenario.control.joint_control,
         plant=ArmPlant(scenario.robot, real, scenario.contact, scenario.wall_mode),
         sensing=_sensing(scenario, real, float(np.arctan2(traj.tangent[0, 1], traj.tangent[0, 0]))),
-        progress=None if progress is None else (lambda k: progress(k, len(traj.t))),
+        progress=None if progress is None else (lambda k: progress(min(k, total), total)),
+        approach=ApproachParams(
+            ap.standoff_m,
+            ap.max_speed_m_s,
+            ap.touch_speed_m_s,
+            ap.gain_1_s,
+            ap.accel_m_s2,
+            ap.touch_force_N,
+            ap.ramp_s,
+            ap.max_landing_s,
+            ap.overrun_m,
+        ),
+        retract=RetractParams(rt.distance_m, rt.speed_m_s, rt.accel_m_s2, rt.jerk_m_s3, rt.hold_s),
+        limits=_limits(scenario, real),
     )
     junction_times = tuple(float(t) for t in plan.section_start_times[1:])
-    result = JobResult(scenario, traj, log, junction_times, real_wall=real)
+    result = JobResult(scenario, traj, log, junction_times, real_wall=real, drawing=surface)
     object.__setattr__(result, "metrics", _metrics(result, plan.cycle_time))
     return result
 
 
-def _metrics(res: JobResult, cycle_time: float) -> dict[str, Any]:
+def _rms(x: np.ndarray) -> float | None:
+    return float(np.sqrt(np.mean(x**2))) if x.size else None
+
+
+def _max(x: np.ndarray) -> float | None:
+    return float(np.max(x)) if x.size else None
+
+
+def _metrics(res: JobResult, polish_time: float) -> dict[str, Any]:
+    """Return the summary: the job's outcome, then what the polishing did (the rows of the
+    feed; the approach, the landing and the retract are counted in the cycle time and the
+    peaks only)."""
     log, traj, sc = res.log, res.trajectory, res.scenario
     fd = sc.control.desired_force_N
-    f_err = log.normal_force - fd
-    contact = log.normal_force > 0.0
+    dt = float(traj.t[1] - traj.t[0])
+    pol = log.polishing
+    idx = log.plan_index[pol] if log.plan_index is not None else np.arange(int(pol.sum()))
+    fn = log.normal_force[pol]
+    f_err = fn - fd
     jerk = traj.sampled_jerk
     limits = np.array([sc.robot.f1_max, sc.robot.tau2_max, sc.robot.tau3_max])
     ratio = np.abs(log.u) / limits
-    dt = float(traj.t[1] - traj.t[0])
     # Residual vibration: the wall mode's largest dynamic amplitude (its deflection beyond the
-    # quasi-static −F_n/k_s under the force of the moment) in the 0.2 s after each junction and
-    # after the stop.
-    dynamic = log.wall_mode + log.normal_force / sc.wall_mode.stiffness
+    # quasi-static −F_n/k_s under the force of the moment) in the 0.2 s of the feed after each
+    # junction and after the stop.
+    dynamic = (log.wall_mode + log.normal_force / sc.wall_mode.stiffness)[pol]
+    t_plan = traj.t[idx]
     residual = []
     for tj in res.junction_times:
-        win = (log.t >= tj) & (log.t < tj + 0.2)
+        win = (t_plan >= tj) & (t_plan < tj + 0.2)
         residual.append(units.m_to_mm(float(np.max(np.abs(dynamic[win])))) if win.any() else 0.0)
     # Material removal by Preston's law, depth ∝ k·p·v·t, accumulated along the path in 5 mm bins.
     bins = np.arange(0.0, traj.s[-1] + 0.005, 0.005)
     depth = np.zeros(len(bins) - 1)
-    idx = np.clip(np.searchsorted(bins, traj.s, side="right") - 1, 0, len(depth) - 1)
-    np.add.at(depth, idx, log.normal_force * traj.v * dt)
+    if idx.size:
+        cell = np.clip(np.searchsorted(bins, traj.s[idx], side="right") - 1, 0, len(depth) - 1)
+        np.add.at(depth, cell, fn * traj.v[idx] * dt)
     covered = depth > 0
     uniformity = float(depth[covered].min() / depth[covered].max()) if covered.any() else 0.0
     object.__setattr__(res, "removal", (bins[:-1] + 0.0025, depth))
     gamma_rms, tool_rms = _gamma_errors(res)
+    # The first touch: from the approach through the landing and the feed's first 0.2 s.
+    first = np.flatnonzero(pol)
+    end_first = (first[0] + round(0.2 / dt)) if first.size else len(log.t)
+    touch_peak = float(np.max(log.normal_force[:end_first], initial=0.0))
+    reason = log.abort_reason
+    path_err = log.path_error[pol]
     return {
-        "cycle_time_s": cycle_time,
-        "path_error_rms_mm": units.m_to_mm(float(np.sqrt(np.mean(log.path_error**2)))),
-        "path_error_max_mm": units.m_to_mm(float(np.max(log.path_error))),
-        "force_error_rms_N": float(np.sqrt(np.mean(f_err**2))),
-        "force_error_max_N": float(np.max(np.abs(f_err))),
-        "contact_fraction": float(np.mean(contact)),
+        "status": log.status,
+        "abort_reason": reason.as_dict() if reason is not None else None,
+        "cycle_time_s": float(len(log.t) * dt),
+        "polish_time_s": polish_time,
+        "polished_fraction": float(idx.size / len(traj.t)),
+        "force_peak_N": float(log.force_peak),
+        "first_touch_peak_N": touch_peak,
+        "path_error_rms_mm": None if path_err.size == 0 else units.m_to_mm(float(_rms(path_err))),  # type: ignore[arg-type]
+        "path_error_max_mm": None if path_err.size == 0 else units.m_to_mm(float(np.max(path_err))),
+        "force_error_rms_N": _rms(f_err),
+        "force_error_max_N": _max(np.abs(f_err)),
+        "contact_fraction": float(np.mean(fn > 0.0)) if fn.size else 0.0,
         "gamma_estimation_rms_deg": gamma_rms,
         "tool_angle_error_rms_deg": tool_rms,
         "jerk_rms_m_s3": float(np.sqrt(np.mean(jerk**2))),
@@ -175,21 +289,27 @@ def _metrics(res: JobResult, cycle_time: float) -> dict[str, Any]:
     }
 
 
-def _gamma_errors(res: JobResult) -> tuple[float | None, float]:
-    """Return the RMS [deg] of the estimated γ against the real wall's at the planned point
-    (over the estimates used; None without any) and of the tool's commanded angle against the
-    real wall's γ where it touches."""
+def _gamma_errors(res: JobResult) -> tuple[float | None, float | None]:
+    """Return the RMS [deg] over the polishing of the estimated γ against the real wall's at the
+    planned point (over the estimates used; None without any) and of the tool's commanded angle
+    against the real wall's γ where it touches (None without polishing)."""
     log, real = res.log, res.real_wall
     assert real is not None
-    assert log.touch is not None and log.gamma_cmd is not None
-    tool_s, _, _ = real.closest(log.touch)
-    tool_err = _wrap(log.gamma_cmd - real.gamma(tool_s))
+    assert log.touch is not None and log.gamma_cmd is not None and log.plan_index is not None
+    pol = log.polishing
+    if not pol.any():
+        return None, None
+    tool_s, _, _ = real.closest(log.touch[pol])
+    tool_err = _wrap(log.gamma_cmd[pol] - real.gamma(tool_s))
     tool_rms = units.rad_to_deg(float(np.sqrt(np.mean(tool_err**2))))
-    if log.est_index is None or log.est_valid is None or log.est_gamma is None or not log.est_valid.any():
+    if log.est_index is None or log.est_valid is None or log.est_gamma is None:
         return None, tool_rms
-    idx = log.est_index[log.est_valid]
-    s_true, _, _ = real.closest(res.trajectory.point[idx])
-    err = _wrap(log.est_gamma[log.est_valid] - real.gamma(s_true))
+    used = log.est_valid & pol[log.est_index]
+    if not used.any():
+        return None, tool_rms
+    rows = log.est_index[used]
+    s_true, _, _ = real.closest(res.trajectory.point[log.plan_index[rows]])
+    err = _wrap(log.est_gamma[used] - real.gamma(s_true))
     return units.rad_to_deg(float(np.sqrt(np.mean(err**2)))), tool_rms
 
 
@@ -206,12 +326,12 @@ def _episodes(flag: np.ndarray) -> int:
 
 def _faults(res: JobResult) -> dict[str, int]:
     """Return the job's fault counts by kind: the sensors' and estimator's (readings dropped,
-    out of range, outliers, stale episodes, estimates rejected as implausible) and the loop's
-    episodes (contact lost after the first touch, force beyond F_d ± F_d/2 after it had
-    settled, actuator saturation)."""
+    out of range, outliers, stale episodes, estimates held back by the tracks, track restarts)
+    and the polishing's episodes (contact lost after the first touch, force beyond F_d ± F_d/2
+    after it had settled) and the job's actuator saturation."""
     log, fd = res.log, res.scenario.control.desired_force_N
     out = dict(log.sensor_faults or {})
-    fn = log.normal_force
+    fn = log.normal_force[log.polishing]
     touched = np.flatnonzero(fn > 0.0)
     after = np.zeros(len(fn), dtype=bool)
     if len(touched):

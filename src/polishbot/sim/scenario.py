@@ -3,7 +3,9 @@ key names or comments). ``default_scenario.toml`` in this package is the embedde
 
 from __future__ import annotations
 
+import math
 import tomllib
+from collections.abc import Sequence
 from importlib.resources import files
 from typing import Any, Literal
 
@@ -18,16 +20,20 @@ from polishbot.sim.contact import ContactParams, WallModeParams
 from polishbot.sim.deputy import DeputyParams
 
 __all__ = [
+    "ApproachConfig",
     "ControlConfig",
     "CoverageConfig",
     "ExtendedHSICGains",
     "Gains",
     "HSICGains",
     "PlanningConfig",
+    "RetractConfig",
     "Scenario",
     "SensingConfig",
     "ShellConfig",
     "SimulationConfig",
+    "SupervisorConfig",
+    "WorkpieceConfig",
     "default_scenario_text",
     "embedded_scenario_text",
 ]
@@ -39,17 +45,73 @@ class ShellConfig(FrozenModel):
     x0_m: float = Field(0.5, allow_inf_nan=False)
 
 
+class WorkpieceConfig(FrozenModel):
+    """What the robot is told of the workpiece: ``drawing`` is ``"shell"`` (the ``[shell]``
+    section), the path of a profile file (``.csv`` or ``.dxf``, read by
+    :func:`polishbot.io.load_drawing`), or ``"unknown"``: the job scans the wall first. The
+    optional envelope (x range and largest radius, [m]) narrows the scan."""
+
+    drawing: str = Field("shell", min_length=1)
+    dxf_layer: str | None = None
+    corner_radius_m: float = Field(0.05, gt=0, le=1.0, allow_inf_nan=False)
+    envelope_x_m: tuple[float, float] | None = None
+    envelope_radius_m: float | None = Field(None, gt=0, le=5.0, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _envelope(self) -> WorkpieceConfig:
+        if self.envelope_x_m is not None:
+            lo, hi = self.envelope_x_m
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise ValueError(f"envelope_x_m must be finite [min, max] with min < max, got {[lo, hi]}")
+        return self
+
+    @property
+    def is_file(self) -> bool:
+        """Return whether the drawing names a file (not "shell" nor "unknown")."""
+        return self.drawing not in ("shell", "unknown")
+
+
 class PlanningConfig(FrozenModel):
+    """The feed along the drawing: each section at ``feed_curved_m_s`` if it curves, at
+    ``feed_straight_m_s`` if it is straight (|κ| below 0.2 /m over 90 % of its length: a
+    cylinder, even where a spline through a CSV profile carries a sliver of the next knuckle),
+    unless ``feeds_m_s`` gives one feed per section."""
+
     planner: Literal["scurve", "trapezoid", "stop"] = "scurve"
-    feeds_m_s: tuple[float, float, float] = (0.05, 0.075, 0.05)
+    feeds_m_s: tuple[float, ...] | None = None
+    feed_curved_m_s: float = Field(0.05, gt=0, le=2.0, allow_inf_nan=False)
+    feed_straight_m_s: float = Field(0.075, gt=0, le=2.0, allow_inf_nan=False)
     amax_m_s2: float = Field(1.0, gt=0, allow_inf_nan=False)
     jmax_m_s3: float = Field(20.0, gt=0, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _feeds(self) -> PlanningConfig:
-        if not all(f > 0 for f in self.feeds_m_s):
-            raise ValueError("feeds_m_s must all be > 0")
+        if self.feeds_m_s is not None:
+            if not self.feeds_m_s:
+                raise ValueError("feeds_m_s must hold at least one feed")
+            if not all(math.isfinite(f) and 0 < f <= 2.0 for f in self.feeds_m_s):
+                raise ValueError("feeds_m_s must all be finite, > 0 and at most 2 m/s")
         return self
+
+    def section_feeds(self, curvatures: Sequence[float]) -> tuple[float, ...]:
+        """Return the feed of each section [m/s] from the 90th percentile of each one's |κ|
+        [1/m] (see the class)."""
+        if self.feeds_m_s is not None:
+            if len(self.feeds_m_s) == 1:
+                return self.feeds_m_s * len(curvatures)
+            if len(self.feeds_m_s) != len(curvatures):
+                raise ParameterError(
+                    "planning.feeds_m_s",
+                    list(self.feeds_m_s),
+                    f"must hold one feed, or one per section of the drawing ({len(curvatures)})",
+                )
+            return self.feeds_m_s
+        straight, curved = self.feed_straight_m_s, self.feed_curved_m_s
+        return tuple(straight if k < STRAIGHT_CURVATURE else curved for k in curvatures)
+
+
+#: A section whose largest |κ| is below this [1/m] (a radius of curvature above 5 m) is straight.
+STRAIGHT_CURVATURE = 0.2
 
 
 class Gains(FrozenModel):
@@ -123,17 +185,23 @@ LOOP_ESTIMATOR: dict[str, Any] = {
 
 class SensingConfig(FrozenModel):
     """The rangefinder array in the loop (SI): its sensors, geometry and estimator, how often
-    the estimator is asked, and whether its wall distance corrects the planned path."""
+    the estimator is asked, and the tracks of the sensed wall's difference from the drawing
+    (:mod:`polishbot.sim.blocks.tracker`): an estimate is followed if it agrees with the track
+    within ``track_gate`` of its σ, wherever the drawing says the wall should be."""
 
     enabled: bool = True
     estimate_every: int = Field(10, ge=1, le=1000, description="control samples between queries")
     correct_distance: bool = True
-    angle_time_constant_s: float = Field(0.1, gt=0, allow_inf_nan=False)
-    distance_time_constant_s: float = Field(1.0, gt=0, allow_inf_nan=False)
-    max_correction_m: float = Field(0.01, ge=0, allow_inf_nan=False)
-    max_angle_correction_rad: float = Field(0.1745, ge=0, le=1.0, allow_inf_nan=False)
-    distance_sigma_ref_m: float = Field(3e-4, gt=0, allow_inf_nan=False)
     look_ahead_s: float = Field(0.0, ge=0, le=5.0, allow_inf_nan=False)
+    track_gate: float = Field(4.0, ge=1.0, le=100.0, allow_inf_nan=False)
+    track_reset_after: int = Field(6, ge=2, le=1000)
+    correction_rate_max_m_s: float = Field(0.05, gt=0, le=1.0, allow_inf_nan=False)
+    distance_sigma_floor_m: float = Field(3e-4, gt=0, le=0.05, allow_inf_nan=False)
+    distance_slope_noise: float = Field(0.05, ge=0, le=1e4, allow_inf_nan=False)
+    angle_sigma_floor_rad: float = Field(0.0087, gt=0, le=0.5, allow_inf_nan=False)
+    angle_slope_noise: float = Field(100.0, ge=0, le=1e6, allow_inf_nan=False)
+    angle_time_constant_s: float = Field(0.05, gt=0, le=10.0, allow_inf_nan=False)
+    angle_rate_max_rad_s: float = Field(3.0, gt=0, le=100.0, allow_inf_nan=False)
     blackouts_s: tuple[tuple[float, float], ...] = ()
     seed_offset: int = 1
     sensor: SensorSpec = Field(default_factory=SensorSpec)
@@ -152,6 +220,42 @@ class SensingConfig(FrozenModel):
             if not (t1 >= t0):
                 raise ValueError(f"blackouts_s: each [start, end] needs end >= start, got {[t0, t1]}")
         return self
+
+
+class SupervisorConfig(FrozenModel):
+    """The safety monitor's limits (SI; :mod:`polishbot.sim.blocks.supervisor`)."""
+
+    enabled: bool = True
+    force_max_N: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False, description="default 2 × F_d")
+    penetration_max_m: float = Field(0.003, gt=0, le=0.1, allow_inf_nan=False)
+    tool_angle_max_rad: float = Field(0.35, gt=0, le=1.6, allow_inf_nan=False)
+    contact_loss_max_s: float = Field(0.5, gt=0, le=100.0, allow_inf_nan=False)
+    joint_margin: tuple[float, float, float] = (0.002, 0.005, 0.005)
+    approach_timeout_s: float = Field(30.0, gt=0, le=1000.0, allow_inf_nan=False)
+
+
+class ApproachConfig(FrozenModel):
+    """How the tool comes to the wall and lands (SI; :class:`polishbot.sim.closed_loop.ApproachParams`)."""
+
+    standoff_m: float = Field(0.01, gt=0, le=0.2, allow_inf_nan=False)
+    max_speed_m_s: float = Field(0.02, gt=0, le=0.5, allow_inf_nan=False)
+    touch_speed_m_s: float = Field(0.002, gt=0, le=0.1, allow_inf_nan=False)
+    gain_1_s: float = Field(2.0, gt=0, le=100.0, allow_inf_nan=False)
+    accel_m_s2: float = Field(0.2, gt=0, le=10.0, allow_inf_nan=False)
+    touch_force_N: float = Field(2.0, gt=0, le=1e4, allow_inf_nan=False)
+    ramp_s: float = Field(0.25, ge=0, le=10.0, allow_inf_nan=False)
+    max_landing_s: float = Field(1.5, gt=0, le=60.0, allow_inf_nan=False)
+    overrun_m: float = Field(0.015, gt=0, le=0.2, allow_inf_nan=False)
+
+
+class RetractConfig(FrozenModel):
+    """How the tool leaves the wall at the end or on an abort (SI)."""
+
+    distance_m: float = Field(0.02, gt=0, le=0.5, allow_inf_nan=False)
+    speed_m_s: float = Field(0.05, gt=0, le=1.0, allow_inf_nan=False)
+    accel_m_s2: float = Field(1.0, gt=0, le=10.0, allow_inf_nan=False)
+    jerk_m_s3: float = Field(100.0, gt=0, le=1e4, allow_inf_nan=False)
+    hold_s: float = Field(0.05, ge=0, le=10.0, allow_inf_nan=False)
 
 
 class SimulationConfig(FrozenModel):
@@ -179,11 +283,15 @@ class Scenario(FrozenModel):
 
     seed: int = 0
     robot: RobotParams = Field(default_factory=RobotParams)
+    workpiece: WorkpieceConfig = Field(default_factory=WorkpieceConfig)
     shell: ShellConfig = Field(default_factory=ShellConfig)
     deviations: Deviations = Field(default_factory=Deviations)
     planning: PlanningConfig = Field(default_factory=PlanningConfig)
     control: ControlConfig = Field(default_factory=ControlConfig)
     sensing: SensingConfig = Field(default_factory=SensingConfig)
+    supervisor: SupervisorConfig = Field(default_factory=SupervisorConfig)
+    approach: ApproachConfig = Field(default_factory=ApproachConfig)
+    retract: RetractConfig = Field(default_factory=RetractConfig)
     contact: ContactParams = Field(default_factory=ContactParams)
     wall_mode: WallModeParams = Field(default_factory=WallModeParams)
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)

@@ -1,0 +1,64 @@
+"""Drawings of the workpiece: the shell of the scenario, or a profile file (CSV or DXF), made
+the planner's path and checked as a wall profile (:func:`polishbot.geometry.check_profile`)."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path as FilePath
+
+import numpy as np
+
+from polishbot.geometry import Path, ProfileError, check_profile, path_from_points
+from polishbot.io.profile_csv import ProfileFileError, read_profile_points
+
+__all__ = ["Drawing", "load_drawing"]
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """A drawing read from a file: its path (the planner's sections), name and notes."""
+
+    path: Path
+    name: str
+    notes: tuple[str, ...] = ()
+
+
+def load_drawing(
+    path: str | os.PathLike[str],
+    layer: str | None = None,
+    corner_radius: float = 0.05,
+    tolerance: float = 1e-6,
+) -> Drawing:
+    """Return the drawing in the profile file at ``path``: ``.csv`` (``x_m,y_m`` or ``x_mm,y_mm``;
+    split into sections where the curvature jumps) or ``.dxf`` (each entity a section; see
+    :mod:`polishbot.io.dxf_drawing`). Raises :class:`ProfileFileError` naming the file."""
+    from polishbot.io.dxf_drawing import load_dxf_drawing
+
+    file = FilePath(path)
+    suffix = file.suffix.lower()
+    if suffix == ".dxf":
+        dxf = load_dxf_drawing(file, layer=layer, tolerance=tolerance, corner_radius=corner_radius)
+        p = dxf.path
+        pts = p.point(np.linspace(0.0, p.length, max(int(p.length / 1e-3), 16)))
+        try:
+            checked = check_profile(pts)
+        except ProfileError as exc:
+            raise ProfileFileError(f"{file}: {exc}") from None
+        if checked.notes:  # the chain ran from the far pole: planned the other way
+            raise ProfileFileError(
+                f"{file}: the chain's ends could not be oriented pole to pole"
+            )  # pragma: no cover
+        return Drawing(p, file.stem, dxf.notes)
+    if suffix in (".csv", ".txt", ""):
+        pts = read_profile_points(file)
+        try:
+            checked = check_profile(pts)
+        except ProfileError as exc:
+            raise ProfileFileError(f"{file}: {exc}") from None
+        notes = tuple(f"{file.name}: {n}" for n in checked.notes)
+        try:
+            return Drawing(path_from_points(checked.points), file.stem, notes)
+        except ValueError as exc:
+            raise ProfileFileError(f"{file}: {exc}") from None
+    raise ProfileFileError(f"{file}: unknown kind of drawing {suffix!r}: use .csv or .dxf")
