@@ -234,3 +234,53 @@ def test_a_partial_estimator_table_keeps_the_loops_settings_for_the_rest() -> No
     assert Scenario.from_toml_text(base).sensing.estimator == EstimatorConfig(**LOOP_ESTIMATOR)
     with pytest.raises(ParameterError, match=r"sensing\.estimator\.window_time"):
         Scenario.from_toml_text(base + "\n[sensing.estimator]\nwindow_time = -1.0\n")
+
+
+def test_a_drawing_from_dxf_and_from_csv_runs_the_job(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`--drawing` with a Klöpper vessel as DXF and as CSV (the default deviations on the real
+    wall): both complete, holding the force, and the resolved scenario names the file."""
+    from polishbot.environment import Surface
+    from polishbot.geometry import dished_head_vessel
+    from polishbot.io import write_profile_csv
+    from polishbot.io.dxf_drawing import write_dxf_drawing
+
+    v = dished_head_vessel(0.313, 0.85, 0.626, 0.0626, 0.5)
+    write_dxf_drawing(v, tmp_path / "v.dxf")
+    write_profile_csv(Surface.from_path(v), tmp_path / "v.csv", step=0.002)
+    cfg = tmp_path / "fast.toml"
+    cfg.write_text(
+        FAST.replace("feeds_m_s = [0.2, 0.3, 0.2]", "feed_curved_m_s = 0.2\nfeed_straight_m_s = 0.3")
+    )
+    for name in ("v.dxf", "v.csv"):
+        out = tmp_path / f"run-{name}"
+        code = main(
+            ["simulate", "--config", str(cfg), "--drawing", str(tmp_path / name), "--out", str(out), "--json"]
+        )
+        summary = json.loads(capsys.readouterr().out)
+        assert code == 0 and summary["status"] == "completed", summary["abort_reason"]
+        assert summary["contact_fraction"] > 0.99
+        assert summary["force_peak_N"] <= 2.0 * 20.0  # at four times the default feed
+        assert str(tmp_path / name) in (out / "scenario.toml").read_text()
+
+
+@pytest.mark.parametrize(
+    ("content", "needle"),
+    [
+        ("x_mm,y_mm\n500,0\n600,100\n700,-50\n800,0\n", "< 0"),
+        ("x_mm,y_mm\n500,10\n600,100\n700,50\n800,0\n", "pole to pole"),
+        ("x_mm,y_mm\n", "empty"),
+        ("x_m,y_m\n500,0\n900,300\n1300,300\n1700,0\n", "millimetres under an x_m,y_m header"),
+    ],
+)
+def test_a_bad_drawing_exits_2_in_one_line_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], content: str, needle: str
+) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text(content)
+    out = tmp_path / "run"
+    assert main(["simulate", "--drawing", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(bad) in err[0] and needle in err[0], err
+    assert not out.exists()

@@ -41,9 +41,10 @@ _register()
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; return the exit code (0 success, 2 bad input or usage)."""
+    """Run the CLI; return the exit code (0 success, 2 bad input or usage, 3 a job the supervisor
+    stopped)."""
     try:
-        cli.main(args=argv, prog_name="polishbot", standalone_mode=False)
+        rc = cli.main(args=argv, prog_name="polishbot", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)
     except click.ClickException as exc:
@@ -55,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     except PolishbotError as exc:
         click.echo(f"polishbot: error: {exc}", err=True)
         return EXIT_USAGE
-    return 0
+    return rc if isinstance(rc, int) else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

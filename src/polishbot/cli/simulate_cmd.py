@@ -18,6 +18,8 @@ from typing import Any
 import click
 
 EMBEDDED = ("default", "full-coverage")
+#: The exit code of a job the supervisor stopped (its folder is written).
+EXIT_ABORTED = 3
 
 
 @contextmanager
@@ -75,6 +77,13 @@ def scenario_source(command: Callable[..., Any]) -> Callable[..., Any]:
     help="The real wall's profile (CSV, x_m,y_m or x_mm,y_mm); the planning uses the drawing.",
 )
 @click.option(
+    "--drawing",
+    "drawing_opt",
+    default=None,
+    help="What the robot is told of the part: 'shell' (the [shell] section), a profile file (.csv or "
+    ".dxf), or 'unknown'; overrides [workpiece] drawing.",
+)
+@click.option(
     "--jobs",
     type=click.IntRange(min=0),
     default=0,
@@ -89,11 +98,15 @@ def simulate(
     planner: str | None,
     controller: str | None,
     actual_file: Path | None,
+    drawing_opt: str | None,
     jobs: int,
     as_json: bool,
 ) -> None:
     """Run the polishing job in closed loop and write its run folder: the resolved scenario,
-    summary.json, the time series (CSV and Parquet), the figures and report.html."""
+    summary.json, the time series (CSV and Parquet), the figures and report.html.
+
+    Exit codes: 0 completed, 2 bad input (nothing written), 3 stopped by the supervisor (the
+    folder is written, with everything up to the retract; the reason is one line on stderr)."""
     from polishbot import __version__
     from polishbot.report.run_folder import write_run_folder
     from polishbot.sim.coverage import run_coverage
@@ -107,8 +120,28 @@ def simulate(
         changes["planning"] = scenario.planning.replace(planner=planner)
     if controller is not None:
         changes["control"] = scenario.control.replace(controller=controller)
+    if drawing_opt is not None:
+        changes["workpiece"] = scenario.workpiece.replace(drawing=drawing_opt)
     if changes:
         scenario = scenario.model_copy(update=changes)
+    drawing = None
+    if scenario.workpiece.is_file:
+        from polishbot.io import load_drawing
+
+        wp = scenario.workpiece
+        # A file named in a scenario file is relative to that file's folder; on the command line,
+        # to the working folder. The resolved scenario records the absolute path.
+        base = config_file.parent if (config_file is not None and drawing_opt is None) else Path.cwd()
+        file = (base / wp.drawing).resolve()
+        loaded = load_drawing(file, layer=wp.dxf_layer, corner_radius=wp.corner_radius_m)
+        for note in loaded.notes:
+            click.echo(f"polishbot: note: {note}", err=True)
+        drawing = loaded.path
+        scenario = scenario.model_copy(update={"workpiece": wp.replace(drawing=str(file))})
+    elif scenario.workpiece.drawing == "unknown":
+        from polishbot.sim.job import drawing_path
+
+        drawing_path(scenario)  # refuses, naming the key
     actual = None
     if actual_file is not None:
         from polishbot.io import load_profile_csv
@@ -123,21 +156,36 @@ def simulate(
     t0 = time.perf_counter()
     result: Any
     if passes == 1:
-        plan_samples = _samples(scenario)
+        plan_samples = _samples(scenario, drawing)
         with progress_bar("simulating", plan_samples) as progress:
-            result = run_job(scenario, actual_surface=actual, progress=progress)
+            result = run_job(scenario, actual_surface=actual, progress=progress, drawing=drawing)
     else:
         with progress_bar("passes", passes) as progress:
-            result = run_coverage(scenario, actual_surface=actual, jobs=jobs, progress=progress)
+            result = run_coverage(
+                scenario, actual_surface=actual, jobs=jobs, progress=progress, drawing=drawing
+            )
     wall = time.perf_counter() - t0
     m = result.metrics
     click.echo(f"simulated {m['cycle_time_s']:.2f} s in {wall:.1f} s; writing {out}", err=True)
     write_run_folder(out, result)
+    aborted = m.get("status") == "aborted"
+    if aborted:
+        r = m["abort_reason"]
+        click.echo(
+            f"polishbot: aborted: {r['message']} at t = {r['t_s']:.3f} s, s = {r['s_mm']:.1f} mm "
+            f"(tool at x = {r['x_mm']:.1f}, y = {r['y_mm']:.1f} mm); the tool retracted",
+            err=True,
+        )
+    else:
+        click.echo("polishbot: completed", err=True)
     if as_json:
         click.echo(json.dumps(m, indent=2))
+        if aborted:
+            raise click.exceptions.Exit(EXIT_ABORTED)
         return
     click.echo(f"results in {out} (report.html)")
     for key in (
+        "status",
         "cycle_time_s",
         "path_error_rms_mm",
         "force_error_rms_N",
@@ -147,11 +195,15 @@ def simulate(
     ):
         v = m[key]
         shown = (
-            ", ".join(f"{x:.4g}" for x in v) if isinstance(v, list) else ("—" if v is None else f"{v:.4g}")
+            ", ".join(f"{x:.4g}" for x in v)
+            if isinstance(v, list)
+            else ("—" if v is None else (v if isinstance(v, str) else f"{v:.4g}"))
         )
         click.echo(f"  {key}: {shown}")
     faults = ", ".join(f"{k} {v}" for k, v in m["faults"].items() if v)
     click.echo(f"  faults: {faults or 'none'}")
+    if aborted:
+        raise click.exceptions.Exit(EXIT_ABORTED)
 
 
 def load_scenario(config_file: Path | None, embedded: str | None) -> Any:
@@ -167,11 +219,11 @@ def load_scenario(config_file: Path | None, embedded: str | None) -> Any:
     return Scenario.from_toml_text(embedded_scenario_text(name), f"{name} scenario")
 
 
-def _samples(scenario: Any) -> int:
+def _samples(scenario: Any, drawing: Any = None) -> int:
     """Return the number of control samples of the single job (for the progress bar)."""
     from polishbot.sim.job import plan_job
 
-    plan, _ = plan_job(scenario)
+    plan, _ = plan_job(scenario, drawing)
     sim = scenario.simulation
     return int((plan.cycle_time + sim.settle_s) / sim.control_period_s) + 1
 

@@ -82,6 +82,8 @@ def read_profile_table(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.nda
         pts.append((vals[0], vals[1]))
         if width == 3:
             sig.append(vals[2] * sigma_scale)  # type: ignore[operator]
+    if not pts:
+        raise ProfileFileError(f"{p}: the file holds no points (empty profile)")
     if len(pts) < 4:
         raise ProfileFileError(f"{p}: line {lines[-1][0]}: {len(pts)} points, at least 4 are needed")
     arr = np.array(pts)

@@ -49,22 +49,41 @@ def plot_job(result: JobResult) -> dict[str, Figure]:
     a1.plot(log.t, log.normal_force, lw=0.8)
     a1.axhline(result.scenario.control.desired_force_N, color="k", ls="--", lw=0.8)
     a1.set_ylabel("contact force F_n [N]")
-    a2.plot(log.t, units.m_to_mm(log.path_error), lw=0.8)
+    pol = log.polishing
+    a2.plot(log.t[pol], units.m_to_mm(log.path_error[pol]), lw=0.8)
     a2.set_ylabel("path error [mm]")
+    if log.phase is not None:
+        for code, colour, name in (
+            (0, "tab:blue", "approach"),
+            (1, "tab:green", "landing"),
+            (3, "tab:red", "retract"),
+        ):
+            rows = np.flatnonzero(log.phase == code)
+            if rows.size:
+                a1.axvspan(log.t[rows[0]], log.t[rows[-1]], color=colour, alpha=0.12, label=name)
+        a1.legend(fontsize=8, loc="lower right")
     a2.set_xlabel("t [s]")
     for ax in (a1, a2):
         ax.grid(alpha=0.3)
     figs["force_and_path_error.png"] = fig
-    # The force loop's e–Δe plane (Fig. 8), coloured by the controller's mode.
+    # The force loop's e–Δe plane (Fig. 8), coloured by the controller's mode, over the samples
+    # where the force loop ran (the landing and the polishing).
     c = result.scenario.control
-    e = c.desired_force_N - log.normal_force
-    loop = LoopResult(
-        log.t, np.full_like(e, c.desired_force_N), log.normal_force, e, log.bite, log.force_mode
-    )
-    e_th, de_th = c.thresholds or (c.hsic.e_thresholds_N, c.hsic.de_thresholds_N)
-    figs["force_phase_plane.png"] = plot_phase_plane(
-        loop, e_th, de_th, f"Force error plane ({c.controller})", unit="N"
-    )
+    active = np.isin(log.phase, (1, 2)) if log.phase is not None else np.ones(len(log.t), dtype=bool)
+    if active.any():
+        fn = log.normal_force[active]
+        e = c.desired_force_N - fn
+        modes = tuple(m for m, a in zip(log.force_mode, active, strict=True) if a) if log.force_mode else ()
+        loop = LoopResult(log.t[active], np.full_like(e, c.desired_force_N), fn, e, log.bite[active], modes)
+        e_th, de_th = c.thresholds or (c.hsic.e_thresholds_N, c.hsic.de_thresholds_N)
+        figs["force_phase_plane.png"] = plot_phase_plane(
+            loop, e_th, de_th, f"Force error plane ({c.controller})", unit="N"
+        )
+    else:
+        fig, ax = plt.subplots(figsize=(6, 2))
+        ax.axis("off")
+        ax.text(0.5, 0.5, "The force loop never ran: the job stopped before the tool touched.", ha="center")
+        figs["force_phase_plane.png"] = fig
     figs["robot_in_shell.png"] = _robot_in_shell(result)
     s_bins, depth = result.removal
     fig, ax = plt.subplots(figsize=(9, 3.5))

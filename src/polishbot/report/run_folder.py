@@ -152,6 +152,17 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
         title = f"polishbot {__version__}: the polishing job (seed {scenario.seed})"
         notes = []
     metrics: dict[str, Any] = result.metrics
+    if metrics.get("status") == "aborted":
+        r = metrics["abort_reason"]
+        where = f" (pass {r['pass']})" if "pass" in r else ""
+        notes.insert(
+            0,
+            f"ABORTED by the supervisor{where}: {r['message']} at t = {r['t_s']:.3f} s, "
+            f"s = {r['s_mm']:.1f} mm; "
+            "the tool retracted along the wall's normal and the job stopped. Everything up to the "
+            "retract's end is in this folder.",
+        )
+        title += " — ABORTED"
     toml_text = resolved_scenario_toml(scenario)
     pngs = {name: png_bytes(fig) for name, fig in figures.items()}
     target = Path(out)

@@ -26,6 +26,7 @@ planar studies of the tests); the job (:func:`polishbot.sim.job.run_job`) always
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -92,7 +93,9 @@ class ApproachParams:
 @dataclass(frozen=True)
 class RetractParams:
     """How the tool leaves the wall (SI): ``distance`` along the normal on an S-curve of
-    ``speed``, ``accel`` and ``jerk``, then ``hold`` [s] at rest."""
+    ``speed``, ``accel`` and ``jerk``, then ``hold`` [s] at rest. If the feed was moving (an
+    abort), it is brought to rest along the plan at ``accel`` meanwhile, so that the arm is not
+    stopped dead against a curving wall."""
 
     distance: float = 0.02
     speed: float = 0.05
@@ -229,7 +232,7 @@ def run_closed_loop(
     phase_t = 0.0
     settled_for = 0
     touched = approach is None
-    r_from = (0.0, 0.0, 0.0, 0.0, 0.0)  # retract: start centre x, y, direction x, y, tool angle
+    r_from = (0.0, 0.0, 0.0, 0.0, 0.0)  # retract: s, feed, standoff, offset, angle correction
     r_k = 0
     reason: AbortReason | None = None
     j = 0
@@ -310,9 +313,18 @@ def run_closed_loop(
                 if settled_for * dt >= 0.02 or phase_t >= approach.max_landing_s:
                     phase, phase_t = POLISH, -dt  # the feed starts at the next sample
         if phase == RETRACT:
-            x0, y0, dx, dy, g_tool = r_from
-            d = retract_pos[min(r_k, len(retract_pos) - 1)]
-            cx_ref, cy_ref = x0 + d * dx, y0 + d * dy
+            assert retract is not None
+            s0, v0, standoff, g_off, g_corr = r_from
+            tau = r_k * dt
+            t_stop = v0 / retract.accel
+            s_t = s0 + (v0 * tau - 0.5 * retract.accel * tau * tau if tau < t_stop else 0.5 * v0 * t_stop)
+            jr = min(bisect.bisect_right(s_l, s_t) - 1, n_traj - 1) if v0 > 0.0 else j
+            px, py = pts_l[jr]
+            nx, ny = nrm_l[jr]
+            g_tool = gam_l[jr] + g_corr
+            ntx, nty = math.sin(g_tool), -math.cos(g_tool)
+            d = standoff + retract_pos[min(r_k, len(retract_pos) - 1)]
+            cx_ref, cy_ref = px - g_off * nx + d * ntx, py - g_off * ny + d * nty
             r_k += 1
         try:
             q_ref = joints.reference(cx_ref, cy_ref, g_tool)
@@ -325,13 +337,14 @@ def run_closed_loop(
                 )
         q_last = q_ref
         s1, s2, s3, _, _, _ = joints.step(y, q_ref, qd, qdd)
-        if supervisor is not None and reason is None:
+        if supervisor is not None:
             gamma_c = math.atan2(nxc, -nyc)  # the contact normal's wall angle (n̂ = (sin γ, −cos γ))
             angle_err = math.remainder(y[2] - gamma_c - 0.5 * math.pi, 2.0 * math.pi)
-            reason = supervisor.step(
+            verdict = supervisor.step(
                 t, PHASES[phase] if phase != LANDING else "polish", (y[0], y[1], y[2]), fn, penetration,
                 angle_err, cx, cy, s, touched and phase == POLISH, phase_t,
             )  # fmt: skip
+            reason = reason or verdict
         rows.append(
             (t, y[0], y[1], y[2], q_ref[0], q_ref[1], q_ref[2], s1, s2, s3, fn, bite, y[6], cx, cy, g_tool,
              off, float(joints.saturated), float(have), float(phase), float(j))
@@ -340,16 +353,16 @@ def run_closed_loop(
         if reason is not None and phase != RETRACT:
             if retract is None:
                 break
-            # Leave along the contact's normal (or the drawing's, without contact), from here.
-            dx, dy = (nxc, nyc) if fn > 0.0 else (nx, ny)
-            r_from, r_k, phase, phase_t = (cx, cy, dx, dy, g_tool), 0, RETRACT, 0.0
+            feed = float(trajectory.v[j]) if phase == POLISH else 0.0
+            r_from = _retract_start(cx, cy, s, feed, px, py, nx, ny, off, g_tool - gamma, r)
+            r_k, phase, phase_t = 0, RETRACT, 0.0
         phase_t += dt
         if phase == POLISH:
             if j + 1 >= n_traj:
                 if retract is None:
                     break
-                dx, dy = (nxc, nyc) if fn > 0.0 else (nx, ny)
-                r_from, r_k, phase, phase_t = (cx, cy, dx, dy, g_tool), 0, RETRACT, 0.0
+                r_from = _retract_start(cx, cy, s, 0.0, px, py, nx, ny, off, g_tool - gamma, r)
+                r_k, phase, phase_t = 0, RETRACT, 0.0
             else:
                 j += 1
         elif phase == RETRACT and r_k >= len(retract_pos):
@@ -391,6 +404,19 @@ def run_closed_loop(
         float(supervisor.force_peak) if supervisor is not None else float(a[:, 10].max(initial=0.0)),
         taken,
     )
+
+
+def _retract_start(
+    cx: float, cy: float, s: float, v: float, px: float, py: float, nx: float, ny: float,
+    off: float, g_corr: float, r: float,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """Return the retract's start: the plan's arc length [m] and feed [m/s] then, the tool
+    centre's standoff from the corrected wall point along the tool's normal less r (so that the
+    retract's reference starts where the tool is), the wall's offset and the angle correction."""
+    g = math.atan2(nx, -ny) + g_corr
+    ntx, nty = math.sin(g), -math.cos(g)
+    standoff = (cx - (px - off * nx)) * ntx + (cy - (py - off * ny)) * nty - r
+    return s, v, standoff + r, off, g_corr
 
 
 def _touch_measurement(

@@ -36,7 +36,7 @@ import numpy.typing as npt
 
 from polishbot import __version__
 from polishbot.environment import Surface
-from polishbot.planning import plan_scurve
+from polishbot.planning import Path, plan_scurve
 from polishbot.sim.deputy import DeputyBody, IndexMove
 from polishbot.sim.job import JobResult, run_job
 from polishbot.sim.scenario import Scenario
@@ -93,9 +93,9 @@ def pass_scenario(scenario: Scenario, i: int) -> Scenario:
     )
 
 
-def _run_pass(args: tuple[Scenario, int, Surface | None]) -> JobResult:
-    scenario, i, actual = args
-    return run_job(pass_scenario(scenario, i), actual_surface=actual)
+def _run_pass(args: tuple[Scenario, int, Surface | None, Path | None]) -> JobResult:
+    scenario, i, actual, drawing = args
+    return run_job(pass_scenario(scenario, i), actual_surface=actual, drawing=drawing)
 
 
 def run_coverage(
@@ -103,6 +103,7 @@ def run_coverage(
     actual_surface: Surface | None = None,
     jobs: int = 1,
     progress: Callable[[int, int], None] | None = None,
+    drawing: Path | None = None,
 ) -> CoverageResult:
     """Return the full-coverage job: ``scenario.coverage.passes`` meridian passes.
 
@@ -112,7 +113,7 @@ def run_coverage(
     cov = scenario.coverage
     n = cov.passes
     workers = (os.cpu_count() or 1) if jobs == 0 else max(1, jobs)
-    args = [(scenario, i, actual_surface) for i in range(n)]
+    args = [(scenario, i, actual_surface, drawing) for i in range(n)]
     results: list[JobResult] = []
     if workers > 1 and n > 1:
         with ProcessPoolExecutor(min(workers, n)) as pool:
@@ -170,14 +171,24 @@ def _min_over_max(cells: Array) -> float:
     return float(cells.min() / cells.max()) if cells.size and cells.max() > 0 else 0.0
 
 
-def _combine_rms(values: list[float], weights: list[int]) -> float:
-    w = np.asarray(weights, dtype=np.float64)
-    return float(np.sqrt(np.sum(w * np.asarray(values) ** 2) / np.sum(w)))
+def _combine_rms(values: list[float | None], weights: list[int]) -> float | None:
+    """Return the RMS over passes from each one's RMS, weighted by its samples (None if none)."""
+    pairs = [(v, w) for v, w in zip(values, weights, strict=True) if v is not None]
+    if not pairs:
+        return None
+    w = np.asarray([p[1] for p in pairs], dtype=np.float64)
+    return float(np.sqrt(np.sum(w * np.asarray([p[0] for p in pairs]) ** 2) / np.sum(w)))
+
+
+def _max_of(values: list[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return max(known) if known else None
 
 
 def _metrics(res: CoverageResult) -> dict[str, Any]:
     per = [p.metrics for p in res.passes]
-    counts = [len(p.log.t) for p in res.passes]
+    counts = [int(p.log.polishing.sum()) for p in res.passes]
+    stopped = [(i, pm) for i, pm in enumerate(per) if pm["status"] == "aborted"]
     m = res.removal_map[2]
     rho = res.map_radius
     uniformity = _min_over_max(m[res.outside_pole_caps])
@@ -191,6 +202,10 @@ def _metrics(res: CoverageResult) -> dict[str, Any]:
     gam_ok = [(g, c) for g, c in gam if g is not None]
     last = res.passes[-1].metrics["cycle_time_s"]
     return {
+        "status": "aborted" if stopped else "completed",
+        "abort_reason": {**stopped[0][1]["abort_reason"], "pass": stopped[0][0]} if stopped else None,
+        "force_peak_N": max(pm["force_peak_N"] for pm in per),
+        "first_touch_peak_N": max(pm["first_touch_peak_N"] for pm in per),
         "cycle_time_s": float(res.start_times[-1] + last),
         "passes": len(res.passes),
         "polishing_time_s": float(sum(pm["cycle_time_s"] for pm in per)),
@@ -198,13 +213,11 @@ def _metrics(res: CoverageResult) -> dict[str, Any]:
         "return_time_s": res.return_time,
         "deputy_tracking_error_max_rad": max((mv.max_error for mv in res.moves), default=0.0),
         "path_error_rms_mm": _combine_rms([pm["path_error_rms_mm"] for pm in per], counts),
-        "path_error_max_mm": max(pm["path_error_max_mm"] for pm in per),
+        "path_error_max_mm": _max_of([pm["path_error_max_mm"] for pm in per]),
         "force_error_rms_N": _combine_rms([pm["force_error_rms_N"] for pm in per], counts),
-        "force_error_max_N": max(pm["force_error_max_N"] for pm in per),
+        "force_error_max_N": _max_of([pm["force_error_max_N"] for pm in per]),
         "contact_fraction": float(np.average([pm["contact_fraction"] for pm in per], weights=counts)),
-        "gamma_estimation_rms_deg": _combine_rms([g for g, _ in gam_ok], [c for _, c in gam_ok])
-        if gam_ok
-        else None,
+        "gamma_estimation_rms_deg": _combine_rms([g for g, _ in gam_ok], [c for _, c in gam_ok]),
         "tool_angle_error_rms_deg": _combine_rms([pm["tool_angle_error_rms_deg"] for pm in per], counts),
         "jerk_rms_m_s3": _combine_rms([pm["jerk_rms_m_s3"] for pm in per], counts),
         "jerk_peak_m_s3": max(pm["jerk_peak_m_s3"] for pm in per),

@@ -108,6 +108,12 @@ def drawing_path(scenario: Scenario, drawing: Path | None = None) -> Path:
     if drawing is not None:
         return drawing
     wp = scenario.workpiece
+    if wp.drawing == "unknown":
+        raise ParameterError(
+            "workpiece.drawing",
+            wp.drawing,
+            "the scan-first job on an unknown wall is not available in this version; give a drawing",
+        )
     if wp.is_file:
         raise ParameterError(
             "workpiece.drawing",
