@@ -138,10 +138,8 @@ def simulate(
             click.echo(f"polishbot: note: {note}", err=True)
         drawing = loaded.path
         scenario = scenario.model_copy(update={"workpiece": wp.replace(drawing=str(file))})
-    elif scenario.workpiece.drawing == "unknown":
-        from polishbot.sim.job import drawing_path
-
-        drawing_path(scenario)  # refuses, naming the key
+    elif scenario.workpiece.drawing == "unknown" and scenario.coverage.passes > 1:
+        raise click.UsageError("full coverage needs a drawing: scan the wall first with one pass")
     actual = None
     if actual_file is not None:
         from polishbot.io import load_profile_csv
@@ -155,7 +153,22 @@ def simulate(
     click.echo(f"polishbot {__version__}: simulating {what} (seed {scenario.seed}) …", err=True)
     t0 = time.perf_counter()
     result: Any
-    if passes == 1:
+    if passes == 1 and scenario.workpiece.drawing == "unknown":
+        from polishbot.report.run_folder import write_scan_abort_folder
+        from polishbot.sim.job import ScanAbortedError
+
+        click.echo("polishbot: scanning the unknown wall first …", err=True)
+        try:
+            result = run_job(scenario, actual_surface=actual)
+        except ScanAbortedError as exc:
+            write_scan_abort_folder(out, scenario, exc.summary)
+            click.echo(f"polishbot: aborted: {exc}", err=True)
+            if as_json:
+                click.echo(json.dumps(exc.summary, indent=2))
+            raise click.exceptions.Exit(EXIT_ABORTED) from None
+        for note in result.scan.notes:
+            click.echo(f"polishbot: note: {note}", err=True)
+    elif passes == 1:
         plan_samples = _samples(scenario, drawing)
         with progress_bar("simulating", plan_samples) as progress:
             result = run_job(scenario, actual_surface=actual, progress=progress, drawing=drawing)
@@ -186,6 +199,8 @@ def simulate(
     click.echo(f"results in {out} (report.html)")
     for key in (
         "status",
+        "scan_time_s",
+        "profile_error_rms_mm",
         "cycle_time_s",
         "path_error_rms_mm",
         "force_error_rms_N",

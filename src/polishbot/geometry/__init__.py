@@ -12,7 +12,7 @@ from polishbot.geometry.curves import (
     Section,
     SplineCurve,
 )
-from polishbot.geometry.profile import ProfileError, check_profile, path_from_points
+from polishbot.geometry.profile import ProfileError, check_profile, path_from_measured, path_from_points
 from polishbot.geometry.shell import shell_inner_wall_path
 from polishbot.geometry.vessels import cone_cylinder_vessel, dished_head_vessel, sphere_vessel
 
@@ -30,6 +30,7 @@ __all__ = [
     "check_profile",
     "cone_cylinder_vessel",
     "dished_head_vessel",
+    "path_from_measured",
     "path_from_points",
     "shell_inner_wall_path",
     "sphere_vessel",

@@ -13,11 +13,14 @@ from ∞ to 1 m) and twice its change over the windows on either side: a smooth 
 curvature (an ellipse's) is spread over both and is not a jump. Candidates closer than 3w keep
 the largest; sections shorter than 10 mm are merged into their neighbour. An interpolating
 spline smears a jump over about one point spacing, so the cut lands within about one spacing
-of the true knuckle (docs/simulation.md shows it on a torispherical head).
+of the true knuckle (docs/simulation.md shows it on a torispherical head). A curvature that
+fades into a straight stretch without a jump (a measured profile) is also cut at the ends of
+every straight run (|κ| < 0.2 /m) of at least 50 mm, so that a cylinder gets its own feed.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -29,7 +32,7 @@ from scipy.spatial import cKDTree
 from polishbot.errors import PolishbotError
 from polishbot.geometry.curves import Path, SplineCurve
 
-__all__ = ["ProfileError", "check_profile", "path_from_points", "self_intersection"]
+__all__ = ["ProfileError", "check_profile", "path_from_measured", "path_from_points", "self_intersection"]
 
 Array = npt.NDArray[np.float64]
 
@@ -163,6 +166,17 @@ def _curvature_jumps(curve: SplineCurve, spacing: float, jump_min: float) -> lis
             continue
         cuts.append((float(s[i]), float(jump[i])))
     out = [c for c, _ in cuts]
+    # Where the curvature fades smoothly into a straight stretch (a measured profile has no
+    # jumps), cut at the ends of every straight run of at least 50 mm: |κ| below 0.2 /m.
+    straight = np.abs(k) < 0.2
+    edges = np.flatnonzero(np.diff(straight.astype(np.int8)))
+    bounds_run = np.concatenate([[0], edges + 1, [len(s)]])
+    for a, b in itertools.pairwise(bounds_run):
+        if straight[a] and s[b - 1] - s[a] >= 0.05:
+            for c in (float(s[a]), float(s[b - 1])):
+                if w < c < curve.length - w and all(abs(c - x) >= 3.0 * w for x in out):
+                    out.append(c)
+    out.sort()
     # No section shorter than 10 mm (merge a short one into its neighbour).
     bounds = [0.0, *out, curve.length]
     keep = [
@@ -171,12 +185,43 @@ def _curvature_jumps(curve: SplineCurve, spacing: float, jump_min: float) -> lis
     return keep
 
 
-def path_from_points(points: Any, smoothing: float = 0.0, jump_min: float = 1.0) -> Path:
+def path_from_points(
+    points: Any, smoothing: float = 0.0, jump_min: float = 1.0, square_poles: bool = False
+) -> Path:
     """Return the path through a checked profile's points [m]: one cubic spline, split into
-    sections where its curvature jumps by more than ``jump_min`` [1/m] (see the module)."""
+    sections where its curvature jumps by more than ``jump_min`` [1/m] (see the module).
+
+    With ``square_poles`` the spline runs through the points continued past each pole by their
+    mirror image across the axis (50 mm of them), then is cut back to the poles: a smooth body of
+    revolution meets its axis square, and the spline's ends then do too (for a measured profile,
+    whose points near the poles are the least certain).
+    """
     p = np.asarray(points, dtype=np.float64)
-    curve = SplineCurve.through_points(p, smoothing)
     spacing = float(np.median(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+    if square_poles:
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+        head = p[1 : max(int(np.searchsorted(s, 0.05)), 2)][::-1] * np.array([1.0, -1.0])
+        tail = p[min(int(np.searchsorted(s, s[-1] - 0.05)), len(p) - 2) : -1][::-1] * np.array([1.0, -1.0])
+        whole = SplineCurve.through_points(np.vstack([head, p, tail]), smoothing)
+        dense = whole.point(np.linspace(0.0, whole.length, max(int(whole.length / 2e-4), 16)))
+        u = np.linspace(0.0, whole.length, len(dense))
+        s0 = float(u[np.argmin(np.hypot(*(dense - p[0]).T))])
+        s1 = float(u[np.argmin(np.hypot(*(dense - p[-1]).T))])
+        curve = whole.split([s0, s1])[1]
+    else:
+        curve = SplineCurve.through_points(p, smoothing)
     cuts = _curvature_jumps(curve, spacing, jump_min)
     sections = curve.split(cuts) if cuts else [curve]
     return Path(tuple(sections), position_tol=1e-9, tangent_tol=1e-6)
+
+
+def path_from_measured(points: Any, sigma: Any) -> Path:
+    """Return the path of a measured profile (points (n, 2) [m] and their σ (n,) [m] along the
+    normal): a smoothing spline at the profile's median σ through every fourth point, square to
+    the axis at the poles (:func:`path_from_points`). The tool's angle follows the drawing's
+    tangent, which the measurement's own wiggles within its σ would otherwise shake by degrees.
+    The scan-first job plans on this, and so does a ``measured_profile.csv`` read back."""
+    p = np.asarray(points, dtype=np.float64)
+    step = 4 if len(p) >= 64 else 1
+    pts = p[::step] if (len(p) - 1) % step == 0 else np.vstack([p[::step], p[-1:]])
+    return path_from_points(pts, smoothing=float(np.median(np.asarray(sigma))), square_poles=True)

@@ -6,6 +6,7 @@ from polishbot.io.profile_csv import (
     ProfileFileError,
     load_profile_csv,
     read_profile_points,
+    read_profile_table,
     write_profile_csv,
 )
 from polishbot.io.toml_files import (
@@ -25,6 +26,7 @@ __all__ = [
     "load_profile_csv",
     "load_robot_params",
     "read_profile_points",
+    "read_profile_table",
     "read_toml",
     "robot_params_toml",
     "save_robot_params",

@@ -9,8 +9,8 @@ from pathlib import Path as FilePath
 
 import numpy as np
 
-from polishbot.geometry import Path, ProfileError, check_profile, path_from_points
-from polishbot.io.profile_csv import ProfileFileError, read_profile_points
+from polishbot.geometry import Path, ProfileError, check_profile, path_from_measured, path_from_points
+from polishbot.io.profile_csv import ProfileFileError, read_profile_table
 
 __all__ = ["Drawing", "load_drawing"]
 
@@ -31,8 +31,10 @@ def load_drawing(
     tolerance: float = 1e-6,
 ) -> Drawing:
     """Return the drawing in the profile file at ``path``: ``.csv`` (``x_m,y_m`` or ``x_mm,y_mm``;
-    split into sections where the curvature jumps) or ``.dxf`` (each entity a section; see
-    :mod:`polishbot.io.dxf_drawing`). Raises :class:`ProfileFileError` naming the file."""
+    split into sections where the curvature jumps; with a sigma column, a measured profile,
+    planned as the scan-first job plans it: :func:`polishbot.geometry.path_from_measured`) or
+    ``.dxf`` (each entity a section; see :mod:`polishbot.io.dxf_drawing`). Raises
+    :class:`ProfileFileError` naming the file."""
     from polishbot.io.dxf_drawing import load_dxf_drawing
 
     file = FilePath(path)
@@ -51,13 +53,16 @@ def load_drawing(
             )  # pragma: no cover
         return Drawing(p, file.stem, dxf.notes)
     if suffix in (".csv", ".txt", ""):
-        pts = read_profile_points(file)
+        pts, sigma = read_profile_table(file)
         try:
             checked = check_profile(pts)
         except ProfileError as exc:
             raise ProfileFileError(f"{file}: {exc}") from None
         notes = tuple(f"{file.name}: {n}" for n in checked.notes)
         try:
+            if sigma is not None:  # a measured profile: planned as the scan-first job plans it
+                sig = sigma[::-1] if checked.notes else sigma
+                return Drawing(path_from_measured(checked.points, sig), file.stem, notes)
             return Drawing(path_from_points(checked.points), file.stem, notes)
         except ValueError as exc:
             raise ProfileFileError(f"{file}: {exc}") from None

@@ -25,7 +25,13 @@ from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
 from polishbot.sim.scenario import Scenario
 
-__all__ = ["resolved_scenario_toml", "timeseries", "write_run_folder"]
+__all__ = [
+    "resolved_scenario_toml",
+    "timeseries",
+    "write_measured_profile",
+    "write_run_folder",
+    "write_scan_abort_folder",
+]
 
 CAPTIONS = {
     "joints.png": "Joint trajectories: reference (dashed) and response.",
@@ -120,6 +126,27 @@ def pass_table(result: CoverageResult) -> dict[str, Any]:
     }
 
 
+def write_measured_profile(path: Path, points: np.ndarray, sigma: np.ndarray) -> None:
+    """Write the measured profile as ``x_mm,y_mm,sigma_mm`` (it reloads as a drawing)."""
+    pts, sig = units.m_to_mm(points), units.m_to_mm(sigma)
+    body = "\n".join(f"{x:.4f},{y:.4f},{e:.4f}" for (x, y), e in zip(pts, sig, strict=True))
+    path.write_text("x_mm,y_mm,sigma_mm\n" + body + "\n", encoding="utf-8")
+
+
+def write_scan_abort_folder(out: str | os.PathLike[str], scenario: Scenario, summary: dict[str, Any]) -> Path:
+    """Write the folder of a job stopped because its scan found no wall: the resolved scenario,
+    the summary and a report saying why (atomically)."""
+    toml_text = resolved_scenario_toml(scenario)
+    title = f"polishbot {__version__}: the job (seed {scenario.seed}) — ABORTED"
+    note = f"ABORTED: {summary['abort_reason']['message']}. Nothing was planned or polished."
+    target = Path(out)
+    with atomic_directory(target) as tmp:
+        (tmp / "scenario.toml").write_text(toml_text, encoding="utf-8")
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
+        (tmp / "report.html").write_text(html_report(title, summary, {}, toml_text, [note]), encoding="utf-8")
+    return target
+
+
 def _concat(tables: list[dict[str, Any]]) -> dict[str, Any]:
     return {k: np.concatenate([t[k] for t in tables]) for k in tables[0]}
 
@@ -179,6 +206,9 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
             table,
             {"polishbot_version": __version__, "seed": str(scenario.seed), "time_base": TIME_BASE},
         )
+        scan = getattr(result, "scan", None)
+        if scan is not None:
+            write_measured_profile(tmp / "measured_profile.csv", scan.profile.points, scan.profile.sigma)
         if isinstance(result, CoverageResult):
             write_table_csv(
                 tmp / "passes.csv",

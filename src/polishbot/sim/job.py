@@ -12,7 +12,8 @@ from polishbot import __version__, units
 from polishbot.control import HSIC, PID, ExtendedHSIC
 from polishbot.control.base import Controller
 from polishbot.environment import Surface
-from polishbot.errors import ParameterError
+from polishbot.errors import ParameterError, PolishbotError
+from polishbot.geometry import ProfileError, check_profile, path_from_measured
 from polishbot.planning import (
     Path,
     PathLimits,
@@ -23,12 +24,20 @@ from polishbot.planning import (
     shell_inner_wall_path,
 )
 from polishbot.sensing import RangefinderArray, WallEstimator
+from polishbot.sensing.profile_fit import (
+    MeasuredProfile,
+    ProfileFitError,
+    complete_poles,
+    fit_profile,
+    poor_caps,
+)
 from polishbot.sim.blocks import SensingLoop, SupervisorLimits, TrackParams
 from polishbot.sim.closed_loop import ApproachParams, LoopLog, RetractParams, run_closed_loop
 from polishbot.sim.plant import ArmPlant
+from polishbot.sim.scan import ScanRecord, scan_wall
 from polishbot.sim.scenario import Scenario
 
-__all__ = ["JobResult", "drawing_path", "plan_job", "run_job"]
+__all__ = ["JobResult", "ScanAbortedError", "ScanOutcome", "drawing_path", "plan_job", "run_job"]
 
 
 @dataclass(frozen=True)
@@ -47,6 +56,8 @@ class JobResult:
     real_wall: Surface | None = None
     #: The drawing the job was planned on.
     drawing: Surface | None = None
+    #: The scan of an unknown wall, and the profile fitted to it (None with a drawing).
+    scan: Any = None
 
     @property
     def status(self) -> str:
@@ -109,11 +120,7 @@ def drawing_path(scenario: Scenario, drawing: Path | None = None) -> Path:
         return drawing
     wp = scenario.workpiece
     if wp.drawing == "unknown":
-        raise ParameterError(
-            "workpiece.drawing",
-            wp.drawing,
-            "the scan-first job on an unknown wall is not available in this version; give a drawing",
-        )
+        raise ParameterError("workpiece.drawing", wp.drawing, "is unknown: the job scans it (run_job)")
     if wp.is_file:
         raise ParameterError(
             "workpiece.drawing",
@@ -181,8 +188,18 @@ def run_job(
     replaces the real wall (by default the drawing with the scenario's deviations); the planning
     always uses the drawing. ``progress(done, total)`` is called as control samples complete.
     """
-    plan, path = plan_job(scenario, drawing)
     dt = scenario.simulation.control_period_s
+    scan: ScanOutcome | None = None
+    if drawing is None and scenario.workpiece.drawing == "unknown":
+        # The simulation needs a real wall to scan: the given one, or the [shell] with the
+        # deviations (the robot is told neither).
+        if actual_surface is None:
+            sh = scenario.shell
+            shell = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
+            actual_surface = scenario.deviations.apply(Surface.from_path(shell, name="shell"))
+        scan = _scan(scenario, actual_surface, dt)
+        drawing = scan.drawing
+    plan, path = plan_job(scenario, drawing)
     traj = plan.sample(dt, hold=scenario.simulation.settle_s)
     surface = Surface.from_path(path, name="drawing")
     real = actual_surface if actual_surface is not None else scenario.deviations.apply(surface)
@@ -216,9 +233,114 @@ def run_job(
         limits=_limits(scenario, real),
     )
     junction_times = tuple(float(t) for t in plan.section_start_times[1:])
-    result = JobResult(scenario, traj, log, junction_times, real_wall=real, drawing=surface)
+    result = JobResult(scenario, traj, log, junction_times, real_wall=real, drawing=surface, scan=scan)
     object.__setattr__(result, "metrics", _metrics(result, plan.cycle_time))
     return result
+
+
+class ScanAbortedError(PolishbotError):
+    """A scan that found no wall to plan on: the job stops (exit 3) with this reason.
+
+    Attributes
+    ----------
+    summary:
+        The summary of the stopped job (status, abort_reason, scan_time_s, the scan's faults).
+    """
+
+    def __init__(self, message: str, summary: dict[str, Any]) -> None:
+        self.summary = summary
+        super().__init__(message)
+
+
+@dataclass(frozen=True)
+class ScanOutcome:
+    """The scan of an unknown wall: its readings, the fitted profile and the drawing made of it."""
+
+    record: ScanRecord
+    profile: MeasuredProfile
+    drawing: Path
+    notes: tuple[str, ...] = ()
+    #: The touch probes taken in the caps the beams saw poorly (each ``[scan] probe_time_s``).
+    probes: int = 0
+
+
+#: The σ of a pole touched off by the tool [m]: the pad's compression at the touch force, the
+#: encoders.
+TOUCH_OFF_SIGMA = 1e-4
+
+
+def _touch_probe_caps(
+    real: Surface, prof: MeasuredProfile, sigma_trust: float, spacing: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return the wall points the tool measures by touch in the two poorly seen caps, pole first:
+    the pole (approached along the axis from inside the part), then every ``spacing`` [m] of the
+    cap, each approached along the fitted wall's normal from 30 mm inside it until the contact,
+    which is where the real wall meets that line. A probe that meets no wall within 50 mm
+    is dropped (a pole that meets none keeps the fitted end)."""
+    p = prof.points
+    i0, i1 = poor_caps(prof, sigma_trust)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    t = np.gradient(p, axis=0)
+    n = np.column_stack([t[:, 1], -t[:, 0]]) / np.maximum(np.hypot(t[:, 0], t[:, 1]), 1e-12)[:, None]
+
+    def touch(origin: np.ndarray, direction: np.ndarray, reach: float) -> np.ndarray | None:
+        hit = real.intersect_ray(origin, direction, reach)
+        return np.asarray(hit.point) if hit is not None else None
+
+    # Just above the axis: a ray along it would graze the wall's end vertex.
+    mid = np.array([0.5 * (p[0, 0] + p[-1, 0]), 1e-6])
+    poles = []
+    for direction, end in ((-1.0, p[0]), (1.0, p[-1])):
+        hit = touch(mid, np.array([direction, 0.0]), 10.0)
+        poles.append(np.array([(hit if hit is not None else end)[0], 0.0]))
+    caps: list[list[np.ndarray]] = [[poles[0]], [poles[1]]]
+    for cap, targets in (
+        (caps[0], np.arange(spacing, s[i0], spacing)),
+        (caps[1], np.arange(s[-1] - spacing, s[i1], -spacing)),
+    ):
+        for target in targets:
+            k = int(np.searchsorted(s, target))
+            hit = touch(p[k] + 0.03 * n[k], -n[k], 0.08)
+            if hit is not None and float(np.hypot(*(hit - cap[-1]))) > 1e-3:
+                cap.append(hit)
+    return np.array(caps[0]), np.array(caps[1])
+
+
+def _scan(scenario: Scenario, real: Surface, dt: float) -> ScanOutcome:
+    """Return the scan of ``real`` and the drawing fitted to it, or raise :class:`ScanAbortedError`."""
+    cfg, wp = scenario.sensing, scenario.workpiece
+    record = scan_wall(
+        scenario.robot, real, scenario.scan, cfg.geometry, cfg.sensor, scenario.seed + cfg.seed_offset, dt,
+        wp.envelope_x_m,
+    )  # fmt: skip
+    faces, axes, ranges = record.faces, record.axes, record.ranges
+    if wp.envelope_radius_m is not None and len(ranges):
+        echo = faces + ranges[:, None] * axes
+        keep = np.abs(echo[:, 1]) <= wp.envelope_radius_m + 0.02
+        faces, axes, ranges = faces[keep], axes[keep], ranges[keep]
+    summary: dict[str, Any] = {
+        "status": "aborted",
+        "abort_reason": None,
+        "scan_time_s": record.duration,
+        "scan_echoes": len(ranges),
+        "faults": dict(record.faults),
+        "seed": scenario.seed,
+        "version": __version__,
+    }
+    try:
+        prof = fit_profile(
+            faces, axes, ranges, cfg.sensor.beam_half_angle, max(cfg.sensor.noise_std, 1e-4),
+            scenario.scan.knot_spacing_m,
+        )  # fmt: skip
+        near, far = _touch_probe_caps(real, prof, scenario.scan.trust_sigma_m, scenario.scan.probe_spacing_m)
+        probes = len(near) + len(far)
+        prof = complete_poles(prof, near, far, scenario.scan.trust_sigma_m, TOUCH_OFF_SIGMA)
+        checked = check_profile(prof.points)
+        drawing = path_from_measured(checked.points, prof.sigma if not checked.notes else prof.sigma[::-1])
+    except (ProfileFitError, ProfileError, ValueError) as exc:
+        summary["abort_reason"] = {"what": "no_wall", "message": f"the scan found no wall to plan on: {exc}"}
+        raise ScanAbortedError(summary["abort_reason"]["message"], summary) from None
+    return ScanOutcome(record, prof, drawing, checked.notes, probes)
 
 
 def _rms(x: np.ndarray) -> float | None:
@@ -268,10 +390,20 @@ def _metrics(res: JobResult, polish_time: float) -> dict[str, Any]:
     touch_peak = float(np.max(log.normal_force[:end_first], initial=0.0))
     reason = log.abort_reason
     path_err = log.path_error[pol]
+    scan_time, prof_rms, prof_max = None, None, None
+    if res.scan is not None:
+        assert res.real_wall is not None
+        scan_time = float(res.scan.record.duration) + res.scan.probes * res.scenario.scan.probe_time_s
+        _, _, dist = res.real_wall.closest(res.scan.profile.points)
+        prof_rms = units.m_to_mm(float(np.sqrt(np.mean(dist**2))))
+        prof_max = units.m_to_mm(float(np.max(dist)))
     return {
         "status": log.status,
         "abort_reason": reason.as_dict() if reason is not None else None,
-        "cycle_time_s": float(len(log.t) * dt),
+        "cycle_time_s": float(len(log.t) * dt) + (scan_time or 0.0),
+        "scan_time_s": scan_time,
+        "profile_error_rms_mm": prof_rms,
+        "profile_error_max_mm": prof_max,
         "polish_time_s": polish_time,
         "polished_fraction": float(idx.size / len(traj.t)),
         "force_peak_N": float(log.force_peak),

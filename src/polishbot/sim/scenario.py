@@ -18,6 +18,7 @@ from polishbot.robot import RobotParams
 from polishbot.sensing import ArrayGeometry, EstimatorConfig, SensorSpec
 from polishbot.sim.contact import ContactParams, WallModeParams
 from polishbot.sim.deputy import DeputyParams
+from polishbot.sim.scan import ScanConfig
 
 __all__ = [
     "ApproachConfig",
@@ -289,6 +290,7 @@ class Scenario(FrozenModel):
     planning: PlanningConfig = Field(default_factory=PlanningConfig)
     control: ControlConfig = Field(default_factory=ControlConfig)
     sensing: SensingConfig = Field(default_factory=SensingConfig)
+    scan: ScanConfig = Field(default_factory=ScanConfig)
     supervisor: SupervisorConfig = Field(default_factory=SupervisorConfig)
     approach: ApproachConfig = Field(default_factory=ApproachConfig)
     retract: RetractConfig = Field(default_factory=RetractConfig)
