@@ -138,8 +138,7 @@ def simulate(
             click.echo(f"polishbot: note: {note}", err=True)
         drawing = loaded.path
         scenario = scenario.model_copy(update={"workpiece": wp.replace(drawing=str(file))})
-    elif scenario.workpiece.drawing == "unknown" and scenario.coverage.passes > 1:
-        raise click.UsageError("full coverage needs a drawing: scan the wall first with one pass")
+
     actual = None
     if actual_file is not None:
         from polishbot.io import load_profile_csv
@@ -173,6 +172,18 @@ def simulate(
         with progress_bar("simulating", plan_samples) as progress:
             result = run_job(scenario, actual_surface=actual, progress=progress, drawing=drawing)
     else:
+        if scenario.workpiece.drawing == "unknown":
+            from polishbot.report.run_folder import write_scan_abort_folder
+            from polishbot.sim.job import ScanAbortedError, scan_workpiece, unknown_real_wall
+
+            click.echo("polishbot: scanning the unknown wall first (once, for every pass) …", err=True)
+            actual = actual or unknown_real_wall(scenario)
+            try:
+                drawing = scan_workpiece(scenario, actual).drawing
+            except ScanAbortedError as exc:
+                write_scan_abort_folder(out, scenario, exc.summary)
+                click.echo(f"polishbot: aborted: {exc}", err=True)
+                raise click.exceptions.Exit(EXIT_ABORTED) from None
         with progress_bar("passes", passes) as progress:
             result = run_coverage(
                 scenario, actual_surface=actual, jobs=jobs, progress=progress, drawing=drawing

@@ -224,4 +224,5 @@ def path_from_measured(points: Any, sigma: Any) -> Path:
     p = np.asarray(points, dtype=np.float64)
     step = 4 if len(p) >= 64 else 1
     pts = p[::step] if (len(p) - 1) % step == 0 else np.vstack([p[::step], p[-1:]])
-    return path_from_points(pts, smoothing=float(np.median(np.asarray(sigma))), square_poles=True)
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9])
+    return path_from_points(pts[keep], smoothing=float(np.median(np.asarray(sigma))), square_poles=True)

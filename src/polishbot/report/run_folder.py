@@ -127,9 +127,12 @@ def pass_table(result: CoverageResult) -> dict[str, Any]:
 
 
 def write_measured_profile(path: Path, points: np.ndarray, sigma: np.ndarray) -> None:
-    """Write the measured profile as ``x_mm,y_mm,sigma_mm`` (it reloads as a drawing)."""
+    """Write the measured profile as ``x_mm,y_mm,sigma_mm`` (it reloads as a drawing), to the
+    nanometre, points that would print the same left out."""
     pts, sig = units.m_to_mm(points), units.m_to_mm(sigma)
-    body = "\n".join(f"{x:.4f},{y:.4f},{e:.4f}" for (x, y), e in zip(pts, sig, strict=True))
+    rows = [f"{x:.6f},{y:.6f}" for x, y in pts]
+    keep = [0] + [i for i in range(1, len(rows)) if rows[i] != rows[i - 1]]
+    body = "\n".join(f"{rows[i]},{sig[i]:.6f}" for i in keep)
     path.write_text("x_mm,y_mm,sigma_mm\n" + body + "\n", encoding="utf-8")
 
 

@@ -8,7 +8,8 @@ mirror image. The fit has two stages.
    in polar coordinates about a centre on the axis (the echoes' median x; a vessel is
    star-shaped about it); the median radius per 2° of polar angle, outliers (multipath spikes,
    always too long) dropped, gaps bridged, smoothed: a polyline from pole to pole.
-2. **Fine**, twice: the wall as that polyline moved along its normal by δ(u), a cubic B-spline
+2. **Fine**, twice (the first on a 2 mm polyline with half the iterations): the wall as that
+   polyline moved along its normal by δ(u), a cubic B-spline
    in its arc length u (knots every ``knot_spacing``), fitted by robust Gauss-Newton to the
    ranges themselves, each predicted by the beam model — the distance to the nearest wall point
    inside the reading's cone (a perpendicular foot, or where a cone edge meets the wall) — as
@@ -55,6 +56,26 @@ class MeasuredProfile:
     residual_sigma: float
     used: int
     rejected: int
+
+
+def _to_poles(points: Array, sigma: Array) -> tuple[Array, Array]:
+    """Return the profile cut where it first and last rises above the axis, each end closed by
+    one point on the axis where the curve crosses it (a fit may dip below y = 0 near a pole)."""
+    above = np.flatnonzero(points[:, 1] > 0.0)
+    if above.size < 2:
+        raise ProfileFitError("the fitted profile does not rise above the axis")
+    i0, i1 = int(above[0]), int(above[-1])
+
+    def crossing(a: int, b: int) -> Array:
+        pa, pb = points[a], points[b]
+        f = pa[1] / (pa[1] - pb[1]) if pa[1] != pb[1] else 0.0
+        return np.array([pa[0] + f * (pb[0] - pa[0]), 0.0])
+
+    start = crossing(i0, i0 - 1) if i0 > 0 else np.array([points[0, 0], 0.0])
+    end = crossing(i1, i1 + 1) if i1 < len(points) - 1 else np.array([points[-1, 0], 0.0])
+    pts = np.vstack([start, points[i0 : i1 + 1], end])
+    sig = np.concatenate([[sigma[max(i0 - 1, 0)]], sigma[i0 : i1 + 1], [sigma[min(i1 + 1, len(sigma) - 1)]]])
+    return pts, sig
 
 
 def _coarse(echo: Array, bin_deg: float, min_per_bin: int) -> Array:
@@ -202,14 +223,14 @@ def fit_profile(
     cov = np.zeros((1, 1))
     basis: BSpline | None = None
     wall = curve
-    for _stage in range(2):
-        pts, nrm, u = _resample(wall, spacing)
+    for stage in range(2):
+        pts, nrm, u = _resample(wall, spacing if stage else 2.0 * spacing)
         basis, n_coef = _basis(u, float(u[-1]), knot_spacing)
         b_dense = np.nan_to_num(basis(u))  # (n_vertices, n_coef)
         coef = np.zeros(n_coef)
         second = np.diff(np.eye(n_coef), 2, axis=0)
         penalty = smoothness * (second.T @ second)
-        for _ in range(iterations):
+        for _ in range(iterations if stage else max(iterations // 2, 1)):
             moved = pts + (b_dense @ coef)[:, None] * nrm
             t = np.gradient(moved, u, axis=0)
             t /= np.linalg.norm(t, axis=1, keepdims=True)
@@ -252,13 +273,12 @@ def fit_profile(
                 break
         cov = sigma**2 * np.linalg.inv(normal + 1e-12 * np.eye(n_coef))
         wall = pts + (b_dense @ coef)[:, None] * nrm
-        wall[0, 1] = max(wall[0, 1], 0.0)
-        wall[-1, 1] = max(wall[-1, 1], 0.0)
+        if stage == 0:
+            wall, _ = _to_poles(wall, np.zeros(len(wall)))
     assert basis is not None
-    pts, _, u = _resample(wall, spacing)
     b = np.nan_to_num(basis(np.clip(u, 0.0, float(basis.t[-1]))))
     sig = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", b, cov, b), 0.0))
-    pts[:, 1] = np.maximum(pts[:, 1], 0.0)
+    pts, sig = _to_poles(wall, sig)
     return MeasuredProfile(pts, sig, sigma, used, rejected)
 
 
@@ -309,8 +329,8 @@ def complete_poles(
     )
     tail = (tail * np.array([-1.0, 1.0]))[::-1]
     out = np.vstack([head[:-1], p[i0 : i1 + 1], tail[1:]])
-    out[:, 1] = np.maximum(out[:, 1], 0.0)
     sigs = np.concatenate(
         [np.full(len(head) - 1, touch_sigma), sig[i0 : i1 + 1], np.full(len(tail) - 1, touch_sigma)]
     )
+    out, sigs = _to_poles(out, sigs)
     return MeasuredProfile(out, sigs, profile.residual_sigma, profile.used, profile.rejected)

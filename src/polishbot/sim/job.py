@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -37,7 +38,16 @@ from polishbot.sim.plant import ArmPlant
 from polishbot.sim.scan import ScanRecord, scan_wall
 from polishbot.sim.scenario import Scenario
 
-__all__ = ["JobResult", "ScanAbortedError", "ScanOutcome", "drawing_path", "plan_job", "run_job"]
+__all__ = [
+    "JobResult",
+    "ScanAbortedError",
+    "ScanOutcome",
+    "drawing_path",
+    "plan_job",
+    "run_job",
+    "scan_workpiece",
+    "unknown_real_wall",
+]
 
 
 @dataclass(frozen=True)
@@ -150,11 +160,13 @@ def plan_job(scenario: Scenario, drawing: Path | None = None) -> tuple[PathPlan,
 
 
 def _typical_curvature(section: Any) -> float:
-    """Return the 90th percentile of |κ| along a section [1/m] (0 for a line)."""
+    """Return a section's mean curvature, its tangent's net turn over its length [1/m] (0 for a
+    line): a measured cylinder's wiggles, of both signs, do not make it curved."""
     if max_curvature(section) == 0.0:
         return 0.0
-    s = np.linspace(0.0, section.length, 401)
-    return float(np.quantile(np.abs(section.curvature(s)), 0.9))
+    t0, t1 = section.tangent(0.0), section.tangent(section.length)
+    turn = abs(math.atan2(float(t0[0] * t1[1] - t0[1] * t1[0]), float(t0 @ t1)))
+    return float(turn / section.length)
 
 
 def _limits(scenario: Scenario, real: Surface) -> SupervisorLimits | None:
@@ -191,13 +203,8 @@ def run_job(
     dt = scenario.simulation.control_period_s
     scan: ScanOutcome | None = None
     if drawing is None and scenario.workpiece.drawing == "unknown":
-        # The simulation needs a real wall to scan: the given one, or the [shell] with the
-        # deviations (the robot is told neither).
-        if actual_surface is None:
-            sh = scenario.shell
-            shell = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
-            actual_surface = scenario.deviations.apply(Surface.from_path(shell, name="shell"))
-        scan = _scan(scenario, actual_surface, dt)
+        actual_surface = actual_surface or unknown_real_wall(scenario)
+        scan = scan_workpiece(scenario, actual_surface)
         drawing = scan.drawing
     plan, path = plan_job(scenario, drawing)
     traj = plan.sample(dt, hold=scenario.simulation.settle_s)
@@ -306,8 +313,21 @@ def _touch_probe_caps(
     return np.array(caps[0]), np.array(caps[1])
 
 
+def unknown_real_wall(scenario: Scenario) -> Surface:
+    """Return the real wall a simulated job on an unknown part scans when none is given: the
+    ``[shell]`` with the deviations (the robot is told neither)."""
+    sh = scenario.shell
+    shell = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
+    return scenario.deviations.apply(Surface.from_path(shell, name="shell"))
+
+
+def scan_workpiece(scenario: Scenario, real: Surface) -> ScanOutcome:
+    """Return the scan of the real wall ``real`` and the drawing fitted to it (see
+    :mod:`polishbot.sim.scan`), or raise :class:`ScanAbortedError`."""
+    return _scan(scenario, real, scenario.simulation.control_period_s)
+
+
 def _scan(scenario: Scenario, real: Surface, dt: float) -> ScanOutcome:
-    """Return the scan of ``real`` and the drawing fitted to it, or raise :class:`ScanAbortedError`."""
     cfg, wp = scenario.sensing, scenario.workpiece
     record = scan_wall(
         scenario.robot, real, scenario.scan, cfg.geometry, cfg.sensor, scenario.seed + cfg.seed_offset, dt,

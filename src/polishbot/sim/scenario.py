@@ -74,9 +74,10 @@ class WorkpieceConfig(FrozenModel):
 
 class PlanningConfig(FrozenModel):
     """The feed along the drawing: each section at ``feed_curved_m_s`` if it curves, at
-    ``feed_straight_m_s`` if it is straight (|κ| below 0.2 /m over 90 % of its length: a
-    cylinder, even where a spline through a CSV profile carries a sliver of the next knuckle),
-    unless ``feeds_m_s`` gives one feed per section."""
+    ``feed_straight_m_s`` if it is straight (its tangent turns by less than 0.2 rad per metre of
+    it: a cylinder, even where a spline through a CSV profile carries a sliver of the next
+    knuckle or a measured profile wiggles within its uncertainty), unless ``feeds_m_s`` gives one
+    feed per section."""
 
     planner: Literal["scurve", "trapezoid", "stop"] = "scurve"
     feeds_m_s: tuple[float, ...] | None = None
@@ -95,8 +96,8 @@ class PlanningConfig(FrozenModel):
         return self
 
     def section_feeds(self, curvatures: Sequence[float]) -> tuple[float, ...]:
-        """Return the feed of each section [m/s] from the 90th percentile of each one's |κ|
-        [1/m] (see the class)."""
+        """Return the feed of each section [m/s] from each one's mean curvature (net turn over
+        length) [1/m] (see the class)."""
         if self.feeds_m_s is not None:
             if len(self.feeds_m_s) == 1:
                 return self.feeds_m_s * len(curvatures)
