@@ -6,13 +6,14 @@ import subprocess
 import sys
 
 
-def test_the_core_imports_neither_click_nor_matplotlib_nor_pyarrow() -> None:
+def test_the_core_imports_neither_click_nor_matplotlib_nor_pyarrow_nor_ezdxf() -> None:
     code = (
         "import sys\n"
         "import polishbot.robot, polishbot.geometry, polishbot.planning, polishbot.control\n"
         "import polishbot.environment, polishbot.sensing, polishbot.sim\n"
         "import polishbot.sim.job, polishbot.sim.coverage, polishbot.sim.compare\n"
-        "bad = [m for m in ('click', 'matplotlib', 'pyarrow', 'polishbot.cli', 'polishbot.report')"
+        "bad = [m for m in ('click', 'matplotlib', 'pyarrow', 'ezdxf', 'polishbot.cli', 'polishbot.report',"
+        " 'polishbot.io')"
         " if m in sys.modules]\n"
         "print(','.join(bad))\n"
     )

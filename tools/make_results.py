@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
 """Write docs/results.md: the default job's planner × controller matrix, what the sensing
-does on walls that differ from the drawing, HSIC's two readings on the force loop, the
+does on walls that differ from the drawing, the other workpieces (drawn as CSV and DXF, the
+wrong drawing, unknown walls scanned first), HSIC's two readings on the force loop, the
 integrator's accuracy, and which of the paper's claims hold, every number measured here.
 
-Usage:  python tools/make_results.py [--jobs 2] [--out docs/results.md]   (about 2 minutes)
+Usage:  python tools/make_results.py [--jobs 2] [--out docs/results.md]   (about 4 minutes)
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -21,7 +23,22 @@ from polishbot.sim.compare import run_matrix
 from polishbot.sim.job import run_job
 from polishbot.sim.scenario import Scenario, default_scenario_text
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from vessel_acceptance import case as vessel_case
+from vessel_acceptance import vessels
+
 BASE = Scenario.from_toml_text(default_scenario_text())
+#: The default job before the loop became blocks with phases, tracks and a supervisor (this
+#: script at commit afc4ba2, polishbot 0.1.0): for the "what changed" table.
+BEFORE = {
+    "force_error_rms_N": 0.2486,
+    "force_error_max_N": 18.02,
+    "first_touch_peak_N": 23.6,
+    "path_error_rms_mm": 0.3353,
+    "tool_angle_error_rms_deg": 0.88,
+    "gamma_estimation_rms_deg": 1.16,
+    "cycle_time_s": 26.62,
+}
 
 WALLS: dict[str, dict[str, Any]] = {
     "the default deviations (0.5 mm waviness, 4 bumps of 0.3 mm)": {},
@@ -81,8 +98,14 @@ def main() -> None:
         variant(perfect, planning={"planner": p}, sensing={"enabled": False}) for p in ("scurve", "trapezoid")
     ]
     jobs = [variant(w, sensing=s) for (_, w), (_, s) in sense_cases] + hsic_cases + step_cases + plain_cases
-    with ProcessPoolExecutor(args.jobs) as pool:
-        out = list(pool.map(metrics, jobs))
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        vcases = [(n, k, tmp) for n in vessels() for k in ("csv", "dxf", "unknown")]
+        vcases.append(("wrong-drawing", "actual", tmp))
+        with ProcessPoolExecutor(args.jobs) as pool:
+            out = list(pool.map(metrics, jobs))
+            vrows = list(pool.map(vessel_case, vcases))
     sense = out[: len(sense_cases)]
     hsic_pos, hsic_inc = out[len(sense_cases) : len(sense_cases) + 2]
     sub1, sub4 = out[-4:-2]
@@ -150,6 +173,38 @@ def main() -> None:
         "HSIC and PID are nearly equal (docs/reproduction.md)."
     )
     w("")
+    w("## What changed with the blocks, the tracks and the supervisor")
+    w("")
+    w("The default job before (this script at commit afc4ba2) and now. The log's rows now hold the")
+    w("state at the row's own time (it was the state after the step), so the path error pairs the")
+    w("tool and the plan at the same instant; the tool approaches the wall and lands before the")
+    w("feed starts, so the first touch no longer counts as a force error of the polishing; the")
+    w("sensed wall is tracked along the path, anchored by the contact itself; the tool's centre")
+    w("stands off along the tracked normal. docs/simulation.md explains each.")
+    w("")
+    now = cell["scurve", "hsic"]
+    w("| metric | before | now |")
+    w("|---|---|---|")
+    for key, old in BEFORE.items():
+        w(f"| {key} | {old:.4g} | {fmt(now[key], 4)} |")
+    w("")
+    w("## Other workpieces (`python tools/vessel_acceptance.py`)")
+    w("")
+    w("The default job on walls it was not tuned on, each with the default deviations on top:")
+    w("standard dished heads (DIN 28011 Klöpper, DIN 28013 Korbbogen, ASME F&D, 3:1 ellipsoidal,")
+    w("hemispherical), a cone–cylinder with knuckles and noses, a sphere and a sphere segment.")
+    w("*csv* / *dxf*: the drawing given as a profile CSV (sampled every 2 mm, split where its")
+    w('curvature jumps) or as DXF entities; *unknown*: `drawing = "unknown"`, scanned first;')
+    w("*wrong-drawing*: the default 2:1 drawing on the Klöpper vessel of the same bore.")
+    w("")
+    keys = ("status", "force_error_rms_N", "contact_fraction", "force_peak_N", "first_touch_peak_N",
+            "profile_error_rms_mm", "tool_angle_error_rms_deg", "cycle_time_s")  # fmt: skip
+    w("| wall | drawing | " + " | ".join(keys) + " |")
+    w("|---|---|" + "---|" * len(keys))
+    for name, kind, m in vrows:
+        cells = [str(m[k]) if isinstance(m[k], str) else fmt(m[k], 4) for k in keys]
+        w(f"| {name} | {kind} | " + " | ".join(cells) + " |")
+    w("")
     w("## HSIC's two readings on the force loop")
     w("")
     w("Eq. (18) as printed is positional: in ψ3 (PD) and ψ4 (P) the output drops the integral")
@@ -158,38 +213,39 @@ def main() -> None:
     w('reading (each mode\'s law an increment on the held output; `HSIC(form="incremental")`,')
     w("docs/reproduction.md) keeps it and only stops integrating while the error falls.")
     w("")
-    w("| reading | force RMS [N] | force max [N] | force excursions | contact lost |")
-    w("|---|---|---|---|---|")
+    w("| reading | status | force RMS [N] | force max [N] | force excursions | contact lost |")
+    w("|---|---|---|---|---|---|")
     for name, m in (("positional (as printed)", hsic_pos), ("incremental (default)", hsic_inc)):
         f = m["faults"]
+        why = f" ({m['abort_reason']['what']})" if m["abort_reason"] else ""
         w(
-            f"| {name} | {fmt(m['force_error_rms_N'])} | {fmt(m['force_error_max_N'])} | "
+            f"| {name} | {m['status']}{why} | {fmt(m['force_error_rms_N'])} | {fmt(m['force_error_max_N'])} | "
             f"{f['force_excursion']} | {f['contact_lost']} |"
         )
     w("")
     w("## What the sensing does")
     w("")
-    w("The rangefinders' estimate corrects the drawing: its angle turns the tool (tangent keeping)")
-    w("and its distance, low-passed (1 s), moves the planned point along the normal; the force")
-    w("loop's authority alone is ±2 mm of bite. γ estimation: RMS over the estimates used, against")
-    w("the real wall's γ at the planned point.")
+    w("The sensed wall corrects the drawing: two tracks along the path (the wall's offset from the")
+    w("drawing along its normal, and the tool angle's correction) take the rangefinders' estimates")
+    w("where they agree with the track within their σ, and the contact's own measurement of the wall")
+    w("(the tool's position and the force's direction) once the tool touches; the force loop's")
+    w("authority alone is ±2 mm of bite. *angle only*: the offset is not corrected. γ estimation:")
+    w("RMS over the estimator's valid estimates during the polishing (those the tracks held back")
+    w("included), against the real wall's γ at the planned point. Status: a job the supervisor")
+    w("stopped says why.")
     w("")
     w(
-        "| real wall | sensing | force RMS [N] | force max [N] | contact | γ est. RMS [°] | tool angle RMS [°] |"
+        "| real wall | sensing | status | force RMS [N] | force peak [N] | contact | γ est. RMS [°] | "
+        "tool angle RMS [°] |"
     )
-    w("|---|---|---|---|---|---|---|")
+    w("|---|---|---|---|---|---|---|---|")
     for ((wall, _), (mode, _)), m in zip(sense_cases, sense, strict=True):
+        why = f" ({m['abort_reason']['what']})" if m["abort_reason"] else ""
         w(
-            f"| {wall} | {mode} | {fmt(m['force_error_rms_N'])} | {fmt(m['force_error_max_N'])} | "
-            f"{fmt(m['contact_fraction'], 4)} | {fmt(m['gamma_estimation_rms_deg'])} | "
-            f"{fmt(m['tool_angle_error_rms_deg'])} |"
+            f"| {wall} | {mode} | {m['status']}{why} | {fmt(m['force_error_rms_N'])} | "
+            f"{fmt(m['force_peak_N'])} | {fmt(m['contact_fraction'], 4)} | "
+            f"{fmt(m['gamma_estimation_rms_deg'])} | {fmt(m['tool_angle_error_rms_deg'])} |"
         )
-    w("")
-    w("Read: on a wall within the force loop's reach the sensing changes little for the force;")
-    w("its distance correction is what keeps contact when the part sits millimetres from where it")
-    w("was drawn. Its angle is a worse guide than the drawing where the drawing is right: the")
-    w("estimator's γ error on the heads and at the knuckles (docs/sensing.md) exceeds the wall's")
-    w("own deviation there.")
     w("")
     w("## The integrator")
     w("")

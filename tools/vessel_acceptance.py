@@ -1,6 +1,7 @@
-"""Run the default job on vessels it was not tuned on, drawing given as CSV and as DXF (the
-default deviations on top), and the wrong drawing (the default 2:1 drawing on a torispherical
-vessel of the same bore): the table of docs/simulation.md, "Other workpieces".
+"""Run the default job on vessels it was not tuned on, drawing given as CSV and as DXF, and
+unknown (scanned first), the default deviations on top; and the wrong drawing (the default 2:1
+drawing on a torispherical vessel of the same bore): the table of docs/results.md, "Other
+workpieces".
 
     python tools/vessel_acceptance.py [--jobs 2] [--only NAME ...]
 """
@@ -45,7 +46,7 @@ def vessels() -> dict[str, GeoPath]:
 
 
 KEYS = ("status", "force_error_rms_N", "contact_fraction", "force_peak_N", "first_touch_peak_N",
-        "path_error_rms_mm", "tool_angle_error_rms_deg", "cycle_time_s")  # fmt: skip
+        "path_error_rms_mm", "profile_error_rms_mm", "tool_angle_error_rms_deg", "cycle_time_s")  # fmt: skip
 
 
 def case(args: tuple[str, str, str]) -> tuple[str, str, dict[str, object]]:
@@ -61,6 +62,9 @@ def case(args: tuple[str, str, str]) -> tuple[str, str, dict[str, object]]:
         write_dxf_drawing(path, f / f"{name}.dxf")
         drawing = load_drawing(f / f"{name}.dxf").path
         res = run_job(sc, drawing=drawing)
+    elif kind == "unknown":
+        unknown = sc.model_copy(update={"workpiece": sc.workpiece.replace(drawing="unknown")})
+        res = run_job(unknown, actual_surface=sc.deviations.apply(Surface.from_path(path)))
     else:  # the default 2:1 drawing, the real wall a Klöpper vessel with the default deviations
         real = sc.deviations.apply(Surface.from_path(path))
         res = run_job(sc, actual_surface=real)
@@ -74,7 +78,8 @@ def main() -> None:
     ap.add_argument("--only", nargs="*", default=None)
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        cases = [(n, k, tmp) for n in vessels() for k in ("csv", "dxf")] + [("wrong-drawing", "actual", tmp)]
+        cases = [(n, k, tmp) for n in vessels() for k in ("csv", "dxf", "unknown")]
+        cases.append(("wrong-drawing", "actual", tmp))
         if a.only:
             cases = [c for c in cases if c[0] in a.only]
         with ProcessPoolExecutor(a.jobs) as pool:
