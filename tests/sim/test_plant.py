@@ -98,7 +98,12 @@ def test_stiff_contact_integrates_stably_at_1khz() -> None:
 
 
 def test_unstable_integration_is_reported() -> None:
-    plant = ArmPlant(ROBOT, SHELL, ContactParams(stiffness=1e12, damping=0.0))
+    """A contact far stiffer than the validated range (built past validation, as a program might)
+    makes RK4 at 1 ms blow up: reported as an error, never a NaN state."""
+    stiff = ContactParams.model_construct(
+        stiffness=1e12, damping=0.0, friction=0.3, slip_velocity=1e-3, spindle_rpm=0.0
+    )
+    plant = ArmPlant(ROBOT, SHELL, stiff)
     y = start_below_wall(0.0, 0.5)
     with pytest.raises(FloatingPointError):
         for _ in range(50):

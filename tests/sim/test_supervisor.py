@@ -21,6 +21,11 @@ LIMITS = {
     "penetration": ("[supervisor]\npenetration_max_m = 0.0003\n", "penetration"),
     "tool_angle": ("[supervisor]\ntool_angle_max_rad = 0.002\n", "tool_angle"),
     "joint_limit": ("[supervisor]\njoint_margin = [0.002, 0.5, 0.005]\n", "joint_limit"),
+    # The wall 12 mm beyond its drawing, the approach looking 5 mm past it (within the stroke).
+    "no_contact": (
+        "[sensing]\nenabled = false\n[approach]\noverrun_m = 0.005\n[deviations]\noffset_x = -0.012\n",
+        "no_contact",
+    ),
     "contact_lost": (
         "[supervisor]\ncontact_loss_max_s = 0.01\n[deviations]\nstep_height = -0.003\nstep_at = 0.6\n"
         "step_width = 0.002\n",
@@ -52,6 +57,8 @@ def test_each_limit_retracts_and_exits_3_with_the_folder_written(
 
     ts = pq.read_table(out / "timeseries.parquet").to_pydict()
     assert ts["phase"][-1] == "retract"  # the log goes up to the end of the retract
+    if what == "no_contact":
+        assert summary["polished_fraction"] == 0.0 and summary["force_peak_N"] == 0.0
     assert ts["normal_force_N"][-1] == 0.0  # off the wall
     assert summary["force_peak_N"] == pytest.approx(max(ts["normal_force_N"]))
 

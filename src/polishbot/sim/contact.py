@@ -6,10 +6,20 @@ side), and
 
     F_n = max(0, k·δ + c_n·δ̇)   for δ > 0,   0 otherwise,
 
-along the wall's normal n̂ into the free side. Friction along the tangent opposes the sliding
-speed v_t, regularized Coulomb: F_t = −μ F_n · v_t / sqrt(v_t² + v_ε²). The elastic part is
-conservative (potential ½kδ²), the damping, the clamp at zero and the friction only remove
-energy (tested).
+along the wall's normal n̂ into the free side. Friction acts at the contact point p = c − r n̂ and
+opposes its sliding, regularized Coulomb: the contact point of the rigid tool moves at
+v_c + ω × (p − c) = v_c − r θ̇3 t̂ (θ̇3 the tool's rotation), so the in-plane sliding speed is
+v_t = v_c·t̂ − r θ̇3; a spindle spinning the tool about its axis â at ω_s adds, at a contact r·sin φ
+off the axis (φ the angle between â and −n̂), the surface speed v_s = ω_s r sin φ out of the arm's
+plane. F_t = −μ F_n · v_t / sqrt(v_t² + v_s² + v_ε²) along t̂; the out-of-plane part, −μ F_n ·
+v_s / sqrt(...), is borne by the structure (the arm is planar) and not simulated. Taken at the
+contact point, the friction puts the moment (p − c) × F_t t̂ = −r F_t on the tool, the wrist's
+link. The elastic part is conservative (potential ½kδ²), the damping, the clamp at zero and the
+friction only remove energy (tested).
+
+Distance: d is the projection (c − q)·n̂ of the centre on the normal interpolated at its nearest
+wall point q, the signed distance where q lies inside a segment (the walls are 1 mm polylines;
+elsewhere the two differ within the chords' sagitta, micrometres).
 
 The wall's flexible mode: the thin shell's wall under the tool moves along its normal by w, a
 single mode of modal mass m_s, frequency f_s and damping ζ_s, driven by the contact force:
@@ -34,12 +44,12 @@ __all__ = ["ContactParams", "ContactState", "WallModeParams", "contact_force"]
 
 
 class ContactParams(FrozenModel):
-    """Tool–wall contact (SI)."""
+    """Tool–wall contact (SI). The bounds are the validated range (tests/sim)."""
 
-    stiffness: float = Field(5.0e4, gt=0, allow_inf_nan=False, description="k [N/m]")
-    damping: float = Field(50.0, ge=0, allow_inf_nan=False, description="c_n [N·s/m]")
-    friction: float = Field(0.3, ge=0, allow_inf_nan=False, description="μ")
-    slip_velocity: float = Field(1e-3, gt=0, allow_inf_nan=False, description="v_ε [m/s]")
+    stiffness: float = Field(5.0e4, ge=1e3, le=1e7, allow_inf_nan=False, description="k [N/m]")
+    damping: float = Field(50.0, ge=0, le=1e4, allow_inf_nan=False, description="c_n [N·s/m]")
+    friction: float = Field(0.3, ge=0, le=1.5, allow_inf_nan=False, description="μ")
+    slip_velocity: float = Field(1e-3, ge=1e-5, le=0.1, allow_inf_nan=False, description="v_ε [m/s]")
 
 
 class WallModeParams(FrozenModel):
@@ -63,7 +73,9 @@ class WallModeParams(FrozenModel):
 @dataclass(frozen=True)
 class ContactState:
     """The contact at one instant: force on the tool [N] (world), its normal part F_n [N],
-    the penetration δ [m], the wall's normal and tangent, the sliding speed [m/s]."""
+    the penetration δ [m], the wall's normal and tangent, the in-plane sliding speed of the
+    contact point [m/s], the friction's moment on the tool [N·m] and the spindle's out-of-plane
+    surface speed [m/s]."""
 
     force: tuple[float, float]
     normal_force: float
@@ -72,6 +84,8 @@ class ContactState:
     tangent: tuple[float, float]
     slip: float
     in_contact: bool
+    moment: float = 0.0
+    spindle_speed: float = 0.0
 
 
 def contact_force(
@@ -82,11 +96,16 @@ def contact_force(
     params: ContactParams,
     wall_offset: float = 0.0,
     wall_velocity: float = 0.0,
+    tool_rate: float = 0.0,
+    tool_angle: float | None = None,
+    spindle: float = 0.0,
 ) -> ContactState:
     """Return the contact of the tool's sphere (centre [m], velocity [m/s]) with the wall.
 
     ``wall_offset`` w [m] and ``wall_velocity`` ẇ [m/s] move the wall along its normal (the
-    flexible mode; positive into the free side).
+    flexible mode; positive into the free side). ``tool_rate`` θ̇3 [rad/s] turns the tool about
+    its centre; ``tool_angle`` θ3 [rad] is its axis's direction and ``spindle`` ω_s [rad/s] the
+    tool's spin about it (``[tool] spindle_rpm``; None angle: along −n̂).
     """
     s, q, _ = surface.closest(np.asarray(centre))
     n = surface.normal(s)
@@ -102,6 +121,13 @@ def contact_force(
     vn = vx * nx + vy * ny - wall_velocity
     delta_dot = -vn
     fn = max(0.0, params.stiffness * delta + params.damping * delta_dot)
-    vt = vx * tx + vy * ty
-    ft = -params.friction * fn * vt / math.sqrt(vt * vt + params.slip_velocity**2)
-    return ContactState((fn * nx + ft * tx, fn * ny + ft * ty), fn, delta, (nx, ny), (tx, ty), vt, True)
+    vt = vx * tx + vy * ty - radius * tool_rate
+    vs = 0.0
+    if spindle > 0.0 and tool_angle is not None:
+        # sin φ between the tool axis (cos θ3, sin θ3) and −n̂.
+        sin_phi = abs(math.cos(tool_angle) * ny - math.sin(tool_angle) * nx)
+        vs = spindle * radius * sin_phi
+    ft = -params.friction * fn * vt / math.sqrt(vt * vt + vs * vs + params.slip_velocity**2)
+    return ContactState(
+        (fn * nx + ft * tx, fn * ny + ft * ty), fn, delta, (nx, ny), (tx, ty), vt, True, -radius * ft, vs
+    )

@@ -29,7 +29,12 @@ class FastRHS:
     """ẏ = f(y, u) for y = [d1, θ2, θ3, ḋ1, θ̇2, θ̇3, w, ẇ] as a list of floats."""
 
     def __init__(
-        self, robot: RobotParams, surface: Surface, contact: ContactParams, wall: WallModeParams
+        self,
+        robot: RobotParams,
+        surface: Surface,
+        contact: ContactParams,
+        wall: WallModeParams,
+        spindle: float = 0.0,
     ) -> None:
         self.consts = robot.dynamics_constants
         self.l1, self.l2, self.l3, self.r = robot.l1, robot.l2, robot.l3, robot.r
@@ -44,6 +49,8 @@ class FastRHS:
             contact.slip_velocity,
         )
         self.ks, self.cs, self.ms = wall.stiffness, wall.damping, wall.modal_mass
+        self.ws = spindle  # the tool's spin about its axis [rad/s]
+        self.moment = 0.0
         self.hint = -1
         self._observed = -1
         # Outputs of the last evaluation, for logging: normal force, penetration, slip, normal
@@ -109,10 +116,11 @@ class FastRHS:
         l2, l3 = self.l2, self.l3
         s2, c2, s3, c3 = math.sin(th2), math.cos(th2), math.sin(th3), math.cos(th3)
         fx, fy, fn = self._contact(y, s2, c2, s3, c3, False)
-        # Generalized forces: motors (relative joints) plus Jᵀ F of the contact.
+        # Generalized forces: motors (relative joints) plus Jᵀ F of the contact at the tool's
+        # centre, and the friction's moment about the centre on the wrist (θ3 absolute).
         t1 = u[0] + fx
         t2 = u[1] - u[2] + (-l2 * s2) * fx + (l2 * c2) * fy
-        t3 = u[2] + (-l3 * s3) * fx + (l3 * c3) * fy
+        t3 = u[2] + (-l3 * s3) * fx + (l3 * c3) * fy + self.moment
         m11, m12, m13, m22, m23, m33, h1, h2, h3 = gen.forward_terms_s(
             *self.consts, d1, th2, th3, d1d, th2d, th3d
         )
@@ -134,15 +142,23 @@ class FastRHS:
         dist = (px - qx) * nx + (py - qy) * ny - w
         delta = self.r - dist
         fx = fy = fn = slip = 0.0
+        self.moment = 0.0
         if delta > 0.0:
             vn = vx * nx + vy * ny - wd
             fn = self.k * delta - self.cn * vn
             if fn < 0.0:
                 fn = 0.0
             tx, ty = -ny, nx
-            slip = vx * tx + vy * ty
-            ft = -self.mu * fn * slip / math.sqrt(slip * slip + self.veps * self.veps)
+            # The contact point's sliding: the centre's less the tool's rotation (r θ̇3 along t̂);
+            # a spindle adds its surface speed out of the plane (see polishbot.sim.contact).
+            slip = vx * tx + vy * ty - self.r * th3d
+            vs2 = 0.0
+            if self.ws > 0.0:
+                vs = self.ws * self.r * abs(c3 * ny - s3 * nx)
+                vs2 = vs * vs
+            ft = -self.mu * fn * slip / math.sqrt(slip * slip + vs2 + self.veps * self.veps)
             fx, fy = fn * nx + ft * tx, fn * ny + ft * ty
+            self.moment = -self.r * ft
         self.last = (fn, delta, slip, nx, ny, px, py)
         return fx, fy, fn
 

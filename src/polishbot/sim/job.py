@@ -222,7 +222,7 @@ def run_job(
         joint_bandwidth_hz=scenario.control.joint_bandwidth_Hz,
         substeps=scenario.simulation.substeps,
         joint_control=scenario.control.joint_control,
-        plant=ArmPlant(scenario.robot, real, scenario.contact, scenario.wall_mode),
+        plant=ArmPlant(scenario.robot, real, scenario.contact, scenario.wall_mode, scenario.tool.spindle_rpm),
         sensing=_sensing(scenario, real, float(np.arctan2(traj.tangent[0, 1], traj.tangent[0, 0]))),
         progress=None if progress is None else (lambda k: progress(min(k, total), total)),
         approach=ApproachParams(

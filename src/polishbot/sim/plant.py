@@ -6,8 +6,13 @@ motor forces u = (F1, u2, u3) of the relative joints [N, N·m], held over each c
 (zero-order hold). The contact force F on the tool's centre enters the arm as Jᵀ F (J the
 Jacobian of the tool centre, rows x and y).
 
+The contact force acts at the tool's centre (Jᵀ F), and the friction's moment about the centre
+on the wrist's link (θ3's generalized force): friction is taken at the contact point
+(:mod:`polishbot.sim.contact`).
+
 Accuracy (``tests/sim/test_plant.py``): RK4 at 4 substeps per 1 ms agrees with scipy's DOP853
-(rtol 1e-11) to 1e-9 in q over 1 s of free motion; the energy balance holds through contact.
+(rtol 1e-11) to 1e-9 in q over 0.2 s of free motion; the energy balance holds through contact;
+a logged run is replayed with DOP853 in contact (``tests/sim/test_replay.py``).
 """
 
 from __future__ import annotations
@@ -60,15 +65,18 @@ class ArmPlant:
         surface: Surface,
         contact: ContactParams | None = None,
         wall_mode: WallModeParams | None = None,
+        spindle_rpm: float = 0.0,
     ) -> None:
         self.robot = robot
         self.surface = surface
         self.contact = contact or ContactParams()
         self.wall_mode = wall_mode or WallModeParams()
+        #: The tool's spin about its axis ω_s [rad/s] (``[tool] spindle_rpm``).
+        self.spindle = float(spindle_rpm) * 2.0 * math.pi / 60.0
         self._ks = self.wall_mode.stiffness
         self._cs = self.wall_mode.damping
         self._ms = self.wall_mode.modal_mass
-        self.fast = FastRHS(robot, surface, self.contact, self.wall_mode)
+        self.fast = FastRHS(robot, surface, self.contact, self.wall_mode, self.spindle)
 
     def outputs(self, y: Array) -> PlantOutputs:
         """Return the contact and the tool centre's position and velocity for state y."""
@@ -78,7 +86,10 @@ class ArmPlant:
         v = j[:2] @ qd
         c = (float(centre[0]), float(centre[1]))
         vel = (float(v[0]), float(v[1]))
-        state = contact_force(self.surface, c, vel, self.robot.r, self.contact, float(y[6]), float(y[7]))
+        w, wd, rate, angle = float(y[6]), float(y[7]), float(y[5]), float(y[2])
+        state = contact_force(
+            self.surface, c, vel, self.robot.r, self.contact, w, wd, rate, angle, self.spindle
+        )
         return PlantOutputs(state, c, vel)
 
     def observe(self, y: Array) -> tuple[float, float, float, float, float]:
@@ -91,7 +102,9 @@ class ArmPlant:
         out = self.outputs(y)
         j = jacobian(self.robot, q)
         f = np.array(out.contact.force)
-        tau = generalized_forces(u) + j[:2].T @ f
+        # The contact force at the tool's centre, and the friction's moment about it on the wrist's
+        # link (θ3 is its absolute angle, so a moment on it is θ3's generalized force).
+        tau = generalized_forces(u) + j[:2].T @ f + np.array([0.0, 0.0, out.contact.moment])
         qdd = forward_dynamics(self.robot, q, qd, tau)
         w, wd = float(y[6]), float(y[7])
         wdd = (-self._ks * w - self._cs * wd - out.contact.normal_force) / self._ms

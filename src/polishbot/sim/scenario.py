@@ -34,6 +34,7 @@ __all__ = [
     "ShellConfig",
     "SimulationConfig",
     "SupervisorConfig",
+    "ToolConfig",
     "WorkpieceConfig",
     "default_scenario_text",
     "embedded_scenario_text",
@@ -146,6 +147,15 @@ class ExtendedHSICGains(Gains):
     inhibit_samples: int = Field(5, ge=0, le=10000)
 
 
+class ToolConfig(FrozenModel):
+    """The polishing tool: its spindle about its own axis [rpm] (0: a sliding pad). A spherical
+    tool spun about its axis has no surface speed where the axis meets the wall: the spindle adds
+    ω_s·r·sin φ out of the arm's plane, φ the tool axis's tilt from the normal
+    (:mod:`polishbot.sim.contact`)."""
+
+    spindle_rpm: float = Field(0.0, ge=0, le=30000.0, allow_inf_nan=False)
+
+
 class ControlConfig(FrozenModel):
     """The force loop: which controller, its set point and authority, each controller's gains
     (so that ``--controller`` switches to gains chosen for that controller), and the joints'
@@ -199,7 +209,7 @@ class SensingConfig(FrozenModel):
     track_reset_after: int = Field(6, ge=2, le=1000)
     correction_rate_max_m_s: float = Field(0.05, gt=0, le=1.0, allow_inf_nan=False)
     distance_sigma_floor_m: float = Field(3e-4, gt=0, le=0.05, allow_inf_nan=False)
-    distance_slope_noise: float = Field(0.05, ge=0, le=1e4, allow_inf_nan=False)
+    distance_slope_noise: float = Field(5.0, ge=0, le=1e4, allow_inf_nan=False)
     angle_sigma_floor_rad: float = Field(0.0087, gt=0, le=0.5, allow_inf_nan=False)
     angle_slope_noise: float = Field(100.0, ge=0, le=1e6, allow_inf_nan=False)
     angle_time_constant_s: float = Field(0.05, gt=0, le=10.0, allow_inf_nan=False)
@@ -295,6 +305,7 @@ class Scenario(FrozenModel):
     supervisor: SupervisorConfig = Field(default_factory=SupervisorConfig)
     approach: ApproachConfig = Field(default_factory=ApproachConfig)
     retract: RetractConfig = Field(default_factory=RetractConfig)
+    tool: ToolConfig = Field(default_factory=ToolConfig)
     contact: ContactParams = Field(default_factory=ContactParams)
     wall_mode: WallModeParams = Field(default_factory=WallModeParams)
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)

@@ -47,7 +47,7 @@ class SensingLoop:
     look_ahead: float = 0.0
     distance: TrackParams = field(
         default_factory=lambda: TrackParams(
-            initial_sigma=0.05, initial_slope_sigma=0.5, q=0.05, sigma_floor=3e-4, max_rate=0.05
+            initial_sigma=0.05, initial_slope_sigma=0.5, q=5.0, sigma_floor=3e-4, max_rate=0.05
         )
     )
     angle: TrackParams = field(

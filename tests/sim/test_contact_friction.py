@@ -1,0 +1,96 @@
+"""Friction at the contact point: the sliding speed includes the tool's rotation, the force puts
+a moment r·F_t on the wrist, a spindle shares the friction with its out-of-plane speed; the
+plain-float plant and the numpy reference agree; bad tool values are refused."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from polishbot.environment import Surface
+from polishbot.errors import ParameterError
+from polishbot.geometry import Line, Path
+from polishbot.robot import RobotParams, inverse_kinematics, jacobian
+from polishbot.sim.contact import ContactParams, contact_force
+from polishbot.sim.plant import ArmPlant
+
+ROBOT = RobotParams()
+WALL = Surface.from_path(Path((Line((0.3, 0.313), (1.6, 0.313)),)))  # straight, along +x
+
+
+def test_sliding_along_a_straight_wall_puts_r_mu_fn_on_the_wrist() -> None:
+    """A tool pressed into a straight wall by δ and sliding at constant speed far above v_ε, not
+    turning: F_t = −μF_n·sign(v), the moment on the tool −r·F_t, of size r·μ·F_n (closed form)."""
+    k, mu, r, delta, v = 5e4, 0.3, 0.025, 4e-4, 0.05
+    params = ContactParams(stiffness=k, damping=0.0, friction=mu, slip_velocity=1e-5)
+    centre = (0.9, 0.313 - r + delta)
+    st = contact_force(WALL, centre, (v, 0.0), r, params)
+    fn = k * delta
+    assert st.normal_force == pytest.approx(fn, rel=1e-9)
+    ft = -mu * fn * v / math.sqrt(v * v + 1e-10)
+    assert st.force[0] == pytest.approx(ft, rel=1e-9)
+    assert st.moment == pytest.approx(-r * ft, rel=1e-9)
+    assert abs(st.moment) == pytest.approx(r * mu * fn, rel=1e-6)
+
+
+def test_the_tools_rotation_enters_the_sliding_speed() -> None:
+    """A centre at rest on the wall but the tool turning at θ̇3 slides at −r·θ̇3 where it touches;
+    rolling (v = r·θ̇3) does not slide at all."""
+    params = ContactParams(damping=0.0)
+    r = 0.025
+    centre = (0.9, 0.313 - r + 4e-4)
+    spinning = contact_force(WALL, centre, (0.0, 0.0), r, params, tool_rate=2.0)
+    assert spinning.slip == pytest.approx(-r * 2.0)
+    rolling = contact_force(WALL, centre, (r * 2.0, 0.0), r, params, tool_rate=2.0)
+    assert rolling.slip == pytest.approx(0.0, abs=1e-15)
+    assert rolling.force[0] == pytest.approx(0.0, abs=1e-12) and rolling.moment == pytest.approx(
+        0.0, abs=1e-12
+    )
+
+
+def test_a_spindle_takes_its_share_of_the_friction_out_of_the_plane() -> None:
+    """Tilted by φ from the normal, a spindle of ω_s has the surface speed ω_s·r·sin φ at the
+    contact: the in-plane friction becomes −μF_n·v_t/√(v_t² + v_s² + v_ε²)."""
+    params = ContactParams(damping=0.0, slip_velocity=1e-5)
+    r, phi, ws, v = 0.025, math.radians(10.0), 3000 * 2 * math.pi / 60, 0.05
+    centre = (0.9, 0.313 - r + 4e-4)
+    axis = math.pi / 2 + phi  # the tool axis, tilted by φ from +y (−n̂ on this wall)
+    st = contact_force(WALL, centre, (v, 0.0), r, params, tool_angle=axis, spindle=ws)
+    vs = ws * r * math.sin(phi)
+    assert st.spindle_speed == pytest.approx(vs, rel=1e-12)
+    expected = -0.3 * st.normal_force * v / math.sqrt(v * v + vs * vs + 1e-10)
+    assert st.force[0] == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_fast_plant_carries_the_moment_as_the_reference_does() -> None:
+    """In contact, sliding and turning, with a spindle: the plain-float right-hand side equals the
+    numpy reference (the moment on θ3 included) to 1e-9 relative."""
+    plant = ArmPlant(ROBOT, WALL, ContactParams(), spindle_rpm=1200.0)
+    q = inverse_kinematics(ROBOT, 0.9, 0.313 + 4e-4, 0.0)  # 0.4 mm into the wall
+    y = np.concatenate([q, [0.04, 0.3, -0.8], [1e-5, 0.0]])
+    u = np.array([10.0, 5.0, 1.0])
+    ref = plant.derivative(y, u)
+    fast = np.array(plant.fast(list(map(float, y)), (10.0, 5.0, 1.0)))
+    np.testing.assert_allclose(fast, ref, rtol=1e-9, atol=1e-9)
+    # Without the moment the wrist's acceleration would differ: the term is not idle.
+    out = plant.outputs(y).contact
+    assert abs(out.moment) > 1e-3
+    j = jacobian(ROBOT, q)
+    assert np.isfinite(j).all()
+
+
+@pytest.mark.parametrize(
+    ("section", "key", "value"),
+    [("tool", "spindle_rpm", "nan"), ("tool", "spindle_rpm", "inf"), ("tool", "spindle_rpm", -1.0),
+     ("contact", "stiffness", 1e9), ("contact", "friction", 3.0)],
+)  # fmt: skip
+def test_tool_and_contact_values_beyond_the_validated_range_are_refused(
+    section: str, key: str, value: object
+) -> None:
+    from polishbot.sim.scenario import Scenario
+
+    text = f"[{section}]\n{key} = {value}\n"
+    with pytest.raises(ParameterError, match=rf"{section}\.{key}"):
+        Scenario.from_toml_text(text, "job.toml")
