@@ -43,7 +43,7 @@ def main() -> None:
     q = inverse_kinematics(scenario.robot, 0.9, 0.313, 0.0)
     y = [float(v) for v in np.concatenate([q, np.zeros(5)])]
     u = (0.0, 0.0, 0.0)
-    substeps = scenario.simulation.substeps
+    substeps = result.steps.substeps if result.steps is not None else 1
     t1 = time.perf_counter()
     for _ in range(n):
         y = plant.step_floats(y, u, 1e-3, substeps)

@@ -92,7 +92,7 @@ def main() -> None:
 
     sense_cases = list(itertools.product(WALLS.items(), SENSING.items()))
     hsic_cases = [variant(hsic={"form": "positional"}), variant(hsic={"form": "incremental"})]
-    step_cases = [variant(simulation={"substeps": s}) for s in (1, 4)]
+    step_cases = [variant(simulation={"substeps": s}) for s in ("auto", 1)]
     perfect = {"waviness_amplitude": 0.0, "bumps": 0}
     plain_cases = [
         variant(perfect, planning={"planner": p}, sensing={"enabled": False}) for p in ("scurve", "trapezoid")
@@ -249,9 +249,17 @@ def main() -> None:
     w("")
     w("## The integrator")
     w("")
-    w("RK4 at the control period (1 ms, one substep, the default) against four substeps:")
+    w("RK4 between control samples, its substeps chosen from the plant's stiffest eigenvalues")
+    w('(`simulation.substeps = "auto"`, the default; docs/simulation.md): here')
+    w(
+        f"{sub1['substeps_used']} substeps, set by the friction's regularization near rest; against one substep."
+    )
+    w("Replayed open-loop with DOP853 (rtol 1e-10) from three start times in contact over")
+    w("0.15 s (tests/sim/test_replay.py), a log written at 8 substeps agrees to 1.1e-5 N and")
+    w("1.5e-8 rad, one written at 1 substep to 1.8e-3 N and 1.7e-7 rad. At 1 ms and one substep")
+    w("RK4 adds about 9 % to the wall mode's damping (ζ 0.02); with the auto substeps, under 1 %.")
     w("")
-    w("| metric | 1 substep | 4 substeps |")
+    w("| metric | auto | 1 substep |")
     w("|---|---|---|")
     for key in ("force_error_rms_N", "force_error_max_N", "path_error_rms_mm", "residual_vibration_mm"):
         w(f"| {key} | {fmt(sub1[key], 6)} | {fmt(sub4[key], 6)} |")

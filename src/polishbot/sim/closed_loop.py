@@ -148,6 +148,10 @@ class LoopLog:
     force_peak: float = 0.0
     #: At the estimator's queries: whether the tracks took the (valid) estimate.
     est_taken: npt.NDArray[np.bool_] | None = None
+    #: The joint rates q̇ [m/s, rad/s] and the wall mode's rate ẇ [m/s] at t_k: with q and w, the
+    #: plant's whole state (a run can be replayed from any row).
+    qd: Array | None = None
+    wall_rate: Array | None = None
 
     @property
     def polishing(self) -> npt.NDArray[np.bool_]:
@@ -347,7 +351,7 @@ def run_closed_loop(
             reason = reason or verdict
         rows.append(
             (t, y[0], y[1], y[2], q_ref[0], q_ref[1], q_ref[2], s1, s2, s3, fn, bite, y[6], cx, cy, g_tool,
-             off, float(joints.saturated), float(have), float(phase), float(j))
+             off, float(joints.saturated), float(have), float(phase), float(j), y[3], y[4], y[5], y[7])
         )  # fmt: skip
         modes.append(force.mode if phase in (LANDING, POLISH) else PHASES[phase])
         if reason is not None and phase != RETRACT:
@@ -370,7 +374,7 @@ def run_closed_loop(
         y = plant.step_floats(y, (s1, s2, s3), dt, substeps)
         if progress is not None and (k + 1) % 1000 == 0:
             progress(k + 1)
-    a = np.array(rows, dtype=np.float64).reshape(len(rows), 21)
+    a = np.array(rows, dtype=np.float64).reshape(len(rows), 25)
     centres = a[:, 13:15]
     plan_index = a[:, 20].astype(np.int64)
     # Path error: where the tool touches the real wall (its point nearest to the tool's centre)
@@ -403,6 +407,8 @@ def run_closed_loop(
         reason,
         float(supervisor.force_peak) if supervisor is not None else float(a[:, 10].max(initial=0.0)),
         taken,
+        a[:, 21:24].copy(),
+        a[:, 24].copy(),
     )
 
 

@@ -24,6 +24,7 @@ from polishbot.planning import (
     plan_path,
     shell_inner_wall_path,
 )
+from polishbot.robot import inverse_kinematics
 from polishbot.sensing import RangefinderArray, WallEstimator
 from polishbot.sensing.profile_fit import (
     MeasuredProfile,
@@ -37,6 +38,7 @@ from polishbot.sim.closed_loop import ApproachParams, LoopLog, RetractParams, ru
 from polishbot.sim.plant import ArmPlant
 from polishbot.sim.scan import ScanRecord, scan_wall
 from polishbot.sim.scenario import Scenario
+from polishbot.sim.stepping import StepChoice, stable_substeps
 
 __all__ = [
     "JobResult",
@@ -68,6 +70,8 @@ class JobResult:
     drawing: Surface | None = None
     #: The scan of an unknown wall, and the profile fitted to it (None with a drawing).
     scan: Any = None
+    #: The RK4 substeps used, and what set them (``simulation.substeps = "auto"``).
+    steps: StepChoice | None = None
 
     @property
     def status(self) -> str:
@@ -169,6 +173,26 @@ def _typical_curvature(section: Any) -> float:
     return float(turn / section.length)
 
 
+def _substeps(scenario: Scenario, traj: PathTrajectory) -> StepChoice:
+    """Return the RK4 substeps: the scenario's, or from the plant's physics along the plan."""
+    sim = scenario.simulation
+    if sim.substeps != "auto":
+        return StepChoice(int(sim.substeps), {})
+    idx = np.linspace(0, len(traj.t) - 1, 25).astype(int)
+    g = np.arctan2(traj.tangent[idx, 1], traj.tangent[idx, 0])
+    q = inverse_kinematics(scenario.robot, traj.point[idx, 0], traj.point[idx, 1], g)
+    normals = np.column_stack([np.sin(g), -np.cos(g)])
+    sv = scenario.supervisor
+    force = (
+        sv.force_max_N
+        if (sv.enabled and sv.force_max_N is not None)
+        else 2.0 * scenario.control.desired_force_N
+    )
+    return stable_substeps(
+        scenario.robot, scenario.contact, scenario.wall_mode, sim.control_period_s, q, normals, force
+    )
+
+
 def _limits(scenario: Scenario, real: Surface) -> SupervisorLimits | None:
     sv = scenario.supervisor
     if not sv.enabled:
@@ -212,6 +236,7 @@ def run_job(
     real = actual_surface if actual_surface is not None else scenario.deviations.apply(surface)
     ap, rt = scenario.approach, scenario.retract
     total = len(traj.t) + round((ap.standoff_m / ap.touch_speed_m_s + ap.max_landing_s) / dt)
+    steps = _substeps(scenario, traj)
     log = run_closed_loop(
         scenario.robot,
         real,
@@ -220,7 +245,7 @@ def run_job(
         desired_force=scenario.control.desired_force_N,
         force_gain=scenario.control.force_gain_m,
         joint_bandwidth_hz=scenario.control.joint_bandwidth_Hz,
-        substeps=scenario.simulation.substeps,
+        substeps=steps.substeps,
         joint_control=scenario.control.joint_control,
         plant=ArmPlant(scenario.robot, real, scenario.contact, scenario.wall_mode, scenario.tool.spindle_rpm),
         sensing=_sensing(scenario, real, float(np.arctan2(traj.tangent[0, 1], traj.tangent[0, 0]))),
@@ -240,7 +265,9 @@ def run_job(
         limits=_limits(scenario, real),
     )
     junction_times = tuple(float(t) for t in plan.section_start_times[1:])
-    result = JobResult(scenario, traj, log, junction_times, real_wall=real, drawing=surface, scan=scan)
+    result = JobResult(
+        scenario, traj, log, junction_times, real_wall=real, drawing=surface, scan=scan, steps=steps
+    )
     object.__setattr__(result, "metrics", _metrics(result, plan.cycle_time))
     return result
 
@@ -394,12 +421,24 @@ def _metrics(res: JobResult, polish_time: float) -> dict[str, Any]:
     for tj in res.junction_times:
         win = (t_plan >= tj) & (t_plan < tj + 0.2)
         residual.append(units.m_to_mm(float(np.max(np.abs(dynamic[win])))) if win.any() else 0.0)
-    # Material removal by Preston's law, depth ∝ k·p·v·t, accumulated along the path in 5 mm bins.
+    # Material removal by Preston's law, depth ∝ k·p·|v_rel|·t, accumulated along the path in 5 mm
+    # bins; |v_rel| the feed with a spindle's surface speed ω_s·r·sin φ (φ the tool's tilt from the
+    # wall's normal where it touches) added in quadrature.
     bins = np.arange(0.0, traj.s[-1] + 0.005, 0.005)
     depth = np.zeros(len(bins) - 1)
     if idx.size:
+        v_rel = traj.v[idx]
+        spindle = sc.tool.spindle_rpm * 2.0 * np.pi / 60.0
+        if (
+            spindle > 0.0
+            and res.real_wall is not None
+            and log.touch is not None
+            and log.gamma_cmd is not None
+        ):
+            tilt = _wrap(log.gamma_cmd[pol] - res.real_wall.gamma(res.real_wall.closest(log.touch[pol])[0]))
+            v_rel = np.hypot(v_rel, spindle * sc.robot.r * np.abs(np.sin(tilt)))
         cell = np.clip(np.searchsorted(bins, traj.s[idx], side="right") - 1, 0, len(depth) - 1)
-        np.add.at(depth, cell, fn * traj.v[idx] * dt)
+        np.add.at(depth, cell, fn * v_rel * dt)
     covered = depth > 0
     uniformity = float(depth[covered].min() / depth[covered].max()) if covered.any() else 0.0
     object.__setattr__(res, "removal", (bins[:-1] + 0.0025, depth))
@@ -440,6 +479,7 @@ def _metrics(res: JobResult, polish_time: float) -> dict[str, Any]:
         "residual_vibration_mm": residual,
         "peak_actuator_ratio": float(np.max(ratio)),
         "saturation_time_s": float(np.sum(log.saturated) * dt),
+        "substeps_used": res.steps.substeps if res.steps is not None else None,
         "removal_uniformity": uniformity,
         "faults": _faults(res),
         "seed": sc.seed,

@@ -53,7 +53,7 @@ class PlantOutputs:
 
 class IntegrationError(PolishbotError, FloatingPointError):
     """The plant's integration went unstable (a contact or a mode too stiff for the step): the
-    message names the step; more ``simulation.substeps`` shorten it."""
+    message names the step (``simulation.substeps = "auto"`` keeps a validated scenario stable)."""
 
 
 class ArmPlant:
@@ -129,12 +129,12 @@ class ArmPlant:
         except (OverflowError, ZeroDivisionError, ValueError) as exc:
             raise IntegrationError(
                 f"the plant's integration is unstable at step {dt / substeps:g} s: {exc}"
-                " (raise simulation.substeps)"
+                ' (simulation.substeps = "auto" chooses the steps from the plant\'s physics)'
             ) from None
         if not math.isfinite(sum(out)):
             raise IntegrationError(
                 f"the plant's state became non-finite at step {dt / substeps:g} s (integration unstable;"
-                " raise simulation.substeps)"
+                ' simulation.substeps = "auto" chooses the steps from the plant\'s physics)'
             )
         return out
 

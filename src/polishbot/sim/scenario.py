@@ -271,11 +271,20 @@ class RetractConfig(FrozenModel):
 
 
 class SimulationConfig(FrozenModel):
-    """The simulator's clocks (SI): the control period, the plant's RK4 steps within it, and
-    how long the tool stays at the path's end after the motion (to see the vibration settle)."""
+    """The simulator's clocks (SI): the control period, the plant's RK4 steps within it (``"auto"``:
+    from the plant's stiffest eigenvalues, :mod:`polishbot.sim.stepping`), and how long the tool
+    stays at the path's end after the motion (to see the vibration settle)."""
 
     control_period_s: float = Field(1e-3, gt=0, le=0.01, allow_inf_nan=False)
-    substeps: int = Field(1, ge=1, le=64)
+    substeps: int | Literal["auto"] = Field("auto")
+
+    @field_validator("substeps")
+    @classmethod
+    def _substeps(cls, value: int | str) -> int | str:
+        if isinstance(value, bool) or (isinstance(value, int) and not 1 <= value <= 64):
+            raise ValueError("must be 'auto' or an integer in [1, 64]")
+        return value
+
     settle_s: float = Field(0.3, ge=0, le=10.0, allow_inf_nan=False)
 
 
