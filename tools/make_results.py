@@ -17,6 +17,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from polishbot import __version__, units
 from polishbot.cli.compare_cmd import table_markdown
 from polishbot.sim.compare import run_matrix
@@ -180,7 +182,9 @@ def main() -> None:
     w("tool and the plan at the same instant; the tool approaches the wall and lands before the")
     w("feed starts, so the first touch no longer counts as a force error of the polishing; the")
     w("sensed wall is tracked along the path, anchored by the contact itself; the tool's centre")
-    w("stands off along the tracked normal. docs/simulation.md explains each.")
+    w("stands off along the tracked normal; the plant takes friction at the contact point (the")
+    w("tool's rotation in the sliding speed, the moment on the wrist) and RK4's substeps from its")
+    w("stiffest eigenvalues. docs/simulation.md explains each.")
     w("")
     now = cell["scurve", "hsic"]
     w("| metric | before | now |")
@@ -256,8 +260,20 @@ def main() -> None:
     )
     w("Replayed open-loop with DOP853 (rtol 1e-10) from three start times in contact over")
     w("0.15 s (tests/sim/test_replay.py), a log written at 8 substeps agrees to 1.1e-5 N and")
-    w("1.5e-8 rad, one written at 1 substep to 1.8e-3 N and 1.7e-7 rad. At 1 ms and one substep")
-    w("RK4 adds about 9 % to the wall mode's damping (ζ 0.02); with the auto substeps, under 1 %.")
+    wm = BASE.wall_mode
+    omega = ((wm.stiffness + BASE.contact.stiffness) / wm.modal_mass) ** 0.5
+    zeta = wm.damping / (2.0 * wm.modal_mass * omega)
+
+    def added(h: float) -> float:  # RK4's numerical damping ratio at ω, from its polynomial
+        z = 1j * omega * h
+        return float(-np.log(abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)) / (omega * h))
+
+    n_auto = sub1["substeps_used"]
+    w("1.5e-8 rad, one written at 1 substep to 1.8e-3 N and 1.7e-7 rad. RK4's stability")
+    w(f"polynomial adds to the wall mode's damping ratio (ζ {zeta:.3g} with the contact on it)")
+    w(
+        f"{100 * added(1e-3) / zeta:.2g} % at one substep and {100 * added(1e-3 / n_auto) / zeta:.2g} % at {n_auto}."
+    )
     w("")
     w("| metric | auto | 1 substep |")
     w("|---|---|---|")

@@ -188,3 +188,26 @@ def test_a_csv_profile_listed_from_the_far_pole_is_reversed_and_says_so(tmp_path
     d = load_drawing(f)  # the byte-order mark is accepted
     assert abs(d.path.point(0.0)[0] - 0.5) < 1e-9
     assert "reverse" in d.notes[0]
+
+
+def test_a_corner_between_a_line_and_an_arc_is_blended(tmp_path: Path) -> None:
+    """A sphere segment drawn with sharp flat ends (LINE, ARC, LINE meeting at 27°): each corner
+    is trimmed back and joined by a blend tangent to both (the path's joints are tangent to
+    1e-4 rad), and notes say so."""
+    doc, msp = _doc()
+    rs, rc = 330.0, 150.0
+    h = math.sqrt(rs**2 - rc**2)
+    cx = X0 + h
+    msp.add_line((X0, 0), (X0, rc))
+    a = math.degrees(math.atan2(rc, h))
+    msp.add_arc((cx, 0), rs, a, 180 - a)
+    msp.add_line((cx + h, rc), (cx + h, 0))
+    doc.saveas(tmp_path / "seg.dxf")
+    d = load_drawing(tmp_path / "seg.dxf", corner_radius=0.05)
+    assert len(d.path.sections) == 5 and len(d.notes) == 2
+    for a_sec, b_sec in zip(d.path.sections[:-1], d.path.sections[1:], strict=True):
+        ta, tb = a_sec.tangent(a_sec.length), b_sec.tangent(0.0)
+        assert abs(math.atan2(ta[0] * tb[1] - ta[1] * tb[0], ta @ tb)) < 1e-4
+    # Away from the corners the wall is the drawn one.
+    mid = d.path.point(0.5 * d.path.length)
+    assert abs(math.hypot(mid[0] - cx / 1e3, mid[1]) - rs / 1e3) < 1e-9

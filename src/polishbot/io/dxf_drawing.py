@@ -13,9 +13,12 @@ and a SPLINE, a :class:`~polishbot.geometry.SplineCurve` through the entity flat
   entity's direction; the chain must be one line of entities without branches, and runs from
   its end nearer x = −∞ (the near pole) to the other.
 * Corners: ends whose tangents differ by more than ``tangent_tol`` (1e-4 rad) form a corner,
-  which no feed can follow at speed. A corner between two lines is rounded by a fillet arc of
-  ``corner_radius`` (default 50 mm, twice the default tool's radius: the tool's centre then
-  turns on a 25 mm arc), and a note says so; any other corner is refused with the handles.
+  which no feed can follow at speed. A corner of up to 120° is rounded, and a note says so:
+  between two lines by a fillet arc of ``corner_radius`` (default 50 mm, twice the default
+  tool's radius: the tool's centre then turns on a 25 mm arc), between other entities (a flat
+  end meeting a sphere) by trimming both by what that fillet would trim, ρ·tan(θ/2), and
+  joining them with a cubic blend tangent to both. A sharper corner, or one between entities too
+  short to trim, is refused with the handles.
 * Refused, one line naming the file: 3D entities (faces, solids, meshes, 3D polylines) or
   entities off the XY plane; ends that do not chain (the entity's handle and the gap); a
   branch; fewer than one curve entity; an unreadable file. Text, dimensions, points, hatches
@@ -273,6 +276,54 @@ def _fillet(a: Line, b: Line, radius: float) -> tuple[Line, CircularArc, Line] |
     )
 
 
+def _trim(sec: Section, length: float, at_end: bool) -> Section | None:
+    """Return ``sec`` shortened by ``length`` [m] at its end (or its start), or None if too short."""
+    if length >= 0.9 * sec.length:
+        return None
+    if isinstance(sec, Line):
+        p = sec.point(sec.length - length if at_end else length)
+        q = (float(p[0]), float(p[1]))
+        return Line(sec.start, q) if at_end else Line(q, sec.end)
+    if isinstance(sec, CircularArc):
+        d = math.copysign(length / sec.radius, sec.sweep)
+        if at_end:
+            return CircularArc(sec.centre, sec.radius, sec.start_angle, sec.sweep - d)
+        return CircularArc(sec.centre, sec.radius, sec.start_angle + d, sec.sweep - d)
+    if isinstance(sec, EllipticalArc):
+        t = float(sec.parameter(sec.length - length if at_end else length))
+        return (
+            EllipticalArc(sec.centre, sec.ax, sec.by, sec.t_start, t)
+            if at_end
+            else EllipticalArc(sec.centre, sec.ax, sec.by, t, sec.t_end)
+        )
+    if isinstance(sec, SplineCurve):
+        parts = sec.split([sec.length - length if at_end else length])
+        return parts[0] if at_end else parts[1]
+    return None  # pragma: no cover
+
+
+def _blend(a: Section, b: Section, radius: float) -> tuple[Section, Section, Section] | None:
+    """Return a and b trimmed back from their corner by what a fillet of ``radius`` would trim,
+    ρ·tan(θ/2), and the cubic Hermite blend that joins them tangent to both; None if a section is
+    too short. Between two lines the blend is the circular fillet itself."""
+    if isinstance(a, Line) and isinstance(b, Line):
+        return _fillet(a, b, radius)
+    ta, tb = a.tangent(a.length), b.tangent(0.0)
+    theta = abs(math.atan2(float(ta[0] * tb[1] - ta[1] * tb[0]), float(ta @ tb)))
+    cut = radius * math.tan(0.5 * theta)
+    a2, b2 = _trim(a, cut, at_end=True), _trim(b, cut, at_end=False)
+    if a2 is None or b2 is None:
+        return None
+    p0, p1 = np.asarray(a2.point(a2.length)), np.asarray(b2.point(0.0))
+    t0, t1 = np.asarray(a2.tangent(a2.length)), np.asarray(b2.tangent(0.0))
+    chord = float(np.hypot(*(p1 - p0)))
+    tau = np.linspace(0.0, 1.0, 201)[:, None]
+    h00, h10 = 2 * tau**3 - 3 * tau**2 + 1, tau**3 - 2 * tau**2 + tau
+    h01, h11 = -2 * tau**3 + 3 * tau**2, tau**3 - tau**2
+    pts = h00 * p0 + h10 * (t0 * chord) + h01 * p1 + h11 * (t1 * chord)
+    return a2, SplineCurve.through_points(pts), b2
+
+
 def load_dxf_drawing(
     path: str | os.PathLike[str],
     layer: str | None = None,
@@ -332,8 +383,8 @@ def load_dxf_drawing(
         tb = nxt.section.tangent(0.0)
         kink = abs(math.atan2(float(ta[0] * tb[1] - ta[1] * tb[0]), float(ta @ tb)))
         if kink > tangent_tol:
-            if isinstance(prev.section, Line) and isinstance(nxt.section, Line):
-                rounded = _fillet(prev.section, nxt.section, corner_radius)
+            if kink < math.radians(120.0):
+                rounded = _blend(prev.section, nxt.section, corner_radius)
                 if rounded is not None:
                     out[-1] = _Piece(rounded[0], prev.handle)
                     out.append(_Piece(rounded[1], f"{prev.handle}/{nxt.handle}"))
@@ -345,7 +396,8 @@ def load_dxf_drawing(
                     continue
             raise ProfileFileError(
                 f"{file}: entities {prev.handle} and {nxt.handle} meet at a corner of "
-                f"{math.degrees(kink):.4g}°: a feed cannot follow it at speed; round it in the drawing"
+                f"{math.degrees(kink):.4g}°, too sharp (or the entities too short) to round by a "
+                f"{corner_radius * 1e3:g} mm fillet: round it in the drawing"
             )
         out.append(nxt)
     try:

@@ -212,7 +212,17 @@ def run_closed_loop(
     # The rates and accelerations fed forward come from the planned motion alone (the nominal
     # bite): the drawing's path must lie in the workspace (else UnreachableError, before any work).
     nominal = pts - bite0 * normals
-    q_nom = inverse_kinematics(robot, nominal[:, 0], nominal[:, 1], gam)
+    try:
+        q_nom = inverse_kinematics(robot, nominal[:, 0], nominal[:, 1], gam)
+    except UnreachableError as exc:
+        i = exc.index or 0
+        x, y = pts[i]
+        raise UnreachableError(
+            exc.condition,
+            f"the drawing leaves the arm's workspace at s = {trajectory.s[i] * 1e3:.1f} mm "
+            f"(x = {x * 1e3:.1f}, y = {y * 1e3:.1f} mm, the tool normal to the wall): "
+            f"{str(exc).split(': ', 1)[1]}",
+        ) from None
     qd_l: list[list[float]] = np.gradient(q_nom, dt, axis=0).tolist()  # type: ignore[assignment]
     qdd_l: list[list[float]] = np.gradient(np.gradient(q_nom, dt, axis=0), dt, axis=0).tolist()  # type: ignore[assignment]
     pts_l, nrm_l, gam_l, s_l = pts.tolist(), normals.tolist(), gam.tolist(), trajectory.s.tolist()
@@ -377,9 +387,13 @@ def run_closed_loop(
     a = np.array(rows, dtype=np.float64).reshape(len(rows), 25)
     centres = a[:, 13:15]
     plan_index = a[:, 20].astype(np.int64)
-    # Path error: where the tool touches the real wall (its point nearest to the tool's centre)
-    # against where the plan of the same sample wants it (its point carried onto the real wall).
-    _, touch, _ = wall.closest(centres)
+    # Path error: where the tool touches the real wall against where the plan of the same sample
+    # wants it (its point carried onto the real wall). The touch is the contact point, the centre
+    # less r along the wall's normal, projected onto the wall: projected from the centre itself,
+    # 25 mm off a 1 mm polyline, the nearest point would flip between neighbouring chords at every
+    # vertex (a ±0.04 mm ripple at the vertex rate).
+    s_c, _, _ = wall.closest(centres)
+    _, touch, _ = wall.closest(centres - r * wall.normal(s_c))
     _, wanted, _ = wall.closest(pts[plan_index])
     est = _estimates(sense.idx if sense else [], sense.rows if sense else [], gam)
     taken = np.array([row[5] for row in sense.rows], dtype=bool) if sense else np.zeros(0, dtype=bool)

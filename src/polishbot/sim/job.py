@@ -24,7 +24,7 @@ from polishbot.planning import (
     plan_path,
     shell_inner_wall_path,
 )
-from polishbot.robot import inverse_kinematics
+from polishbot.robot import UnreachableError, inverse_kinematics
 from polishbot.sensing import RangefinderArray, WallEstimator
 from polishbot.sensing.profile_fit import (
     MeasuredProfile,
@@ -180,7 +180,10 @@ def _substeps(scenario: Scenario, traj: PathTrajectory) -> StepChoice:
         return StepChoice(int(sim.substeps), {})
     idx = np.linspace(0, len(traj.t) - 1, 25).astype(int)
     g = np.arctan2(traj.tangent[idx, 1], traj.tangent[idx, 0])
-    q = inverse_kinematics(scenario.robot, traj.point[idx, 0], traj.point[idx, 1], g)
+    try:
+        q = inverse_kinematics(scenario.robot, traj.point[idx, 0], traj.point[idx, 1], g)
+    except UnreachableError:
+        return StepChoice(1, {})  # the loop refuses the drawing, saying where it leaves the workspace
     normals = np.column_stack([np.sin(g), -np.cos(g)])
     sv = scenario.supervisor
     force = (
