@@ -1,0 +1,51 @@
+"""Small parts of the estimator and the planner by their definitions: the median on odd and even
+counts, the contact target's geometry, the trapezoid's phase lengths in closed form."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from polishbot.planning import plan_trapezoid
+from polishbot.sensing.estimator import WallEstimate, _median
+
+
+@pytest.mark.parametrize("values", [[3.0, 1.0, 2.0], [4.0, 1.0, 3.0, 2.0], [5.0], [2.0, -1.0]])
+def test_median_on_odd_and_even_counts(values: list[float]) -> None:
+    x = sorted(values)
+    n = len(x)
+    expected = x[n // 2] if n % 2 else 0.5 * (x[n // 2 - 1] + x[n // 2])
+    assert _median(np.asarray(values)) == expected
+
+
+@pytest.mark.parametrize(("gamma", "beta"), [(0.3, math.pi / 2), (-1.0, math.pi / 2 + 0.2), (2.0, 1.3)])
+def test_contact_target_carries_the_estimate_and_psi(gamma: float, beta: float) -> None:
+    """The target is the estimated wall point and angle, with the paper's ψ = γ + π/2 − β."""
+    est = WallEstimate(True, (0.8, 0.31), 0.1, gamma, 0.0, 0.01, 1e-4, 0.9, False, 40)
+    tgt = est.contact_target(beta)
+    assert (tgt.x, tgt.y, tgt.gamma, tgt.beta) == (0.8, 0.31, gamma, beta)
+    assert tgt.psi == pytest.approx(gamma + math.pi / 2 - beta, abs=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("length", "v0", "vf", "vmax", "amax"), [(0.4, 0.0, 0.0, 0.05, 1.0), (0.3, 0.02, 0.04, 0.06, 0.5)]
+)
+def test_trapezoid_phase_lengths_in_closed_form(
+    length: float, v0: float, vf: float, vmax: float, amax: float
+) -> None:
+    """Unlimited jerk: T2 = (v_p − v0)/a, T6 = (v_p − vf)/a, l2 and l6 the ramps' mean speeds times
+    their times, l4 the rest at v_p; the jerk phases have no length."""
+    p = plan_trapezoid(length, v0, vf, vmax, amax)
+    vp = p.peak_velocity
+    t2, t6 = (vp - v0) / amax, (vp - vf) / amax
+    l2, l6 = 0.5 * (v0 + vp) * t2, 0.5 * (vp + vf) * t6
+    assert p.phase_durations[1] == pytest.approx(t2, rel=1e-12)
+    assert p.phase_durations[5] == pytest.approx(t6, rel=1e-12)
+    assert p.phase_lengths[1] == pytest.approx(l2, rel=1e-12)
+    assert p.phase_lengths[5] == pytest.approx(l6, rel=1e-12)
+    assert p.phase_lengths[3] == pytest.approx(length - l2 - l6, rel=1e-12)
+    assert p.phase_durations[3] == pytest.approx((length - l2 - l6) / vp, rel=1e-12)
+    for k in (0, 2, 4, 6):
+        assert p.phase_durations[k] == 0.0 and p.phase_lengths[k] == 0.0
