@@ -7,9 +7,11 @@ every layer (library, config files, CLI) reports bad input the same way.
 
 from __future__ import annotations
 
-from typing import Any, Self
+import types
+import typing
+from typing import Any, Literal, Self, Union
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, field_validator
 
 from polishbot.errors import ParameterError
 
@@ -37,10 +39,45 @@ def parameter_error_from(exc: ValidationError, prefix: str = "") -> ParameterErr
     return ParameterError(field, err.get("input"), msg)
 
 
-class FrozenModel(BaseModel):
-    """An immutable pydantic model: unknown keys are errors, values are validated on creation."""
+def _kinds(annotation: Any) -> tuple[bool, bool]:
+    """Return (whether ``annotation`` takes numbers, whether it also takes strings)."""
+    origin = typing.get_origin(annotation)
+    if annotation in (int, float):
+        return True, False
+    if annotation is str or origin is Literal:
+        return False, origin is not Literal or any(isinstance(a, str) for a in typing.get_args(annotation))
+    if origin in (Union, types.UnionType, tuple, list):
+        kinds = [_kinds(a) for a in typing.get_args(annotation) if a is not Ellipsis and a is not type(None)]
+        return any(k[0] for k in kinds), any(k[1] for k in kinds)
+    return False, False
 
-    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True)
+
+def _not_a_number(value: Any, strings: bool) -> bool:
+    """Return whether ``value`` (or an element of it) is a bool, or a string where none is taken."""
+    if isinstance(value, bool):
+        return True
+    if isinstance(value, str):
+        return not strings
+    if isinstance(value, list | tuple):
+        return any(_not_a_number(v, strings) for v in value)
+    return False
+
+
+class FrozenModel(BaseModel):
+    """An immutable pydantic model: unknown keys are errors, values are validated on creation;
+    numbers must be finite, and a number is never taken from a bool (``true``) or a string."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _numbers_are_numbers(cls, value: Any, info: ValidationInfo) -> Any:
+        field = cls.model_fields.get(info.field_name or "")
+        if field is not None:
+            numeric, strings = _kinds(field.annotation)
+            if numeric and _not_a_number(value, strings):
+                raise ValueError("must be a number (not a bool or a string)")
+        return value
 
     def __init__(self, **data: Any) -> None:
         try:

@@ -35,7 +35,8 @@ def test_defaults_are_valid_and_frozen() -> None:
 def test_bad_values_name_field_value_and_rule(field: str, value: object, words: str) -> None:
     with pytest.raises(ParameterError) as info:
         RobotParams(**{field: value})
-    assert info.value.field == field
+    # The field, or one element of it (``theta2_range.1``: its upper bound).
+    assert info.value.field == field or info.value.field.startswith(f"{field}.")
     assert words in str(info.value)
     assert field in str(info.value)
 

@@ -60,6 +60,10 @@ def hsic(as_json: bool, plots_dir: Path | None) -> None:
     """Sec. 5: PID against HSIC on the third-order plant; mean |r − y| in mm."""
     from polishbot.control.example import PAPER, reproduce_hsic
 
+    if plots_dir is not None:
+        from polishbot.io import check_output_location
+
+        check_output_location(plots_dir, "--plots", folder=True)
     doc = reproduce_hsic()
     if plots_dir is not None:
         _hsic_plots(plots_dir, doc)

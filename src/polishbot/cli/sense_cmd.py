@@ -116,7 +116,7 @@ def _check(
     help="Estimate the wall this far behind the mount's bisector along the wall [mm]: a profile, "
     "with echoes on both sides of each point. 0: at the bisector, online, as the loop asks.",
 )
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(0, 2**63 - 1), default=0, show_default=True)
 @click.option(
     "--plot",
     "plot_file",
@@ -145,6 +145,10 @@ def sense(
     from polishbot.environment import Deviations, Surface
     from polishbot.sensing import ScanConfig, SensorSpec, scan_surface
 
+    if plot_file is not None:
+        from polishbot.io import check_output_location
+
+        check_output_location(plot_file, "--plot")
     if surface_file is None:
         surface = Surface.shell()
     else:

@@ -66,7 +66,12 @@ def scenario_source(command: Callable[..., Any]) -> Callable[..., Any]:
     default=None,
     help="Run folder to create; default: runs/<date-time>.",
 )
-@click.option("--seed", type=int, default=None, help="Override the scenario's seed (the sensors' noise).")
+@click.option(
+    "--seed",
+    type=click.IntRange(0, 2**63 - 1),
+    default=None,
+    help="Override the scenario's seed (the sensors' noise), in [0, 2^63).",
+)
 @click.option("--planner", type=click.Choice(["scurve", "trapezoid", "stop"]), default=None)
 @click.option("--controller", type=click.Choice(["pid", "hsic", "extended-hsic"]), default=None)
 @click.option(
@@ -141,13 +146,29 @@ def simulate(
 
     actual = None
     if actual_file is not None:
-        from polishbot.io import load_profile_csv
+        from polishbot.io import load_real_wall
 
-        actual = load_profile_csv(actual_file)
+        actual, notes = load_real_wall(actual_file)
+        for note in notes:
+            click.echo(f"polishbot: note: {note}", err=True)
     out = out_dir or Path("runs") / time.strftime("%Y%m%d-%H%M%S")
     if out.exists():
         raise click.UsageError(f"{out} exists; choose another --out")
+    from polishbot.io import check_output_location
+
+    check_output_location(out, "--out", folder=True)
     passes = scenario.coverage.passes
+    if scenario.workpiece.drawing != "unknown":
+        # Plan before any work: the plan's own checks (the feeds per section, the pass's size)
+        # name the scenario's file.
+        from polishbot.errors import ParameterError
+        from polishbot.sim.job import plan_job
+
+        try:
+            plan_job(scenario, drawing)
+        except ParameterError as exc:
+            source = f"{config_file}: " if config_file is not None else ""
+            raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
     what = "the job" if passes == 1 else f"full coverage, {passes} passes"
     click.echo(f"polishbot {__version__}: simulating {what} (seed {scenario.seed}) …", err=True)
     t0 = time.perf_counter()
@@ -190,6 +211,15 @@ def simulate(
             )
     wall = time.perf_counter() - t0
     m = result.metrics
+    plan = getattr(result, "plan", None)
+    if plan is not None:
+        for i, (asked, used) in enumerate(zip(plan.feeds, m["feeds_used_m_s"], strict=True)):
+            if used < asked * (1 - 1e-9):
+                click.echo(
+                    f"polishbot: note: section {i}'s feed {asked * 1e3:.4g} mm/s is capped at "
+                    f"{used * 1e3:.4g} mm/s by its curvature (a·κ limit); the summary's feeds_used_m_s",
+                    err=True,
+                )
     click.echo(f"simulated {m['cycle_time_s']:.2f} s in {wall:.1f} s; writing {out}", err=True)
     write_run_folder(out, result)
     aborted = m.get("status") == "aborted"

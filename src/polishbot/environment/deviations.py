@@ -76,7 +76,7 @@ class Deviations(FrozenModel):
     offset_x: float = Field(0.0, allow_inf_nan=False)
     offset_y: float = Field(0.0, allow_inf_nan=False)
     tilt: float = Field(0.0, ge=-0.5, le=0.5, allow_inf_nan=False)
-    seed: int = 0
+    seed: int = Field(0, ge=0, lt=2**63)
 
     @model_validator(mode="after")
     def _check(self) -> Deviations:

@@ -9,7 +9,27 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["atomic_directory", "write_bytes_atomic", "write_text_atomic"]
+__all__ = ["atomic_directory", "check_output_location", "write_bytes_atomic", "write_text_atomic"]
+
+
+def check_output_location(path: str | os.PathLike[str], option: str, folder: bool = False) -> None:
+    """Raise :class:`~polishbot.errors.ParameterError` naming ``option`` unless ``path`` can be
+    written: its nearest existing ancestor a writable folder, ``path`` itself not an existing file
+    where a folder is wanted (``folder``) nor a folder where a file is. Called before any work."""
+    from polishbot.errors import ParameterError
+
+    target = Path(path)
+    if target.exists() and folder and not target.is_dir():
+        raise ParameterError(option, str(target), "is a file; a folder is wanted")
+    if target.exists() and not folder and target.is_dir():
+        raise ParameterError(option, str(target), "is a folder; a file is wanted")
+    parent = target.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ParameterError(option, str(target), f"cannot be created: {parent} is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ParameterError(option, str(target), f"cannot be created: {parent} is not writable")
 
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:

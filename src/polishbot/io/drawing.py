@@ -9,10 +9,11 @@ from pathlib import Path as FilePath
 
 import numpy as np
 
+from polishbot.environment import Surface
 from polishbot.geometry import Path, ProfileError, check_profile, path_from_measured, path_from_points
 from polishbot.io.profile_csv import ProfileFileError, read_profile_table
 
-__all__ = ["Drawing", "load_drawing"]
+__all__ = ["Drawing", "load_drawing", "load_real_wall"]
 
 
 @dataclass(frozen=True)
@@ -67,3 +68,19 @@ def load_drawing(
         except ValueError as exc:
             raise ProfileFileError(f"{file}: {exc}") from None
     raise ProfileFileError(f"{file}: unknown kind of drawing {suffix!r}: use .csv or .dxf")
+
+
+def load_real_wall(path: str | os.PathLike[str]) -> tuple[Surface, tuple[str, ...]]:
+    """Return the real wall of a simulation from a profile CSV (a spline through its points),
+    checked as any profile (:func:`polishbot.geometry.check_profile`), and the notes."""
+    file = FilePath(path)
+    pts, _ = read_profile_table(file)
+    try:
+        checked = check_profile(pts)
+    except ProfileError as exc:
+        raise ProfileFileError(f"{file}: {exc}") from None
+    try:
+        surface = Surface.from_points(checked.points, name=file.stem)
+    except ValueError as exc:
+        raise ProfileFileError(f"{file}: {exc}") from None
+    return surface, tuple(f"{file.name}: {n}" for n in checked.notes)

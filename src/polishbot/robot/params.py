@@ -58,17 +58,17 @@ class RobotParams(FrozenModel):
         Torque limits of the forearm and wrist motors (relative joints, u2 and u3) [N·m].
     """
 
-    m1: float = Field(20.0, gt=0, allow_inf_nan=False, description="big-arm mass [kg]")
-    m2: float = Field(6.0, gt=0, allow_inf_nan=False, description="forearm mass [kg]")
-    m3: float = Field(4.0, gt=0, allow_inf_nan=False, description="wrist and tool mass [kg]")
-    l1: float = Field(0.30, gt=0, allow_inf_nan=False, description="big-arm length [m]")
-    l2: float = Field(0.28, gt=0, allow_inf_nan=False, description="forearm length [m]")
-    l3: float = Field(0.07, gt=0, allow_inf_nan=False, description="wrist length [m]")
-    c1: float = Field(40.0, ge=0, allow_inf_nan=False, description="slide damping [N·s/m]")
-    c2: float = Field(1.5, ge=0, allow_inf_nan=False, description="forearm damping [N·m·s/rad]")
-    c3: float = Field(0.5, ge=0, allow_inf_nan=False, description="wrist damping [N·m·s/rad]")
-    r: float = Field(0.025, gt=0, allow_inf_nan=False, description="tool radius [m]")
-    g: float = Field(9.81, ge=0, allow_inf_nan=False, description="gravity along -y [m/s²]")
+    m1: float = Field(20.0, gt=0, le=1000.0, allow_inf_nan=False, description="big-arm mass [kg]")
+    m2: float = Field(6.0, gt=0, le=1000.0, allow_inf_nan=False, description="forearm mass [kg]")
+    m3: float = Field(4.0, gt=0, le=1000.0, allow_inf_nan=False, description="wrist and tool mass [kg]")
+    l1: float = Field(0.30, gt=0, le=10.0, allow_inf_nan=False, description="big-arm length [m]")
+    l2: float = Field(0.28, gt=0, le=10.0, allow_inf_nan=False, description="forearm length [m]")
+    l3: float = Field(0.07, gt=0, le=10.0, allow_inf_nan=False, description="wrist length [m]")
+    c1: float = Field(40.0, ge=0, le=1e5, allow_inf_nan=False, description="slide damping [N·s/m]")
+    c2: float = Field(1.5, ge=0, le=1e5, allow_inf_nan=False, description="forearm damping [N·m·s/rad]")
+    c3: float = Field(0.5, ge=0, le=1e5, allow_inf_nan=False, description="wrist damping [N·m·s/rad]")
+    r: float = Field(0.025, gt=0, le=1.0, allow_inf_nan=False, description="tool radius [m]")
+    g: float = Field(9.81, ge=0, le=100.0, allow_inf_nan=False, description="gravity along -y [m/s²]")
     d1_range: Range = Field((0.0, 1.5), description="big-arm stroke [m]")
     theta2_range: Range = Field(
         (math.radians(-20.0), math.radians(200.0)), description="forearm angle range [rad]"
@@ -76,9 +76,9 @@ class RobotParams(FrozenModel):
     theta3_range: Range = Field(
         (math.radians(-20.0), math.radians(200.0)), description="absolute wrist angle range [rad]"
     )
-    f1_max: float = Field(500.0, gt=0, allow_inf_nan=False, description="big-arm force limit [N]")
-    tau2_max: float = Field(80.0, gt=0, allow_inf_nan=False, description="forearm torque limit [N·m]")
-    tau3_max: float = Field(25.0, gt=0, allow_inf_nan=False, description="wrist torque limit [N·m]")
+    f1_max: float = Field(500.0, gt=0, le=1e6, allow_inf_nan=False, description="big-arm force limit [N]")
+    tau2_max: float = Field(80.0, gt=0, le=1e5, allow_inf_nan=False, description="forearm torque limit [N·m]")
+    tau3_max: float = Field(25.0, gt=0, le=1e5, allow_inf_nan=False, description="wrist torque limit [N·m]")
 
     @field_validator("d1_range", "theta2_range", "theta3_range")
     @classmethod

@@ -51,16 +51,16 @@ class SensorSpec(FrozenModel):
     """One ultrasonic rangefinder (SI: m, s, rad, Hz)."""
 
     min_range: float = Field(0.03, ge=0, allow_inf_nan=False, description="blind zone [m]")
-    max_range: float = Field(0.8, gt=0, allow_inf_nan=False, description="largest range [m]")
+    max_range: float = Field(0.8, gt=0, le=20.0, allow_inf_nan=False, description="largest range [m]")
     beam_half_angle: float = Field(math.radians(8.0), gt=0, lt=math.pi / 2, description="α [rad]")
     rate_hz: float = Field(40.0, gt=0, le=1000, description="update rate [Hz]")
     latency: float = Field(0.005, ge=0, le=1.0, description="delay to delivery [s]")
-    noise_std: float = Field(0.001, ge=0, allow_inf_nan=False, description="Gaussian noise σ [m]")
+    noise_std: float = Field(0.001, ge=0, le=0.5, allow_inf_nan=False, description="Gaussian noise σ [m]")
     quantization: float = Field(0.0003, ge=0, allow_inf_nan=False, description="resolution [m]")
     dropout: float = Field(0.0, ge=0, le=1, description="probability of no echo")
     spike: float = Field(0.0, ge=0, le=1, description="probability of a multipath spike")
-    spike_min: float = Field(0.02, ge=0, description="smallest extra path of a spike [m]")
-    spike_max: float = Field(0.2, ge=0, description="largest extra path of a spike [m]")
+    spike_min: float = Field(0.02, ge=0, le=10.0, description="smallest extra path of a spike [m]")
+    spike_max: float = Field(0.2, ge=0, le=10.0, description="largest extra path of a spike [m]")
 
     @model_validator(mode="after")
     def _check(self) -> SensorSpec:

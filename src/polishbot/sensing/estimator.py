@@ -62,11 +62,14 @@ class EstimatorConfig(FrozenModel):
     """Settings of the wall estimator (SI); the defaults suit a scan at 20 mm/s."""
 
     noise_std: float = Field(0.001, gt=0, description="assumed range noise σ [m]")
-    window_time: float = Field(3.0, gt=0, description="how long readings are kept [s]")
-    max_points: int = Field(600, ge=6, description="most readings kept")
-    min_points: int = Field(10, ge=3, description="readings needed near the query for a fit")
+    window_time: float = Field(3.0, gt=0, le=60.0, description="how long readings are kept [s]")
+    max_points: int = Field(600, ge=6, le=20000, description="most readings kept")
+    min_points: int = Field(10, ge=3, le=10000, description="readings needed near the query for a fit")
     refit_every: int = Field(
-        24, ge=1, description="refit after this many new readings (or a quarter of those kept, if fewer)"
+        24,
+        ge=1,
+        le=10000,
+        description="refit after this many new readings (or a quarter of those kept, if fewer)",
     )
     gate: float = Field(0.008, gt=0, description="largest residual accepted once fitted [m]")
     huber: float = Field(1.5, gt=0, description="Huber threshold in units of σ")

@@ -55,8 +55,8 @@ class ContactParams(FrozenModel):
 class WallModeParams(FrozenModel):
     """The wall's flexible mode under the tool (SI)."""
 
-    modal_mass: float = Field(3.0, gt=0, allow_inf_nan=False, description="m_s [kg]")
-    frequency: float = Field(120.0, gt=0, allow_inf_nan=False, description="f_s [Hz]")
+    modal_mass: float = Field(3.0, gt=0, le=1e4, allow_inf_nan=False, description="m_s [kg]")
+    frequency: float = Field(120.0, ge=1.0, le=2000.0, allow_inf_nan=False, description="f_s [Hz]")
     damping_ratio: float = Field(0.02, ge=0, lt=1, allow_inf_nan=False, description="ζ_s")
 
     @property

@@ -72,6 +72,8 @@ class JobResult:
     scan: Any = None
     #: The RK4 substeps used, and what set them (``simulation.substeps = "auto"``).
     steps: StepChoice | None = None
+    #: The feed plan (its sections' feeds as used, after the curvature's caps).
+    plan: PathPlan | None = None
 
     @property
     def status(self) -> str:
@@ -160,7 +162,22 @@ def plan_job(scenario: Scenario, drawing: Path | None = None) -> tuple[PathPlan,
         profile=kind,
         junctions=junctions,
     )
+    # The work's size, before any of it: the samples of the pass (and so the log's memory).
+    duration = plan.cycle_time + scenario.simulation.settle_s
+    samples = duration / scenario.simulation.control_period_s
+    if duration > MAX_PASS_S or samples > MAX_SAMPLES:
+        raise ParameterError(
+            "planning",
+            "feeds " + ", ".join(f"{f:.3g}" for f in feeds) + " m/s",
+            f"the pass would last {duration:.3g} s in {samples:.3g} control samples "
+            f"(at most {MAX_PASS_S:g} s and {MAX_SAMPLES:g} samples)",
+        )
     return plan, path
+
+
+#: The longest pass and the most control samples a job may take (the log's memory).
+MAX_PASS_S = 1.0e4
+MAX_SAMPLES = 2.0e7
 
 
 def _typical_curvature(section: Any) -> float:
@@ -269,7 +286,15 @@ def run_job(
     )
     junction_times = tuple(float(t) for t in plan.section_start_times[1:])
     result = JobResult(
-        scenario, traj, log, junction_times, real_wall=real, drawing=surface, scan=scan, steps=steps
+        scenario,
+        traj,
+        log,
+        junction_times,
+        real_wall=real,
+        drawing=surface,
+        scan=scan,
+        steps=steps,
+        plan=plan,
     )
     object.__setattr__(result, "metrics", _metrics(result, plan.cycle_time))
     return result
@@ -483,6 +508,7 @@ def _metrics(res: JobResult, polish_time: float) -> dict[str, Any]:
         "peak_actuator_ratio": float(np.max(ratio)),
         "saturation_time_s": float(np.sum(log.saturated) * dt),
         "substeps_used": res.steps.substeps if res.steps is not None else None,
+        "feeds_used_m_s": [float(p.vmax) for p in res.plan.profiles] if res.plan is not None else None,
         "removal_uniformity": uniformity,
         "faults": _faults(res),
         "seed": sc.seed,

@@ -84,8 +84,8 @@ class PlanningConfig(FrozenModel):
     feeds_m_s: tuple[float, ...] | None = None
     feed_curved_m_s: float = Field(0.05, gt=0, le=2.0, allow_inf_nan=False)
     feed_straight_m_s: float = Field(0.075, gt=0, le=2.0, allow_inf_nan=False)
-    amax_m_s2: float = Field(1.0, gt=0, allow_inf_nan=False)
-    jmax_m_s3: float = Field(20.0, gt=0, allow_inf_nan=False)
+    amax_m_s2: float = Field(1.0, gt=0, le=100.0, allow_inf_nan=False)
+    jmax_m_s3: float = Field(20.0, gt=0, le=1e5, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _feeds(self) -> PlanningConfig:
@@ -162,7 +162,7 @@ class ControlConfig(FrozenModel):
     computed-torque bandwidth."""
 
     controller: Literal["pid", "hsic", "extended-hsic"] = "hsic"
-    desired_force_N: float = Field(20.0, gt=0, allow_inf_nan=False)
+    desired_force_N: float = Field(20.0, gt=0, le=1000.0, allow_inf_nan=False)
     u_max: float = Field(20.0, gt=0, allow_inf_nan=False)
     force_gain_m: float = Field(1e-4, gt=0, allow_inf_nan=False)
     joint_bandwidth_Hz: float = Field(15.0, gt=0, allow_inf_nan=False)
@@ -215,7 +215,7 @@ class SensingConfig(FrozenModel):
     angle_time_constant_s: float = Field(0.05, gt=0, le=10.0, allow_inf_nan=False)
     angle_rate_max_rad_s: float = Field(3.0, gt=0, le=100.0, allow_inf_nan=False)
     blackouts_s: tuple[tuple[float, float], ...] = ()
-    seed_offset: int = 1
+    seed_offset: int = Field(1, ge=0, lt=2**63, description="added to the scenario's seed for the sensors")
     sensor: SensorSpec = Field(default_factory=SensorSpec)
     geometry: ArrayGeometry = Field(default_factory=ArrayGeometry)
     estimator: EstimatorConfig = Field(default_factory=lambda: EstimatorConfig(**LOOP_ESTIMATOR))
@@ -302,7 +302,7 @@ class CoverageConfig(FrozenModel):
 class Scenario(FrozenModel):
     """A job: the robot, the shell, its deviations, the planning and the control."""
 
-    seed: int = 0
+    seed: int = Field(0, ge=0, lt=2**63, description="any integer in [0, 2^63)")
     robot: RobotParams = Field(default_factory=RobotParams)
     workpiece: WorkpieceConfig = Field(default_factory=WorkpieceConfig)
     shell: ShellConfig = Field(default_factory=ShellConfig)
