@@ -73,8 +73,10 @@ def _to_poles(points: Array, sigma: Array) -> tuple[Array, Array]:
 
     start = crossing(i0, i0 - 1) if i0 > 0 else np.array([points[0, 0], 0.0])
     end = crossing(i1, i1 + 1) if i1 < len(points) - 1 else np.array([points[-1, 0], 0.0])
-    pts = np.vstack([start, points[i0 : i1 + 1], end])
-    sig = np.concatenate([[sigma[max(i0 - 1, 0)]], sigma[i0 : i1 + 1], [sigma[min(i1 + 1, len(sigma) - 1)]]])
+    # Inside, only the points above the axis (a dip to it is a wiggle of the fit, not the wall).
+    keep = np.arange(i0, i1 + 1)[points[i0 : i1 + 1, 1] > 0.0]
+    pts = np.vstack([start, points[keep], end])
+    sig = np.concatenate([[sigma[max(i0 - 1, 0)]], sigma[keep], [sigma[min(i1 + 1, len(sigma) - 1)]]])
     return pts, sig
 
 
@@ -282,10 +284,19 @@ def fit_profile(
     return MeasuredProfile(pts, sig, sigma, used, rejected)
 
 
+#: The least arc length of each pole cap measured by touch [m]: near a pole the beams meet the
+#: wall at grazing angles and the mirrored echoes make the fit ambiguous, whatever its σ says.
+MIN_CAP = 0.015
+
+
 def poor_caps(profile: MeasuredProfile, sigma_trust: float) -> tuple[int, int]:
     """Return the indices of the first and last profile points whose σ is within
-    ``sigma_trust`` [m]: the caps before and after them the beams saw poorly."""
-    good = np.flatnonzero(profile.sigma <= sigma_trust)
+    ``sigma_trust`` [m] and that lie at least ``MIN_CAP`` of arc from the poles: the caps before
+    and after them are measured by touch."""
+    p = profile.points
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    inner = (s >= MIN_CAP) & (s <= s[-1] - MIN_CAP)
+    good = np.flatnonzero((profile.sigma <= sigma_trust) & inner)
     if good.size < 2:
         raise ProfileFitError(f"no stretch of the profile is known within {sigma_trust * 1e3:.3g} mm")
     return int(good[0]), int(good[-1])
