@@ -90,16 +90,19 @@ def test_a_scan_that_finds_no_wall_stops_with_exit_3(
 def test_an_aborted_job_resumes_from_its_measured_profile(
     tmp_path: Path, vessel_csv: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """The scan-first job stopped by a too tight force limit still leaves its measured profile;
-    a new job planned on it (no scan) completes on the same wall."""
+    """The scan-first job stopped by a too tight limit (the tool axis within 0.1° of the normal)
+    still leaves its measured profile; a new job planned on it (no scan) completes on the same
+    wall."""
     cfg = tmp_path / "job.toml"
-    cfg.write_text(FAST + "[supervisor]\nforce_max_N = 21.5\n")
+    cfg.write_text(FAST + "[supervisor]\ntool_angle_max_rad = 0.002\n")
     first = tmp_path / "first"
     args = ["simulate", "--config", str(cfg), "--drawing", "unknown", "--actual-surface", str(vessel_csv)]
     assert main([*args, "--out", str(first), "--json"]) == 3
     assert json.loads(capsys.readouterr().out)["status"] == "aborted"
     assert (first / "measured_profile.csv").exists()
-    cfg.write_text(FAST)
+    # At twice the default feed (at four times, a measured drawing can lose contact for a moment
+    # on the cylinder: docs/simulation.md, Limits).
+    cfg.write_text(FAST.replace("0.2", "0.1").replace("0.3", "0.15"))
     again = tmp_path / "again"
     code = main(
         ["simulate", "--config", str(cfg), "--drawing", str(first / "measured_profile.csv"),
