@@ -220,7 +220,11 @@ def simulate(
                     f"{used * 1e3:.4g} mm/s by its curvature (a·κ limit); the summary's feeds_used_m_s",
                     err=True,
                 )
-    click.echo(f"simulated {m['cycle_time_s']:.2f} s in {wall:.1f} s; writing {out}", err=True)
+    rtf = m["cycle_time_s"] / wall if wall > 0 else float("inf")
+    click.echo(
+        f"simulated {m['cycle_time_s']:.2f} s in {wall:.1f} s (real-time factor {rtf:.3g}); writing {out}",
+        err=True,
+    )
     write_run_folder(out, result)
     aborted = m.get("status") == "aborted"
     if aborted:
