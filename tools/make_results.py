@@ -4,7 +4,7 @@ does on walls that differ from the drawing, the other workpieces (drawn as CSV a
 wrong drawing, unknown walls scanned first), HSIC's two readings on the force loop, the
 integrator's accuracy, and which of the paper's claims hold, every number measured here.
 
-Usage:  python tools/make_results.py [--jobs 2] [--out docs/results.md]   (about 4 minutes)
+Usage:  python tools/make_results.py [--jobs 2] [--out docs/results.md]   (about 3 minutes)
 """
 
 from __future__ import annotations
@@ -95,11 +95,14 @@ def main() -> None:
     sense_cases = list(itertools.product(WALLS.items(), SENSING.items()))
     hsic_cases = [variant(hsic={"form": "positional"}), variant(hsic={"form": "incremental"})]
     step_cases = [variant(simulation={"substeps": s}) for s in ("auto", 1)]
+    # PID at the grid's best on this job (docs/force_loop_tuning.txt), beside its default.
+    pid_best_case = [variant(control={"controller": "pid", "pid": {"kp": 0.4, "ki": 80.0, "kd": 0.0}})]
     perfect = {"waviness_amplitude": 0.0, "bumps": 0}
     plain_cases = [
         variant(perfect, planning={"planner": p}, sensing={"enabled": False}) for p in ("scurve", "trapezoid")
     ]
     jobs = [variant(w, sensing=s) for (_, w), (_, s) in sense_cases] + hsic_cases + step_cases + plain_cases
+    jobs += pid_best_case
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -110,12 +113,13 @@ def main() -> None:
             vrows = list(pool.map(vessel_case, vcases))
     sense = out[: len(sense_cases)]
     hsic_pos, hsic_inc = out[len(sense_cases) : len(sense_cases) + 2]
-    sub1, sub4 = out[-4:-2]
-    plain_sc, plain_tr = out[-2:]
+    sub1, sub4 = out[-5:-3]
+    plain_sc, plain_tr = out[-3:-1]
+    pid_best = out[-1]
     elapsed = time.perf_counter() - t0
 
     sc, tr, st = cell["scurve", "hsic"], cell["trapezoid", "hsic"], cell["stop", "hsic"]
-    pid = cell["scurve", "pid"]
+    pid = pid_best
     vib = lambda m: max(m["residual_vibration_mm"])  # noqa: E731
     lines: list[str] = []
     w = lines.append
@@ -166,7 +170,9 @@ def main() -> None:
         f"against {fmt(pid['force_error_rms_N'])} N (PID), max {fmt(sc['force_error_max_N'])} against "
         f"{fmt(pid['force_error_max_N'])} N; path error RMS {fmt(sc['path_error_rms_mm'])} against "
         f"{fmt(pid['path_error_rms_mm'])} mm: {'holds' if better_force else 'does not hold'} for the "
-        "force, each at its best gains of the same grid, and not for the path (the path error is "
+        "force, each at its best gains of the same grid (PID's default keeps K_i = 40, "
+        f"{fmt(cell['scurve', 'pid']['force_error_rms_N'])} N, since at 80 it rings at four times the "
+        "feed and the supervisor stops it), and not for the path (the path error is "
         "the feed's tracking, which the force loop does not touch). HSIC here is read "
         "incrementally (below); it integrates only while the error grows, which lets it carry a "
         "larger integral gain than PID before the loop rings. Both best gains lie on the grid's "

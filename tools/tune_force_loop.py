@@ -2,8 +2,9 @@
 """Grid search of the force loop's gains on the default job, per controller, so that each
 controller is compared at gains chosen the same way (the paper gives none for the force loop).
 
-Prints, for each (controller, K_p, K_i, error thresholds), the job's force error RMS and max
-[N] and its force-excursion count; the best row per controller (least RMS with no excursion)
+Prints, for each (controller, K_p, K_i, error thresholds), the job's status (a job the
+supervisor stopped is marked, with the limit that stopped it), force error RMS and max [N] and
+its force-excursion count; the best row per controller (least RMS, completed, no excursion)
 last. The default scenario's gains come from this search (docs/results.md).
 
 Usage:  python tools/tune_force_loop.py [--controllers pid,hsic,extended-hsic] [--jobs 2]
@@ -36,14 +37,16 @@ def one(args: tuple[str, float, float, tuple[float, float, float, float]]) -> tu
         gains = c.extended_hsic.replace(kp=kp, ki=ki, e_thresholds_N=e_th)
         control = c.replace(controller=controller, extended_hsic=gains)
     m = run_job(base.model_copy(update={"control": control})).metrics
+    stopped = m["abort_reason"]["what"] if m["abort_reason"] else ""
     return (
         controller,
         kp,
         ki,
         e_th,
-        m["force_error_rms_N"],
-        m["force_error_max_N"],
+        m["force_error_rms_N"] if m["force_error_rms_N"] is not None else float("nan"),
+        m["force_error_max_N"] if m["force_error_max_N"] is not None else float("nan"),
         m["faults"]["force_excursion"],
+        stopped,
     )
 
 
@@ -59,12 +62,13 @@ def main() -> None:
     best: dict[str, tuple[Any, ...]] = {}
     print(
         f"{'controller':<14}{'Kp':>7}{'Ki':>7}  {'e thresholds [N]':<24}{'RMS [N]':>9}{'max [N]':>9}{'exc.':>6}"
+        "  stopped by"
     )
     with ProcessPoolExecutor(args.jobs) as pool:
         for row in pool.map(one, grid):
-            c, kp, ki, th, rms, mx, exc = row
-            print(f"{c:<14}{kp:>7g}{ki:>7g}  {th!s:<24}{rms:>9.3f}{mx:>9.2f}{exc:>6}", flush=True)
-            if exc == 0 and (c not in best or rms < best[c][4]):
+            c, kp, ki, th, rms, mx, exc, stopped = row
+            print(f"{c:<14}{kp:>7g}{ki:>7g}  {th!s:<24}{rms:>9.3f}{mx:>9.2f}{exc:>6}  {stopped}", flush=True)
+            if exc == 0 and not stopped and (c not in best or rms < best[c][4]):
                 best[c] = row
     print("\nbest (least RMS without a force excursion):")
     for c, row in best.items():
