@@ -246,7 +246,7 @@ def run_closed_loop(
     phase_t = 0.0
     settled_for = 0
     touched = approach is None
-    r_from = (0.0, 0.0, 0.0, 0.0, 0.0)  # retract: s, feed, standoff, offset, angle correction
+    r_from = (0.0, 0.0, 0.0, 0.0, 0.0)  # retract: s, feed, tool distance, offset, angle correction
     r_k = 0
     reason: AbortReason | None = None
     j = 0
@@ -328,7 +328,7 @@ def run_closed_loop(
                     phase, phase_t = POLISH, -dt  # the feed starts at the next sample
         if phase == RETRACT:
             assert retract is not None
-            s0, v0, standoff, g_off, g_corr = r_from
+            s0, v0, d0, g_off, g_corr = r_from
             tau = r_k * dt
             t_stop = v0 / retract.accel
             s_t = s0 + (v0 * tau - 0.5 * retract.accel * tau * tau if tau < t_stop else 0.5 * v0 * t_stop)
@@ -337,7 +337,7 @@ def run_closed_loop(
             nx, ny = nrm_l[jr]
             g_tool = gam_l[jr] + g_corr
             ntx, nty = math.sin(g_tool), -math.cos(g_tool)
-            d = standoff + retract_pos[min(r_k, len(retract_pos) - 1)]
+            d = d0 + retract_pos[min(r_k, len(retract_pos) - 1)]
             cx_ref, cy_ref = px - g_off * nx + d * ntx, py - g_off * ny + d * nty
             r_k += 1
         try:
@@ -368,14 +368,14 @@ def run_closed_loop(
             if retract is None:
                 break
             feed = float(trajectory.v[j]) if phase == POLISH else 0.0
-            r_from = _retract_start(cx, cy, s, feed, px, py, nx, ny, off, g_tool - gamma, r)
+            r_from = _retract_start(cx, cy, s, feed, px, py, nx, ny, off, g_tool, gamma)
             r_k, phase, phase_t = 0, RETRACT, 0.0
         phase_t += dt
         if phase == POLISH:
             if j + 1 >= n_traj:
                 if retract is None:
                     break
-                r_from = _retract_start(cx, cy, s, 0.0, px, py, nx, ny, off, g_tool - gamma, r)
+                r_from = _retract_start(cx, cy, s, 0.0, px, py, nx, ny, off, g_tool, gamma)
                 r_k, phase, phase_t = 0, RETRACT, 0.0
             else:
                 j += 1
@@ -428,15 +428,15 @@ def run_closed_loop(
 
 def _retract_start(
     cx: float, cy: float, s: float, v: float, px: float, py: float, nx: float, ny: float,
-    off: float, g_corr: float, r: float,
+    off: float, g_tool: float, gamma: float,
 ) -> tuple[float, float, float, float, float]:  # fmt: skip
     """Return the retract's start: the plan's arc length [m] and feed [m/s] then, the tool
-    centre's standoff from the corrected wall point along the tool's normal less r (so that the
-    retract's reference starts where the tool is), the wall's offset and the angle correction."""
-    g = math.atan2(nx, -ny) + g_corr
-    ntx, nty = math.sin(g), -math.cos(g)
-    standoff = (cx - (px - off * nx)) * ntx + (cy - (py - off * ny)) * nty - r
-    return s, v, standoff + r, off, g_corr
+    centre's distance [m] from the corrected wall point along the tool's normal (so that the
+    retract's reference starts where the tool is), the wall's offset and the tool angle's
+    correction to the plan's."""
+    ntx, nty = math.sin(g_tool), -math.cos(g_tool)
+    dist = (cx - (px - off * nx)) * ntx + (cy - (py - off * ny)) * nty
+    return s, v, dist, off, g_tool - gamma
 
 
 def _touch_measurement(

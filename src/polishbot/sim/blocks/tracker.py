@@ -117,8 +117,8 @@ class Track:
             if self._s_estimate is not None and abs(s - self._s_estimate) < p.min_spacing:
                 return False
             self._s_estimate = s
+        v = self.value + self.slope * ds  # the prediction at s
         if authoritative and self.have:
-            v = self.value + self.slope * ds
             s_var = self.p00 + 2.0 * ds * self.p01 + ds * ds * self.p11 + max(sigma, 1e-12) ** 2
             if (z - v) ** 2 > p.gate * p.gate * s_var:
                 self.value, self.p00, self.p01 = z, max(sigma, 1e-12) ** 2, 0.0
@@ -126,8 +126,7 @@ class Track:
                 self.accepted += 1
                 self._held = []
                 return True
-        # Predict: x ← F x, P ← F P Fᵀ + Q for a slope random walk over |ds|.
-        v = self.value + self.slope * ds
+        # Predict: x ← F x (v above), P ← F P Fᵀ + Q for a slope random walk over |ds|.
         a = abs(ds)
         p00 = self.p00 + 2.0 * ds * self.p01 + ds * ds * self.p11 + p.q * a * a * a / 3.0
         p01 = self.p01 + ds * self.p11 + p.q * a * a / 2.0 * (1.0 if ds >= 0 else -1.0)
