@@ -26,7 +26,15 @@ def cli() -> None:
 
 
 def _register() -> None:
-    from polishbot.cli import compare_cmd, reproduce_cmd, robot_cmd, sense_cmd, simulate_cmd, tune_cmd
+    from polishbot.cli import (
+        compare_cmd,
+        export_cmd,
+        reproduce_cmd,
+        robot_cmd,
+        sense_cmd,
+        simulate_cmd,
+        tune_cmd,
+    )
 
     cli.add_command(robot_cmd.robot)
     cli.add_command(reproduce_cmd.reproduce)
@@ -35,6 +43,7 @@ def _register() -> None:
     cli.add_command(simulate_cmd.simulate)
     cli.add_command(simulate_cmd.scenario)
     cli.add_command(compare_cmd.compare)
+    cli.add_command(export_cmd.export)
 
 
 _register()

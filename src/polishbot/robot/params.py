@@ -56,6 +56,12 @@ class RobotParams(FrozenModel):
         Force limit of the big arm's actuator [N].
     tau2_max, tau3_max : float
         Torque limits of the forearm and wrist motors (relative joints, u2 and u3) [N·m].
+    v1_max : float
+        Rated speed of the big arm's slide [m/s].
+    w2_max, w3_max : float
+        Rated speeds of the forearm and (relative) wrist joints [rad/s]. The rated speeds go
+        into the exported URDF's limits; the loop moves the joints far below them (the feed is
+        tens of mm/s) and does not enforce them.
     """
 
     m1: float = Field(20.0, gt=0, le=1000.0, allow_inf_nan=False, description="big-arm mass [kg]")
@@ -79,6 +85,9 @@ class RobotParams(FrozenModel):
     f1_max: float = Field(500.0, gt=0, le=1e6, allow_inf_nan=False, description="big-arm force limit [N]")
     tau2_max: float = Field(80.0, gt=0, le=1e5, allow_inf_nan=False, description="forearm torque limit [N·m]")
     tau3_max: float = Field(25.0, gt=0, le=1e5, allow_inf_nan=False, description="wrist torque limit [N·m]")
+    v1_max: float = Field(0.5, gt=0, le=100.0, allow_inf_nan=False, description="big-arm rated speed [m/s]")
+    w2_max: float = Field(3.0, gt=0, le=1e3, allow_inf_nan=False, description="forearm rated speed [rad/s]")
+    w3_max: float = Field(6.0, gt=0, le=1e3, allow_inf_nan=False, description="wrist rated speed [rad/s]")
 
     @field_validator("d1_range", "theta2_range", "theta3_range")
     @classmethod
