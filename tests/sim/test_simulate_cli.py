@@ -28,7 +28,7 @@ def test_simulate_writes_a_complete_run_folder(tmp_path: Path, capsys: pytest.Ca
     assert summary["seed"] == 3
     assert summary["jerk_peak_m_s3"] <= 20.0 * (1 + 1e-6)
     for name in ("scenario.toml", "summary.json", "timeseries.csv", "timeseries.parquet", "report.html",
-                 "joints.png", "feed_speed.png", "force_phase_plane.png", "robot_in_shell.png",
+                 "run.mcap", "joints.png", "feed_speed.png", "force_phase_plane.png", "robot_in_shell.png",
                  "removal_profile.png", "force_and_path_error.png"):  # fmt: skip
         assert (out / name).exists()
     json.dumps(summary, allow_nan=False)  # raises on a NaN or an inf in the summary
@@ -50,7 +50,8 @@ def test_simulate_writes_a_complete_run_folder(tmp_path: Path, capsys: pytest.Ca
     # The report is one self-contained file: figures inline, nothing fetched.
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 6
-    assert "http://" not in html and "https://" not in html and "<script" not in html
+    assert "http://" not in html and "https://" not in html
+    assert html.count("<script") == 2 and "<script src" not in html  # the animation's data and code, inline
     assert json.loads((out / "summary.json").read_text()) == summary
     # The resolved scenario runs again as a config, with the same results, bit for bit.
     out2 = tmp_path / "run2"

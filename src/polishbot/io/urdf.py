@@ -51,8 +51,11 @@ __all__ = [
     "JOINT_NAMES",
     "MOUNT_EFFORT_N_M",
     "MOUNT_VELOCITY_RAD_S",
+    "JointFrame",
     "UrdfFiles",
+    "joint_transforms",
     "urdf_joint_positions",
+    "urdf_joints",
     "urdf_text",
     "workpiece_mesh_stl",
     "write_urdf",
@@ -294,3 +297,65 @@ def write_urdf(
 def mesh_name_for(urdf_path: str | os.PathLike[str]) -> str:
     """Return the file name of the workpiece mesh written beside the URDF at ``urdf_path``."""
     return f"{FilePath(urdf_path).stem}_workpiece.stl"
+
+
+@dataclass(frozen=True)
+class JointFrame:
+    """One joint of a URDF: its name, type, parent and child links, origin (xyz [m], rpy [rad])
+    and axis."""
+
+    name: str
+    kind: str
+    parent: str
+    child: str
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+    axis: tuple[float, float, float]
+
+
+def _triple(el: ET.Element | None, key: str, default: str) -> tuple[float, float, float]:
+    text = default if el is None else el.get(key, default)
+    a, b, c = (float(v) for v in text.split())
+    return a, b, c
+
+
+def urdf_joints(urdf: str) -> list[JointFrame]:
+    """Return the joints of the URDF text ``urdf`` in document order (the transforms of the MCAP
+    log's ``/tf`` come from them, so that they agree with the URDF by construction)."""
+    root = ET.fromstring(urdf)
+    out = []
+    for j in root.iter("joint"):
+        parent, child = j.find("parent"), j.find("child")
+        assert parent is not None and child is not None
+        origin = j.find("origin")
+        out.append(
+            JointFrame(
+                j.get("name", ""),
+                j.get("type", ""),
+                parent.get("link", ""),
+                child.get("link", ""),
+                _triple(origin, "xyz", "0 0 0"),
+                _triple(origin, "rpy", "0 0 0"),
+                _triple(j.find("axis"), "xyz", "1 0 0"),
+            )
+        )
+    return out
+
+
+def joint_transforms(joint: JointFrame, position: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Return the child's pose in the parent's frame at the joint positions ``position`` (N,)
+    [m or rad]: translations (N, 3) [m] and rotations as quaternions (N, 4), (x, y, z, w)."""
+    from scipy.spatial.transform import Rotation
+
+    pos = np.atleast_1d(np.asarray(position, dtype=np.float64))
+    origin = Rotation.from_euler("xyz", joint.rpy)  # URDF rpy: fixed axes x, y, z
+    axis = np.asarray(joint.axis, dtype=np.float64)
+    axis = axis / np.linalg.norm(axis)
+    xyz = np.broadcast_to(np.asarray(joint.xyz, dtype=np.float64), (len(pos), 3))
+    if joint.kind in ("revolute", "continuous"):
+        rot = origin * Rotation.from_rotvec(pos[:, None] * axis)
+        return xyz.copy(), rot.as_quat()
+    quat = np.broadcast_to(origin.as_quat(), (len(pos), 4)).copy()
+    if joint.kind == "prismatic":
+        return xyz + pos[:, None] * origin.apply(axis), quat
+    return xyz.copy(), quat

@@ -1,5 +1,6 @@
-"""A self-contained HTML report: the summary, the figures (embedded as data URIs), the faults
-and the resolved scenario in one file that opens in a browser with no network."""
+"""A self-contained HTML report: the animated view of the job, the summary, the figures (embedded
+as data URIs), the faults and the resolved scenario in one file that opens in a browser with no
+network (its only script is inline)."""
 
 from __future__ import annotations
 
@@ -47,9 +48,11 @@ def html_report(
     notes: Sequence[str] = (),
     captions: Mapping[str, str] | None = None,
     tables: Mapping[str, Mapping[str, Any]] | None = None,
+    animation: str = "",
 ) -> str:
     """Return the report as one HTML document (``figures``: PNG bytes by file name; ``tables``:
-    extra tables by title, each a mapping of column name to values)."""
+    extra tables by title, each a mapping of column name to values; ``animation``: the animated
+    view's HTML, :func:`polishbot.report.animation.animation_html`)."""
     esc = html.escape
     rows = []
     for key, v in summary.items():
@@ -85,6 +88,7 @@ def html_report(
 <style>{_CSS}</style></head><body>
 <h1>{esc(title)}</h1>
 {note_html}
+{"<h2>The job, animated</h2>" + animation if animation else ""}
 <h2>Summary (units in the keys)</h2>
 <table>{"".join(rows)}</table>
 <h2>Faults (counts by kind)</h2>

@@ -2,8 +2,9 @@
 
 Contents: ``scenario.toml`` (the resolved scenario, with the version and the seed; reloadable),
 ``summary.json`` (the metrics, units in the keys), ``timeseries.csv`` and
-``timeseries.parquet`` (units in the column names), the PNG figures and ``report.html``
-(self-contained). The folder appears only when complete: it is built beside its place and
+``timeseries.parquet`` (units in the column names), ``run.mcap`` (the run as a ROS 2 log, for
+Foxglove: :mod:`polishbot.report.run_mcap`), the PNG figures and ``report.html`` (self-contained,
+with an animated view of the job). The folder appears only when complete: it is built beside its place and
 renamed into it, so a run killed midway leaves no half-written folder.
 """
 
@@ -19,8 +20,10 @@ import numpy as np
 from polishbot import __version__, units
 from polishbot.io import atomic_directory
 from polishbot.io.tables import write_table_csv, write_table_parquet
+from polishbot.report.animation import animation_data, animation_html
 from polishbot.report.figures import png_bytes
 from polishbot.report.html import html_report
+from polishbot.report.run_mcap import write_run_mcap_file
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
 from polishbot.sim.scenario import Scenario
@@ -173,6 +176,10 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
             ]
         )
         figures = {**plot_job(result.passes[0]), **plot_coverage(result)}
+        animation = animation_html(
+            animation_data(result.passes[0]),
+            "The first pass (the deputy body at 0°); run.mcap holds every pass.",
+        )
         title = f"polishbot {__version__}: full coverage, {len(result.passes)} passes (seed {scenario.seed})"
         notes = [
             "The figures of the single pass show the first pass; the removal map and the index "
@@ -183,6 +190,7 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
         scenario = result.scenario
         table = timeseries(result)
         figures = plot_job(result)
+        animation = animation_html(animation_data(result))
         title = f"polishbot {__version__}: the polishing job (seed {scenario.seed})"
         notes = []
     metrics: dict[str, Any] = result.metrics
@@ -224,7 +232,8 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
             )
         for name, png in pngs.items():
             (tmp / name).write_bytes(png)
+        write_run_mcap_file(tmp / "run.mcap", result)
         extra = {"Passes": pass_table(result)} if isinstance(result, CoverageResult) else None
-        report = html_report(title, metrics, pngs, toml_text, notes, CAPTIONS, extra)
+        report = html_report(title, metrics, pngs, toml_text, notes, CAPTIONS, extra, animation)
         (tmp / "report.html").write_text(report, encoding="utf-8")
     return target

@@ -152,6 +152,15 @@ class LoopLog:
     #: plant's whole state (a run can be replayed from any row).
     qd: Array | None = None
     wall_rate: Array | None = None
+    #: Every rangefinder reading as delivered, one row each (columns
+    #: :data:`~polishbot.sim.blocks.sensing.READING_COLUMNS`; the range +inf without an echo), and
+    #: the sensor mount's angle φ [rad] at t_k (None without sensing).
+    readings: Array | None = None
+    mount_angle: Array | None = None
+    #: The wall's force on the tool at t_k, (F_x, F_y) [N] in the arm's plane with the friction,
+    #: and its moment about the tool's centre [N·m] (the spindle's out-of-plane friction is borne
+    #: by the structure and not simulated).
+    contact_wrench: Array | None = None
 
     @property
     def polishing(self) -> npt.NDArray[np.bool_]:
@@ -261,7 +270,7 @@ def run_closed_loop(
     for k in range(k_max):
         t = k * dt
         fn, nxc, nyc, cx, cy = fast.observe(y)
-        penetration = fast.last[1]
+        penetration, wrench = fast.last[1], fast.force
         px, py = pts_l[j]
         nx, ny = nrm_l[j]
         gamma, s = gam_l[j], s_l[j]
@@ -361,7 +370,8 @@ def run_closed_loop(
             reason = reason or verdict
         rows.append(
             (t, y[0], y[1], y[2], q_ref[0], q_ref[1], q_ref[2], s1, s2, s3, fn, bite, y[6], cx, cy, g_tool,
-             off, float(joints.saturated), float(have), float(phase), float(j), y[3], y[4], y[5], y[7])
+             off, float(joints.saturated), float(have), float(phase), float(j), y[3], y[4], y[5], y[7],
+             *wrench)
         )  # fmt: skip
         modes.append(force.mode if phase in (LANDING, POLISH) else PHASES[phase])
         if reason is not None and phase != RETRACT:
@@ -384,7 +394,7 @@ def run_closed_loop(
         y = plant.step_floats(y, (s1, s2, s3), dt, substeps)
         if progress is not None and (k + 1) % 1000 == 0:
             progress(k + 1)
-    a = np.array(rows, dtype=np.float64).reshape(len(rows), 25)
+    a = np.array(rows, dtype=np.float64).reshape(len(rows), 28)
     centres = a[:, 13:15]
     plan_index = a[:, 20].astype(np.int64)
     # Path error: where the tool touches the real wall against where the plan of the same sample
@@ -423,6 +433,9 @@ def run_closed_loop(
         taken,
         a[:, 21:24].copy(),
         a[:, 24].copy(),
+        np.array(sense.readings, dtype=np.float64).reshape(-1, 9) if sense else None,
+        np.array(sense.mount, dtype=np.float64) if sense else None,
+        a[:, 25:28].copy(),
     )
 
 

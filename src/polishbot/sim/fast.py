@@ -56,6 +56,7 @@ class FastRHS:
         # Outputs of the last evaluation, for logging: normal force, penetration, slip, normal
         # (x, y) and tool centre (x, y).
         self.last = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        self.force = (0.0, 0.0, 0.0)
 
     def _nearest(self, px: float, py: float, exact: bool = False) -> tuple[float, float, float, float]:
         """Return (qx, qy, nx, ny): the wall point nearest to (px, py) and the normal there.
@@ -160,10 +161,13 @@ class FastRHS:
             fx, fy = fn * nx + ft * tx, fn * ny + ft * ty
             self.moment = -self.r * ft
         self.last = (fn, delta, slip, nx, ny, px, py)
+        self.force = (fx, fy, self.moment)
         return fx, fy, fn
 
     def observe(self, y: list[float]) -> tuple[float, float, float, float, float]:
-        """Return (F_n [N], n̂_x, n̂_y, tool centre x, y [m]) at state y."""
+        """Return (F_n [N], n̂_x, n̂_y, tool centre x, y [m]) at state y; ``force`` then holds the
+        wall's force on the tool (F_x, F_y [N], friction included) and its moment about the tool
+        centre [N·m]."""
         th2, th3 = y[1], y[2]
         s2, c2, s3, c3 = math.sin(th2), math.cos(th2), math.sin(th3), math.cos(th3)
         self._observed += 1

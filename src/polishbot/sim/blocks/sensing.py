@@ -14,8 +14,11 @@ Once the tool touches, the contact itself measures the wall where the tool is
 (:meth:`SensingBlock.touch`): the tool centre less its radius and the pad's compression F_n/k
 along the contact's normal — the direction of the force sensor's normal component, the friction
 along the sliding taken out — gives the wall's offset and angle there, and these measurements
-are authoritative: they anchor the tracks, against which the rangefinders' estimates are then
-judged. (At the near pole the mount sits beyond the pole, outside the part: its estimates there
+are authoritative: they anchor the tracks. While the tool touches (a contact measurement within
+the last query interval), the rangefinders' estimates are not offered to the tracks: they are
+asked about the very point the contact measures ten times finer, and where they are biased (past
+a knuckle, by millimetres) they would only pull the track off; they speak again as soon as the
+contact is lost. (At the near pole the mount sits beyond the pole, outside the part: its estimates there
 are tens of degrees off while claiming a fraction of a degree; docs/simulation.md.)
 """
 
@@ -27,7 +30,24 @@ from dataclasses import dataclass, field
 from polishbot.sensing import ArrayPose, RangefinderArray, WallEstimator
 from polishbot.sim.blocks.tracker import Track, TrackParams
 
-__all__ = ["SensingBlock", "SensingLoop", "SensingOutput"]
+__all__ = ["READING_COLUMNS", "STATUS_CODES", "SensingBlock", "SensingLoop", "SensingOutput"]
+
+#: The columns of the readings' log: when the reading was taken and delivered [s], the sensor
+#: (0, 1, 2), its face (x, y) and beam axis (x, y) then [m], the range [m] (+inf: no echo) and
+#: the status's code (:data:`STATUS_CODES`).
+READING_COLUMNS = (
+    "t_taken",
+    "t_delivered",
+    "sensor",
+    "face_x",
+    "face_y",
+    "axis_x",
+    "axis_y",
+    "range",
+    "status",
+)
+#: The readings' status by code.
+STATUS_CODES = {"ok": 0, "dropout": 1, "out_of_range": 2}
 
 
 @dataclass
@@ -88,6 +108,12 @@ class SensingBlock:
         #: and whether the tracks took it.
         self.idx: list[int] = []
         self.rows: list[tuple[bool, bool, float, float, float, bool]] = []
+        #: Every reading as delivered (:data:`READING_COLUMNS`), and the mount's angle [rad] at
+        #: each sample: the log of what the sensors did.
+        self.readings: list[tuple[float, ...]] = []
+        self.mount: list[float] = []
+        self._k = 0
+        self._touched_at = -(10**9)  # the sample of the last contact measurement
 
     @property
     def have(self) -> bool:
@@ -102,9 +128,14 @@ class SensingBlock:
         x = ``joint_x`` [m]; the plan at sample index ``j`` (arc length s [m], point (px, py),
         normal (nx, ny), tangent angle γ [rad])."""
         sl = self.s
+        self._k = k
         ax, ay = self.aims[min(int(j) + self.look, len(self.aims) - 1)]
         pose = ArrayPose(joint_x, math.atan2(ay - self.geo.a, ax - joint_x - self.geo.l0))
         readings = sl.array.step(t, pose)
+        self.mount.append(pose.mount_angle)
+        for rd in readings:
+            rng = math.inf if rd.range is None else rd.range
+            self.readings.append((rd.t, t, rd.sensor, *rd.face, *rd.axis, rng, STATUS_CODES[rd.status]))
         if readings or k % sl.estimate_every == 0:  # the estimator's clock needs no other ticks
             sl.estimator.update(readings, t)
         if k % sl.estimate_every == 0:
@@ -114,7 +145,11 @@ class SensingBlock:
             est = sl.estimator.estimate((qx + 0.1 * nx, qy + 0.1 * ny), (-nx, -ny))
             ok = est.valid and not est.stale  # a valid estimate is finite (WallEstimator)
             taken = False
-            if ok:
+            # In contact, the contact measures the wall at this very point (the query's), ten
+            # times finer than the beams: their estimate here adds nothing but its bias (up to
+            # millimetres past a knuckle, where the beams' local fit straddles two curvatures).
+            in_contact = k - self._touched_at <= sl.estimate_every
+            if ok and not in_contact:
                 d_gamma = math.remainder(est.gamma - gamma, 2.0 * math.pi)
                 d_wall = (px - est.point[0]) * nx + (py - est.point[1]) * ny
                 took_a = self.angle.update(s, d_gamma, est.sigma_gamma)
@@ -141,6 +176,7 @@ class SensingBlock:
         drawing [m] and the angle correction [rad], with their σ (authoritative). The ``first``
         touch sets the tracks and their outputs to it at once (so that the landing's reference
         starts where the tool is)."""
+        self._touched_at = self._k
         if first:
             if self.s.correct_distance:
                 self.offset.snap(s, offset, sigma_offset)

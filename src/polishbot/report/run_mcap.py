@@ -1,0 +1,255 @@
+"""The run's ROS 2 log, ``run.mcap``: the job as Foxglove, RViz and ``ros2 bag`` see a robot.
+
+Topics (times: the job's clock from 0 s; SI units; frames those of ``polishbot export urdf``):
+
+=========================  =================================  ===========================================
+topic                      type                               content
+=========================  =================================  ===========================================
+/robot_description         std_msgs/String                    the URDF (its workpiece as /walls' mesh)
+/tf_static                 tf2_msgs/TFMessage                 the fixed joints, once
+/tf                        tf2_msgs/TFMessage                 the moving joints, at ``rate_hz``
+/joint_states              sensor_msgs/JointState             d1, theta2, theta3 (= θ3 − θ2), mount,
+                                                              deputy, at ``rate_hz``; efforts: the
+                                                              motors' (F1, u2, u3), the mount's and the
+                                                              deputy's 0 (not modelled during a pass)
+/tool/wrench               geometry_msgs/WrenchStamped        the wall's force on the tool in base_link,
+                                                              friction included, and its moment about
+                                                              the tool's centre, at ``rate_hz``
+/rangefinder_{1,2,3}/range sensor_msgs/Range                  every reading (ULTRASOUND, the beam's
+                                                              field of view 2α, min and max range; +inf
+                                                              without an echo), stamped when taken,
+                                                              logged when delivered
+/rangefinders/beams        visualization_msgs/MarkerArray     each reading's beam, face to echo (grey to
+                                                              the largest range without an echo)
+/walls                     visualization_msgs/MarkerArray     the drawing, the real wall and the
+                                                              measured profile in the arm's plane; the
+                                                              drawing revolved (the workpiece's mesh)
+/removal                   visualization_msgs/MarkerArray     the removal over the surface, coloured by
+                                                              its fraction of the largest, at the end
+/force_control/mode        std_msgs/String                    the force controller's mode, at each change
+=========================  =================================  ===========================================
+
+With full coverage the passes follow on one clock, the deputy turning the workpiece between them.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from polishbot import __version__
+from polishbot.geometry.revolve import revolve_profile
+from polishbot.io.mcap_log import Ros2Log
+from polishbot.io.urdf import JOINT_NAMES, joint_transforms, urdf_joint_positions, urdf_joints, urdf_text
+from polishbot.sim.coverage import CoverageResult
+from polishbot.sim.job import JobResult
+
+__all__ = ["DEFAULT_RATE_HZ", "robot_description", "write_run_mcap", "write_run_mcap_file"]
+
+#: The rate of /joint_states, /tf and /tool/wrench [Hz].
+DEFAULT_RATE_HZ = 100.0
+_GREY = (0.55, 0.55, 0.55, 0.6)
+_WALL_COLOURS = {
+    "drawing": (0.2, 0.45, 0.9, 1.0),
+    "real": (0.1, 0.1, 0.1, 1.0),
+    "measured": (0.1, 0.7, 0.3, 1.0),
+}
+_BEAM_COLOURS = ((0.9, 0.2, 0.2, 1.0), (0.95, 0.6, 0.1, 1.0), (0.6, 0.2, 0.8, 1.0))
+
+
+@dataclass(frozen=True)
+class _Segment:
+    """One stretch of the log on the job's clock: a pass from t0 at the shell's angle."""
+
+    job: JobResult
+    t0: float
+    angle: float
+
+
+def robot_description(result: JobResult | CoverageResult) -> str:
+    """Return the URDF of the run's robot (no mesh file: the workpiece is drawn by /walls)."""
+    sc = result.scenario
+    d = sc.deputy
+    return urdf_text(
+        sc.robot,
+        sc.sensing.geometry,
+        deputy_inertia=d.inertia_kg_m2,
+        deputy_torque_max=d.torque_max_N_m,
+        deputy_speed_max=d.speed_max_rad_s,
+        deputy_friction=d.friction_N_m_s,
+    )
+
+
+def _segments(result: JobResult | CoverageResult) -> list[_Segment]:
+    if isinstance(result, CoverageResult):
+        return [
+            _Segment(p, float(t0), float(a))
+            for p, t0, a in zip(result.passes, result.start_times, result.angles, strict=True)
+        ]
+    return [_Segment(result, 0.0, 0.0)]
+
+
+def _stride(dt: float, rate_hz: float) -> int:
+    return max(1, round(1.0 / (rate_hz * dt)))
+
+
+def _line(points: np.ndarray, step: float = 0.002) -> np.ndarray:
+    """Return a polyline's points (n, 2) thinned to about ``step`` [m] apart, as (m, 3) at z = 0."""
+    seg = np.hypot(*np.diff(points, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    keep = np.unique(np.searchsorted(s, np.arange(0.0, s[-1], step)))
+    keep = np.append(keep[keep < len(points) - 1], len(points) - 1)
+    pts = points[keep]
+    return np.column_stack([pts, np.zeros(len(pts))])
+
+
+def _walls(result: JobResult | CoverageResult, first: JobResult) -> list[dict[str, Any]]:
+    walls: list[tuple[str, np.ndarray]] = []
+    if first.drawing is not None:
+        walls.append(("drawing", first.drawing.vertices))
+    else:
+        walls.append(("drawing", first.trajectory.point))
+    if first.real_wall is not None:
+        walls.append(("real", first.real_wall.vertices))
+    scan = getattr(first, "scan", None)
+    if scan is not None:
+        walls.append(("measured", scan.profile.points))
+    markers = [
+        Ros2Log.marker(0.0, "base_link", f"wall/{name}", i, "LINE_STRIP", _line(pts), _WALL_COLOURS[name])
+        for i, (name, pts) in enumerate(walls)
+    ]
+    # The drawing revolved, the workpiece as the robot was told it (in the turning frame).
+    prof = _line(walls[0][1], 0.01)[:, :2]
+    verts, faces = revolve_profile(prof, 48)
+    markers.append(
+        Ros2Log.marker(0.0, "workpiece", "workpiece", 0, "TRIANGLE_LIST", verts[faces].reshape(-1, 3),
+                       (0.75, 0.75, 0.8, 0.25), width=1.0)
+    )  # fmt: skip
+    return markers
+
+
+def _removal_markers(result: JobResult | CoverageResult, first: JobResult, t: float) -> list[dict[str, Any]]:
+    traj = first.trajectory
+    if isinstance(result, CoverageResult):
+        s, phi, value = result.removal_map
+    else:
+        s, value = (np.asarray(v, dtype=np.float64) for v in result.removal)
+        phi, value = np.zeros(1), value[:, None]
+    if len(s) == 0 or value.size == 0:
+        return []
+    x = np.interp(s, traj.s, traj.point[:, 0])
+    rho = np.interp(s, traj.s, traj.point[:, 1])
+    xx, pp = np.meshgrid(x, phi, indexing="ij")
+    rr = np.meshgrid(rho, phi, indexing="ij")[0]
+    pts = np.column_stack([xx.ravel(), (rr * np.cos(pp)).ravel(), (rr * np.sin(pp)).ravel()])
+    top = float(np.max(value))
+    frac = value.ravel() / top if top > 0 else np.zeros(value.size)
+    colours = [(f, 0.3 + 0.5 * f * (1 - f), 1.0 - f, 1.0) for f in frac.tolist()]
+    return [Ros2Log.marker(t, "workpiece", "removal", 0, "POINTS", pts, (1, 1, 1, 1), 0.006, colours)]
+
+
+def write_run_mcap(
+    stream: Any, result: JobResult | CoverageResult, rate_hz: float = DEFAULT_RATE_HZ
+) -> dict[str, int]:
+    """Write the run's MCAP log to the binary ``stream`` (see the module); return the message
+    counts per topic."""
+    sc = result.scenario
+    segs = _segments(result)
+    first = segs[0].job
+    urdf = robot_description(result)
+    joints = urdf_joints(urdf)
+    moving = [j for j in joints if j.kind != "fixed"]
+    log = Ros2Log(stream, {"polishbot_version": __version__, "seed": str(sc.seed)})
+    log.write_string("/robot_description", urdf, 0.0)
+    static = []
+    for j in joints:
+        if j.kind == "fixed":
+            xyz, quat = joint_transforms(j, [0.0])
+            static.append((j.parent, j.child, xyz[0], quat[0]))
+    log.write_tf("/tf_static", 0.0, static)
+    log.write_markers("/walls", 0.0, _walls(result, first))
+    spec = sc.sensing.sensor
+    fov = 2.0 * spec.beam_half_angle
+    mode = None
+    t_end = 0.0
+    for seg in segs:
+        mode, t_end = _write_pass(log, seg, moving, rate_hz, fov, spec.min_range, spec.max_range, mode)
+    if isinstance(result, CoverageResult):
+        for move in result.moves:
+            _write_move(log, move, moving, rate_hz)
+    log.write_markers("/removal", t_end, _removal_markers(result, first, t_end))
+    log.finish()
+    return dict(log.counts)
+
+
+def _write_pass(
+    log: Ros2Log, seg: _Segment, moving: list[Any], rate_hz: float, fov: float,
+    min_range: float, max_range: float, mode: str | None,
+) -> tuple[str | None, float]:  # fmt: skip
+    lg = seg.job.log
+    n = len(lg.t)
+    dt = float(lg.t[1] - lg.t[0]) if n > 1 else 1e-3
+    idx = np.arange(0, n, _stride(dt, rate_hz))
+    if idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    t = lg.t[idx] + seg.t0
+    mount_full = lg.mount_angle if lg.mount_angle is not None else np.full(n, math.pi / 2)
+    mount_rate = np.gradient(np.unwrap(mount_full), dt) if n > 1 else np.zeros(n)
+    qd = lg.qd if lg.qd is not None else np.zeros((n, 3))
+    pos = urdf_joint_positions(lg.q[idx], mount_full[idx], seg.angle)
+    vel = np.column_stack(
+        [qd[idx, 0], qd[idx, 1], qd[idx, 2] - qd[idx, 1], mount_rate[idx], np.zeros(len(idx))]
+    )
+    eff = np.column_stack([lg.u[idx], np.zeros((len(idx), 2))])
+    by_name = {name: pos[:, i] for i, name in enumerate(JOINT_NAMES)}
+    tfs = [(j, *joint_transforms(j, by_name[j.name])) for j in moving]
+    wrench = lg.contact_wrench if lg.contact_wrench is not None else np.zeros((n, 3))
+    names = list(JOINT_NAMES)
+    for r, k in enumerate(idx.tolist()):
+        tr = float(t[r])
+        log.write_joint_state("/joint_states", tr, names, pos[r], vel[r], eff[r])
+        log.write_tf("/tf", tr, [(j.parent, j.child, xyz[r], quat[r]) for j, xyz, quat in tfs])
+        fx, fy, mz = wrench[k]
+        log.write_wrench("/tool/wrench", tr, "base_link", (fx, fy, 0.0), (0.0, 0.0, mz))
+    for k, m in enumerate(lg.force_mode):
+        if m != mode:
+            log.write_string("/force_control/mode", m, float(lg.t[k]) + seg.t0)
+            mode = m
+    if lg.readings is not None:
+        for t_taken, t_deliv, sensor, fx, fy, ax, ay, value, _ in lg.readings.tolist():
+            i = int(sensor)
+            td = t_deliv + seg.t0
+            log.write_range(f"/rangefinder_{i + 1}/range", td, f"rangefinder_{i + 1}", fov, min_range,
+                            max_range, value, t_taken + seg.t0)  # fmt: skip
+            hit = math.isfinite(value)
+            reach = value if hit else max_range
+            beam = [(fx, fy, 0.0), (fx + reach * ax, fy + reach * ay, 0.0)]
+            colour = _BEAM_COLOURS[i] if hit else _GREY
+            marker = Ros2Log.marker(td, "base_link", "beam", i, "LINE_STRIP", beam, colour, 0.002)
+            log.write_markers("/rangefinders/beams", td, [marker])
+    return mode, float(t[-1])
+
+
+def _write_move(log: Ros2Log, move: Any, moving: list[Any], rate_hz: float) -> None:
+    """Write a deputy body's index move: the deputy's joint state and the workpiece's frame."""
+    if len(move.t) < 2:
+        return
+    dt = float(move.t[1] - move.t[0])
+    idx = np.arange(0, len(move.t), _stride(dt, rate_hz))
+    deputy = next(j for j in moving if j.name == "deputy")
+    rate = np.gradient(move.angle, dt)
+    xyz, quat = joint_transforms(deputy, move.angle[idx])
+    for r, k in enumerate(idx.tolist()):
+        tr = float(move.t[k])
+        log.write_joint_state("/joint_states", tr, ["deputy"], [move.angle[k]], [rate[k]], [move.torque[k]])
+        log.write_tf("/tf", tr, [(deputy.parent, deputy.child, xyz[r], quat[r])])
+
+
+def write_run_mcap_file(path: str | os.PathLike[str], result: JobResult | CoverageResult) -> dict[str, int]:
+    """Write the run's MCAP log to the file ``path``; return the counts per topic."""
+    with open(path, "wb") as fh:
+        return write_run_mcap(fh, result)
