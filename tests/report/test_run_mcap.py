@@ -219,3 +219,21 @@ def test_the_robot_description_loads_and_same_seed_same_bytes(
     again = io.BytesIO()
     write_run_mcap(again, job)
     assert again.getvalue() == mcap_bytes
+
+
+def test_a_run_stopped_while_writing_its_mcap_leaves_no_folder(
+    job: JobResult, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The MCAP is written inside the run folder's temporary twin: stopped halfway through it
+    (here by an exception after half a file), no folder named --out appears."""
+    import polishbot.report.run_folder as rf
+
+    def half_then_stop(path: Path, result: JobResult) -> dict[str, int]:
+        Path(path).write_bytes(b"\x89MCAP0\r\n" + b"\0" * 1000)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rf, "write_run_mcap_file", half_then_stop)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        rf.write_run_folder(out, job)
+    assert not out.exists() and list(tmp_path.iterdir()) == []
