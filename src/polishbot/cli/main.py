@@ -33,6 +33,7 @@ def _register() -> None:
         robot_cmd,
         sense_cmd,
         simulate_cmd,
+        sweep_cmd,
         tune_cmd,
     )
 
@@ -44,6 +45,7 @@ def _register() -> None:
     cli.add_command(simulate_cmd.scenario)
     cli.add_command(compare_cmd.compare)
     cli.add_command(export_cmd.export)
+    cli.add_command(sweep_cmd.sweep)
 
 
 _register()
