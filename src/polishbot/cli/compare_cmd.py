@@ -47,6 +47,20 @@ def table_markdown(rows: list[Any]) -> str:
 @click.option("--planners", default="scurve,trapezoid,stop", show_default=True, help="Comma-separated.")
 @click.option("--controllers", default="pid,hsic,extended-hsic", show_default=True, help="Comma-separated.")
 @click.option("--jobs", type=click.IntRange(min=0), default=0, help="Processes (0: one per CPU).")
+@click.option(
+    "--seeds",
+    type=click.IntRange(1, 100_000),
+    default=1,
+    show_default=True,
+    help="Seeds per cell: with N > 1 each cell runs seeds 0..N-1 (on Dask, as `polishbot sweep`) and the "
+    "table shows mean ± the 95 % CI's half-width.",
+)
+@click.option(
+    "--seed-keys",
+    default="seed,deviations.seed",
+    show_default=True,
+    help="With --seeds: the keys each seed sets (seed: the sensors' noise; deviations.seed: the part).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON instead of the table.")
 def compare(
     config_file: Path | None,
@@ -54,12 +68,16 @@ def compare(
     planners: str,
     controllers: str,
     jobs: int,
+    seeds: int,
+    seed_keys: str,
     as_json: bool,
 ) -> None:
     """Run the single job for every planner × controller and print the key metrics.
 
     Each controller runs with its own gains from the scenario ([control.pid], [control.hsic],
-    [control.extended_hsic]); residual vibration is the largest after any junction.
+    [control.extended_hsic]); residual vibration is the largest after any junction. With
+    --seeds N, every cell runs N seeds and the table gives each metric's mean ± the half-width
+    of its 95 % confidence interval.
     """
     from polishbot.sim.compare import CONTROLLERS, PLANNERS, run_matrix
 
@@ -73,6 +91,9 @@ def compare(
     if scenario.coverage.passes != 1:
         scenario = scenario.model_copy(update={"coverage": scenario.coverage.replace(passes=1)})
         click.echo("compare runs the single pass of the scenario (coverage.passes = 1)", err=True)
+    if seeds > 1:
+        _compare_seeds(scenario, p_list, c_list, seeds, seed_keys, jobs, as_json)
+        return
     with progress_bar("jobs", len(p_list) * len(c_list)) as progress:
         rows = run_matrix(scenario, p_list, c_list, jobs=jobs, progress=progress)
     if as_json:
@@ -83,3 +104,57 @@ def compare(
         )
         return
     click.echo(table_markdown(rows))
+
+
+def _compare_seeds(
+    scenario: Any, planners: list[str], controllers: list[str], seeds: int, seed_keys: str,
+    jobs: int, as_json: bool,
+) -> None:  # fmt: skip
+    """Run the matrix over seeds on the sweep engine; print mean ± CI per cell."""
+    from polishbot.sim.compare import KEY_METRICS
+    from polishbot.sweep.engine import run_in_memory
+    from polishbot.sweep.spec import sweep_from_mapping
+    from polishbot.sweep.stats import summarize
+
+    keys = [k.strip() for k in seed_keys.split(",") if k.strip()]
+    doc = {
+        "scenario": "default",
+        "seeds": seeds,
+        "seed_keys": keys,
+        "axes": {"planning.planner": planners, "control.controller": controllers},
+    }
+    spec = sweep_from_mapping(doc, "compare: ", given=scenario)
+    with progress_bar("jobs", len(spec.runs)) as progress:
+        rows = run_in_memory(spec, workers=jobs, progress=progress)
+    failed = [r for r in rows if r.get("error")]
+    if failed:
+        click.echo(f"compare: {len(failed)} runs failed, e.g. {failed[0]['error']}", err=True)
+    table: list[dict[str, Any]] = []
+    for p in planners:
+        for c in controllers:
+            cell = [r for r in rows if r["planning.planner"] == p and r["control.controller"] == c]
+            stats = {}
+            for k in KEY_METRICS:
+                values = [_scalar(r, k) for r in cell]
+                st = summarize([v for v in values if v is not None])
+                stats[k] = {"n": st.n, "mean": st.mean, "ci95_low": st.ci_low, "ci95_high": st.ci_high}
+            table.append({"planner": p, "controller": c, "seeds": seeds, "metrics": stats})
+    if as_json:
+        click.echo(json.dumps(table, indent=2))
+        return
+    head = "| planner | controller | n | " + " | ".join(HEADERS[k] for k in KEY_METRICS) + " |"
+    lines = [head, "|" + "---|" * (len(KEY_METRICS) + 3)]
+    for row in table:
+        m = row["metrics"]
+        vals = [f"{m[k]['mean']:.4g} ± {m[k]['ci95_high'] - m[k]['mean']:.2g}" for k in KEY_METRICS]
+        n = min(m[k]["n"] for k in KEY_METRICS)
+        lines.append(f"| {row['planner']} | {row['controller']} | {n} | " + " | ".join(vals) + " |")
+    click.echo("\n".join(lines))
+
+
+def _scalar(row: dict[str, Any], key: str) -> float | None:
+    """Return a run's value of ``key``: the number, or the largest of a list's entries."""
+    if isinstance(row.get(key), int | float):
+        return float(row[key])
+    parts = [v for k, v in row.items() if k.startswith(f"{key}.") and isinstance(v, int | float)]
+    return max(parts) if parts else None

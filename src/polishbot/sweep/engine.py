@@ -28,7 +28,7 @@ from typing import Any
 from polishbot.errors import ParameterError, PolishbotError
 from polishbot.sweep.spec import Run, SweepSpec
 
-__all__ = ["client_for", "flatten_metrics", "run_one", "run_sweep", "stream_runs"]
+__all__ = ["client_for", "flatten_metrics", "run_in_memory", "run_one", "run_sweep", "stream_runs"]
 
 
 def flatten_metrics(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -130,6 +130,30 @@ def stream_runs(client: Any, runs: Iterable[Run]) -> Iterator[tuple[Run, dict[st
         future.release()
 
 
+def run_in_memory(
+    spec: SweepSpec,
+    scheduler: str | None = None,
+    workers: int = 0,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run every run of ``spec`` and return the rows in the sweep's order, keeping nothing on
+    disk (``polishbot compare --seeds``)."""
+    done: dict[str, dict[str, Any]] = {}
+    with client_for(scheduler, workers) as client:
+        for run, row in stream_runs(client, spec.runs):
+            done[run.run_id] = row
+            if progress is not None:
+                progress(len(done), len(spec.runs))
+    return [_line(spec, run, done[run.run_id]) for run in spec.runs]
+
+
+def _line(spec: SweepSpec, run: Run, row: dict[str, Any]) -> dict[str, Any]:
+    line: dict[str, Any] = dict(zip(spec.axis_names, run.cell, strict=True))
+    line.update({"seed": run.seed, "run_id": run.run_id})
+    line.update(row)
+    return line
+
+
 def _read_done(folder: Path, wanted: dict[str, Run]) -> dict[str, dict[str, Any]]:
     done: dict[str, dict[str, Any]] = {}
     for file in folder.glob("*.json"):
@@ -173,13 +197,7 @@ def run_sweep(
                 done[run.run_id] = row
                 if progress is not None:
                     progress(len(done), total)
-    rows = []
-    for run in spec.runs:
-        line: dict[str, Any] = dict(zip(spec.axis_names, run.cell, strict=True))
-        line.update({"seed": run.seed, "run_id": run.run_id})
-        line.update(done[run.run_id])
-        rows.append(line)
-    return rows, len(todo)
+    return [_line(spec, run, done[run.run_id]) for run in spec.runs], len(todo)
 
 
 def check_out(spec: SweepSpec, out: Path) -> None:

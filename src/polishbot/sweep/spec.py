@@ -171,9 +171,12 @@ def _digest(scenario_json: str, seed: int) -> str:
     return hashlib.sha256(f"{scenario_json}\n{seed}".encode()).hexdigest()[:20]
 
 
-def sweep_from_mapping(doc: Any, where: str = "", folder: Path | None = None) -> SweepSpec:
+def sweep_from_mapping(
+    doc: Any, where: str = "", folder: Path | None = None, given: Scenario | None = None
+) -> SweepSpec:
     """Return the sweep of the parsed TOML ``doc``; errors are prefixed with ``where`` (the
-    file) and name the key. ``folder``: where a scenario path is relative to."""
+    file) and name the key. ``folder``: where a scenario path is relative to; ``given``: a
+    scenario already loaded, used instead of ``doc["scenario"]``."""
     if not isinstance(doc, dict):
         raise ParameterError(where.rstrip(": ") or "sweep", doc, "must be a table")
     for key in doc:
@@ -182,7 +185,10 @@ def sweep_from_mapping(doc: Any, where: str = "", folder: Path | None = None) ->
     for key in ("scenario", "seeds"):
         if key not in doc:
             raise ParameterError(f"{where}{key}", None, "is required")
-    name, scenario = _base_scenario(doc["scenario"], where, folder or Path.cwd())
+    if given is not None:
+        name, scenario = "(given)", given
+    else:
+        name, scenario = _base_scenario(doc["scenario"], where, folder or Path.cwd())
     seeds = _seeds(doc["seeds"], where)
     flat = _flatten_axes(doc.get("axes", {}), where)
     base: dict[str, Any] = json.loads(scenario.model_dump_json(exclude_none=True))
