@@ -35,6 +35,7 @@ def _register() -> None:
         simulate_cmd,
         sweep_cmd,
         tune_cmd,
+        tune_force_cmd,
     )
 
     cli.add_command(robot_cmd.robot)
@@ -46,6 +47,7 @@ def _register() -> None:
     cli.add_command(compare_cmd.compare)
     cli.add_command(export_cmd.export)
     cli.add_command(sweep_cmd.sweep)
+    cli.add_command(tune_force_cmd.tune_force)
 
 
 _register()

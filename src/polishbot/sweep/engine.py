@@ -107,8 +107,8 @@ def client_for(scheduler: str | None, workers: int = 0) -> Iterator[Any]:
             n_workers=n,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
-            worker_dashboard_address=None,
+            dashboard_address=":0",  # a free port: never a clash with another cluster
+            worker_dashboard_address=":0",
         ) as cluster,
         Client(cluster) as client,
     ):

@@ -31,7 +31,7 @@ from typing import Any
 from polishbot.errors import ParameterError
 from polishbot.sim.scenario import EMBEDDED, Scenario, embedded_scenario_text
 
-__all__ = ["MAX_RUNS", "Run", "SweepSpec", "load_sweep", "sweep_from_mapping"]
+__all__ = ["MAX_RUNS", "Run", "SweepSpec", "load_sweep", "run_digest", "set_dotted", "sweep_from_mapping"]
 
 #: The most runs a sweep may hold (seeds × cells).
 MAX_RUNS = 1_000_000
@@ -102,7 +102,9 @@ def _flatten_axes(table: Any, where: str, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _set_dotted(mapping: dict[str, Any], dotted: str, value: Any) -> None:
+def set_dotted(mapping: dict[str, Any], dotted: str, value: Any) -> None:
+    """Set the scenario mapping's key ``dotted`` (e.g. "control.pid.ki") to ``value``; raise
+    KeyError if the scenario has no such key."""
     node = mapping
     parts = dotted.split(".")
     for part in parts[:-1]:
@@ -167,7 +169,8 @@ def _seeds(value: Any, where: str) -> tuple[int, ...]:
     return tuple(value)
 
 
-def _digest(scenario_json: str, seed: int) -> str:
+def run_digest(scenario_json: str, seed: int) -> str:
+    """Return a run's id: a hash of its resolved scenario and seed."""
     return hashlib.sha256(f"{scenario_json}\n{seed}".encode()).hexdigest()[:20]
 
 
@@ -200,7 +203,7 @@ def sweep_from_mapping(
         try:
             if not isinstance(key, str):
                 raise KeyError(key)
-            _set_dotted(probe, key, 0)
+            set_dotted(probe, key, 0)
             Scenario.from_mapping(probe)
         except (KeyError, ParameterError):
             raise ParameterError(
@@ -218,7 +221,7 @@ def sweep_from_mapping(
         for i, v in enumerate(values):
             trial = copy.deepcopy(base)
             try:
-                _set_dotted(trial, axis, v)
+                set_dotted(trial, axis, v)
             except KeyError:
                 raise ParameterError(label, axis, "is not a key of the scenario") from None
             try:
@@ -237,7 +240,7 @@ def sweep_from_mapping(
     for cell in itertools.product(*(v for _, v in axes)):
         mapping = copy.deepcopy(base)
         for (axis, _), v in zip(axes, cell, strict=True):
-            _set_dotted(mapping, axis, v)
+            set_dotted(mapping, axis, v)
         try:
             Scenario.from_mapping(mapping)  # the combination too
         except ParameterError as exc:
@@ -247,9 +250,9 @@ def sweep_from_mapping(
             ) from None
         for seed in seeds:
             for key in seed_keys:
-                _set_dotted(mapping, key, seed)
+                set_dotted(mapping, key, seed)
             text = json.dumps(mapping, sort_keys=True)
-            runs.append(Run(tuple(cell), seed, _digest(text, seed), text))
+            runs.append(Run(tuple(cell), seed, run_digest(text, seed), text))
     return SweepSpec(name, base, seeds, tuple(axes), tuple(runs), tuple(seed_keys))
 
 
