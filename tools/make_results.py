@@ -60,6 +60,34 @@ SENSING = {
 }
 
 
+#: The sweep behind the paired comparison of HSIC and PID (examples/sweeps/hsic_vs_pid.toml).
+PAIRED = Path("docs/data/hsic_vs_pid/results.parquet")
+
+
+def paired_sentence(path: Path) -> str:
+    """Return the paired comparison of HSIC and PID over the sweep's seeds, from its results."""
+    if not path.exists():
+        return f"(The sweep over seeds has not been run: {path} is missing.)"
+    import pyarrow.parquet as pq
+
+    from polishbot.sweep import paired
+
+    rows = pq.read_table(path).to_pylist()
+    by = {c: {r["seed"]: r["force_error_rms_N"] for r in rows if r["control.controller"] == c and not r["error"]}
+          for c in ("hsic", "pid")}  # fmt: skip
+    stopped = sum(1 for r in rows if r["status"] != "completed")
+    p = paired(by["hsic"], by["pid"])
+    verdict = "significant" if p.significant else "not significant"
+    return (
+        f"Over {p.n} seeds, each other sensor noise and another part, each controller at its best gains "
+        f"(`polishbot sweep examples/sweeps/hsic_vs_pid.toml`; {stopped} runs stopped by the supervisor): "
+        f"force error RMS {p.mean_a:.4f} N (HSIC) against {p.mean_b:.4f} N (PID), paired difference "
+        f"{p.mean_diff:+.4f} N (95 % CI [{p.ci_low:+.4f}, {p.ci_high:+.4f}] N), HSIC lower on {p.a_lower} "
+        f"of {p.n} seeds; paired t-test p = {p.p_t:.2g}, Wilcoxon signed-rank p = {p.p_wilcoxon:.2g}: "
+        f"the difference is {verdict} at 5 %."
+    )
+
+
 def variant(deviations: dict[str, Any] | None = None, **sections: dict[str, Any]) -> Scenario:
     d = BASE.model_dump(exclude_none=True)
     d["deviations"] = {**d["deviations"], **(deviations or {})}
@@ -95,14 +123,11 @@ def main() -> None:
     sense_cases = list(itertools.product(WALLS.items(), SENSING.items()))
     hsic_cases = [variant(hsic={"form": "positional"}), variant(hsic={"form": "incremental"})]
     step_cases = [variant(simulation={"substeps": s}) for s in ("auto", 1)]
-    # PID at the grid's best on this job (docs/force_loop_tuning.txt), beside its default.
-    pid_best_case = [variant(control={"controller": "pid", "pid": {"kp": 0.4, "ki": 80.0, "kd": 0.0}})]
     perfect = {"waviness_amplitude": 0.0, "bumps": 0}
     plain_cases = [
         variant(perfect, planning={"planner": p}, sensing={"enabled": False}) for p in ("scurve", "trapezoid")
     ]
     jobs = [variant(w, sensing=s) for (_, w), (_, s) in sense_cases] + hsic_cases + step_cases + plain_cases
-    jobs += pid_best_case
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -113,13 +138,12 @@ def main() -> None:
             vrows = list(pool.map(vessel_case, vcases))
     sense = out[: len(sense_cases)]
     hsic_pos, hsic_inc = out[len(sense_cases) : len(sense_cases) + 2]
-    sub1, sub4 = out[-5:-3]
-    plain_sc, plain_tr = out[-3:-1]
-    pid_best = out[-1]
+    sub1, sub4 = out[-4:-2]
+    plain_sc, plain_tr = out[-2:]
     elapsed = time.perf_counter() - t0
 
     sc, tr, st = cell["scurve", "hsic"], cell["trapezoid", "hsic"], cell["stop", "hsic"]
-    pid = pid_best
+    pid = cell["scurve", "pid"]
     vib = lambda m: max(m["residual_vibration_mm"])  # noqa: E731
     lines: list[str] = []
     w = lines.append
@@ -134,9 +158,9 @@ def main() -> None:
     w("")
     w("## Planner × controller (`polishbot compare`)")
     w("")
-    w("Each controller with its own gains from the scenario, chosen by the same grid search on")
-    w("this job (`python tools/tune_force_loop.py`: K_p × K_i over 4 × 6 values, two threshold")
-    w("sets for the HSICs; the least force-error RMS with no force excursion). The paper gives no")
+    w("Each controller with its own gains from the scenario, each its best of the same search on")
+    w("this job (`polishbot tune-force`: Optuna's TPE in wide log-uniform bounds, the force error")
+    w("RMS over two seeds with penalties; docs/force_loop_tuning.md). The paper gives no")
     w("force-loop gains; its third-order example's are not for this plant.")
     w("Residual vibration: the wall mode's largest dynamic amplitude (beyond its quasi-static")
     w("deflection under the contact force) in the 0.2 s after any junction or the stop.")
@@ -166,19 +190,17 @@ def main() -> None:
     )
     better_force = sc["force_error_rms_N"] < pid["force_error_rms_N"]
     w(
-        f"- *HSIC improves accuracy over PID*: force error RMS {fmt(sc['force_error_rms_N'])} N (HSIC) "
-        f"against {fmt(pid['force_error_rms_N'])} N (PID), max {fmt(sc['force_error_max_N'])} against "
+        f"- *HSIC improves accuracy over PID*: on this one job (seed 0), force error RMS "
+        f"{fmt(sc['force_error_rms_N'])} N (HSIC) against "
+        f"{fmt(pid['force_error_rms_N'])} N (PID), each at its tuned default gains, "
+        f"max {fmt(sc['force_error_max_N'])} against "
         f"{fmt(pid['force_error_max_N'])} N; path error RMS {fmt(sc['path_error_rms_mm'])} against "
         f"{fmt(pid['path_error_rms_mm'])} mm: {'holds' if better_force else 'does not hold'} for the "
-        "force, each at its best gains of the same grid (PID's default keeps K_i = 40, "
-        f"{fmt(cell['scurve', 'pid']['force_error_rms_N'])} N, since at 80 it rings at four times the "
-        "feed and the supervisor stops it), and not for the path (the path error is "
-        "the feed's tracking, which the force loop does not touch). HSIC here is read "
-        "incrementally (below); it integrates only while the error grows, which lets it carry a "
-        "larger integral gain than PID before the loop rings. Both best gains lie on the grid's "
-        "K_p edge, and HSIC's on its K_i edge too (docs/force_loop_tuning.txt): a wider grid may "
-        "move both. On the paper's own example (a third-order plant, `polishbot reproduce hsic`) "
-        "HSIC and PID are nearly equal (docs/reproduction.md)."
+        "force on this seed, and not for the path (the path error is the feed's tracking, which the "
+        "force loop does not touch). " + paired_sentence(PAIRED) + " HSIC here is read incrementally "
+        "(below); it integrates only while the error grows. On the paper's own example (a "
+        "third-order plant, `polishbot reproduce hsic`) HSIC and PID are nearly equal "
+        "(docs/reproduction.md)."
     )
     w("")
     w("## What changed with the blocks, the tracks and the supervisor")

@@ -119,19 +119,21 @@ STRAIGHT_CURVATURE = 0.2
 
 class Gains(FrozenModel):
     """Gains of a force controller: output units per N of error (K_i per N·s, K_d per N/s).
-    The defaults are the best of docs/force_loop_tuning.txt for each controller."""
+    The defaults are each controller's best of ``polishbot tune-force`` on the default job
+    (docs/force_loop_tuning.md), to three digits."""
 
-    kp: float = Field(0.4, allow_inf_nan=False)
-    ki: float = Field(40.0, allow_inf_nan=False)
-    kd: float = Field(0.0, allow_inf_nan=False)
+    kp: float = Field(6.94, allow_inf_nan=False)
+    ki: float = Field(1030.0, allow_inf_nan=False)
+    kd: float = Field(0.00486, allow_inf_nan=False)
 
 
 class HSICGains(Gains):
     """HSIC's gains, thresholds (N of force error, N per sample of its change) and reading."""
 
-    kp: float = Field(0.4, allow_inf_nan=False)
-    ki: float = Field(320.0, allow_inf_nan=False)
-    e_thresholds_N: tuple[float, float, float, float] = (30.0, 10.0, 3.0, 0.3)
+    kp: float = Field(6.49, allow_inf_nan=False)
+    ki: float = Field(165.0, allow_inf_nan=False)
+    kd: float = Field(0.0, allow_inf_nan=False)
+    e_thresholds_N: tuple[float, float, float, float] = (8.92, 2.97, 0.892, 0.0892)
     de_thresholds_N: tuple[float, float, float, float] = (5.0, 2.0, 0.5, 0.1)
     form: Literal["positional", "incremental"] = "incremental"
 
@@ -139,9 +141,10 @@ class HSICGains(Gains):
 class ExtendedHSICGains(Gains):
     """ExtendedHSIC's gains and thresholds, its peak memory and inhibition (positional form)."""
 
-    kp: float = Field(0.4, allow_inf_nan=False)
-    ki: float = Field(40.0, allow_inf_nan=False)
-    e_thresholds_N: tuple[float, float, float, float] = (30.0, 15.0, 5.0, 1.0)
+    kp: float = Field(9.23, allow_inf_nan=False)
+    ki: float = Field(636.0, allow_inf_nan=False)
+    kd: float = Field(0.0, allow_inf_nan=False)
+    e_thresholds_N: tuple[float, float, float, float] = (3.32, 1.66, 0.553, 0.111)
     de_thresholds_N: tuple[float, float, float, float] = (5.0, 2.0, 0.5, 0.1)
     memory_gain: float = Field(0.2, ge=0, allow_inf_nan=False)
     inhibit_samples: int = Field(5, ge=0, le=10000)
