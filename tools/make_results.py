@@ -77,14 +77,20 @@ def paired_sentence(path: Path) -> str:
           for c in ("hsic", "pid")}  # fmt: skip
     stopped = sum(1 for r in rows if r["status"] != "completed")
     p = paired(by["hsic"], by["pid"])
-    verdict = "significant" if p.significant else "not significant"
+    better = "HSIC" if p.mean_diff < 0 else "PID"
+    verdict = (
+        f"significant at 5 %: {better} is the more accurate, so the claim "
+        f"{'holds' if better == 'HSIC' else 'does not hold'} over the seeds"
+        if p.significant
+        else "not significant at 5 %: over the seeds the claim is not shown either way"
+    )
     return (
         f"Over {p.n} seeds, each other sensor noise and another part, each controller at its best gains "
         f"(`polishbot sweep examples/sweeps/hsic_vs_pid.toml`; {stopped} runs stopped by the supervisor): "
         f"force error RMS {p.mean_a:.4f} N (HSIC) against {p.mean_b:.4f} N (PID), paired difference "
         f"{p.mean_diff:+.4f} N (95 % CI [{p.ci_low:+.4f}, {p.ci_high:+.4f}] N), HSIC lower on {p.a_lower} "
         f"of {p.n} seeds; paired t-test p = {p.p_t:.2g}, Wilcoxon signed-rank p = {p.p_wilcoxon:.2g}: "
-        f"the difference is {verdict} at 5 %."
+        f"the difference is {verdict}."
     )
 
 

@@ -155,11 +155,11 @@ def test_each_controller_lands_the_tool_and_holds_the_force(controller: str) -> 
 @pytest.mark.parametrize("joint_control", ["pid", "pid+feedforward"])
 def test_independent_joint_pid_never_crushes_the_part(joint_control: str) -> None:
     """The inner loops as joint PID (with or without the reference's inverse dynamics fed
-    forward) instead of computed torque. The force loop's gains were tuned on computed torque;
-    on the slower joint PID it rings at about 12 Hz (peaks above 30 N even without sensing), and
-    the supervisor stops it before 2 × F_d. Either way the part is never pressed beyond the limit,
-    and a stopped job says why. (Measured on this job: PID 0.46 N RMS, peak 24 N; PID with the
-    feedforward 2.02 N RMS, peak 34 N, both completed.)"""
+    forward) instead of computed torque. With the force loop's gains of the earlier grid it rang
+    at about 12 Hz on joint PID (peaks above 30 N) and the supervisor stopped it before 2 × F_d;
+    with the gains tune-force found (on computed torque) it no longer rings (measured on this
+    job: PID 0.038 N RMS, peak 20.6 N; with the feedforward 0.042 N, 21.6 N). Either way the
+    part is never pressed beyond the limit, and a stopped job says why."""
     res = run_job(fast(control={"joint_control": joint_control}))
     m = res.metrics
     assert m["force_peak_N"] <= 2.0 * res.scenario.control.desired_force_N
@@ -167,7 +167,7 @@ def test_independent_joint_pid_never_crushes_the_part(joint_control: str) -> Non
     if m["status"] == "aborted":
         assert m["abort_reason"]["what"] == "force"
     else:
-        assert m["force_error_rms_N"] < 2.5
+        assert m["force_error_rms_N"] < 1.0
 
 
 def test_an_unknown_joint_control_is_refused() -> None:

@@ -257,3 +257,17 @@ def test_an_unreachable_scheduler_or_another_sweeps_folder_is_refused(
     assert "another sweep" in capsys.readouterr().err
     assert (other / "results.parquet").read_bytes() == b"theirs"
     json.dumps(err)
+
+
+def test_a_run_that_fails_records_its_error_and_the_sweep_goes_on(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A shell too wide for the arm is valid input but cannot be polished: each of its runs
+    records the error in its row, the sweep ends normally and its statistics count no value."""
+    file = tmp_path / "wide.toml"
+    file.write_text('scenario = "default"\nseeds = 2\n[axes]\n"shell.radius_m" = [0.9]\n', encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["sweep", str(file), "--out", str(out), "--workers", "1"]) == 0
+    assert "2 failed" in capsys.readouterr().err
+    rows = _rows(out)
+    assert len(rows) == 2 and all(r["status"] == "error" and "unreachable" in str(r["error"]) for r in rows)

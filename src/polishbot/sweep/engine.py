@@ -73,8 +73,9 @@ def run_one(scenario_json: str) -> dict[str, Any]:
             from polishbot.sim.job import run_job
 
             metrics = run_job(scenario, drawing=drawing).metrics
-    except (PolishbotError, ArithmeticError, ValueError, RuntimeError) as exc:
-        return {"status": "error", "error": f"{type(exc).__name__}: {exc}"}
+    except Exception as exc:  # the sweep's contract: a failed run is a row, never a lost sweep
+        kind = "bad input" if isinstance(exc, PolishbotError) else "fault"
+        return {"status": "error", "error": f"{kind}: {type(exc).__name__}: {exc}"}
     row = flatten_metrics(metrics)
     row["error"] = None
     return row
