@@ -85,6 +85,11 @@ def test_a_scan_that_finds_no_wall_stops_with_exit_3(
     assert "no wall" in captured.err.splitlines()[-1]
     assert (out / "summary.json").exists() and "ABORTED" in (out / "report.html").read_text()
     assert not (out / "measured_profile.csv").exists()
+    # Its MCAP holds the robot alone (nothing moved).
+    from mcap_ros2.reader import read_ros2_messages
+
+    topics = {m.channel.topic for m in read_ros2_messages(str(out / "run.mcap"))}
+    assert topics == {"/robot_description", "/tf_static"}
 
 
 def test_an_aborted_job_resumes_from_its_measured_profile(

@@ -17,7 +17,7 @@ import numpy.typing as npt
 from polishbot.errors import ParameterError
 from polishbot.geometry.curves import Path
 
-__all__ = ["revolve_profile", "sample_profile"]
+__all__ = ["revolve_profile", "sample_profile", "thin_polyline"]
 
 Array = npt.NDArray[np.float64]
 IndexArray = npt.NDArray[np.int64]
@@ -42,6 +42,17 @@ def sample_profile(path: Path, max_turn: float = math.radians(3.0), max_step: fl
         if turn > max_turn or s[i] - s[j] > max_step:
             keep.append(i)
     keep.append(len(s) - 1)
+    return np.asarray(pts[keep], dtype=np.float64)
+
+
+def thin_polyline(points: Array, step: float) -> Array:
+    """Return the polyline ``points`` (n, d) thinned to about ``step`` [m] of arc apart, both
+    ends kept (for drawing a 1 mm wall polyline in a file or a page)."""
+    pts = np.asarray(points, dtype=np.float64)
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    keep = np.unique(np.searchsorted(s, np.arange(0.0, s[-1], step)))
+    keep = np.append(keep[keep < len(pts) - 1], len(pts) - 1)
     return np.asarray(pts[keep], dtype=np.float64)
 
 

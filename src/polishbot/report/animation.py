@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from polishbot import units
+from polishbot.geometry.revolve import thin_polyline
 from polishbot.robot import forward_kinematics
 from polishbot.sim.job import JobResult
 
@@ -34,11 +35,7 @@ def _round(a: Any, digits: int = 3) -> list[Any]:
 
 def _polyline(points: np.ndarray, step: float = 0.002) -> list[Any]:
     """Return a polyline thinned to about ``step`` [m] apart, in mm."""
-    seg = np.hypot(*np.diff(points, axis=0).T)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    keep = np.unique(np.searchsorted(s, np.arange(0.0, s[-1], step)))
-    keep = np.append(keep[keep < len(points) - 1], len(points) - 1)
-    return _round(units.m_to_mm(points[keep]), 2)
+    return _round(units.m_to_mm(thin_polyline(points, step)), 2)
 
 
 def animation_data(result: JobResult, max_frames: int = MAX_FRAMES) -> dict[str, Any]:

@@ -23,7 +23,7 @@ from polishbot.io.tables import write_table_csv, write_table_parquet
 from polishbot.report.animation import animation_data, animation_html
 from polishbot.report.figures import png_bytes
 from polishbot.report.html import html_report
-from polishbot.report.run_mcap import write_run_mcap_file
+from polishbot.report.run_mcap import write_description_mcap, write_run_mcap_file
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
 from polishbot.sim.scenario import Scenario
@@ -145,7 +145,7 @@ def write_measured_profile(path: Path, points: np.ndarray, sigma: np.ndarray) ->
 
 def write_scan_abort_folder(out: str | os.PathLike[str], scenario: Scenario, summary: dict[str, Any]) -> Path:
     """Write the folder of a job stopped because its scan found no wall: the resolved scenario,
-    the summary and a report saying why (atomically)."""
+    the summary, the robot's MCAP (nothing moved) and a report saying why (atomically)."""
     toml_text = resolved_scenario_toml(scenario)
     title = f"polishbot {__version__}: the job (seed {scenario.seed}) — ABORTED"
     note = f"ABORTED: {summary['abort_reason']['message']}. Nothing was planned or polished."
@@ -153,6 +153,7 @@ def write_scan_abort_folder(out: str | os.PathLike[str], scenario: Scenario, sum
     with atomic_directory(target) as tmp:
         (tmp / "scenario.toml").write_text(toml_text, encoding="utf-8")
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
+        write_description_mcap(tmp / "run.mcap", scenario)
         (tmp / "report.html").write_text(html_report(title, summary, {}, toml_text, [note]), encoding="utf-8")
     return target
 

@@ -42,13 +42,20 @@ from typing import Any
 import numpy as np
 
 from polishbot import __version__
-from polishbot.geometry.revolve import revolve_profile
+from polishbot.geometry.revolve import revolve_profile, thin_polyline
 from polishbot.io.mcap_log import Ros2Log
 from polishbot.io.urdf import JOINT_NAMES, joint_transforms, urdf_joint_positions, urdf_joints, urdf_text
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
+from polishbot.sim.scenario import Scenario
 
-__all__ = ["DEFAULT_RATE_HZ", "robot_description", "write_run_mcap", "write_run_mcap_file"]
+__all__ = [
+    "DEFAULT_RATE_HZ",
+    "robot_description",
+    "write_description_mcap",
+    "write_run_mcap",
+    "write_run_mcap_file",
+]
 
 #: The rate of /joint_states, /tf and /tool/wrench [Hz].
 DEFAULT_RATE_HZ = 100.0
@@ -70,9 +77,9 @@ class _Segment:
     angle: float
 
 
-def robot_description(result: JobResult | CoverageResult) -> str:
+def robot_description(result: JobResult | CoverageResult | Scenario) -> str:
     """Return the URDF of the run's robot (no mesh file: the workpiece is drawn by /walls)."""
-    sc = result.scenario
+    sc = result if isinstance(result, Scenario) else result.scenario
     d = sc.deputy
     return urdf_text(
         sc.robot,
@@ -99,11 +106,7 @@ def _stride(dt: float, rate_hz: float) -> int:
 
 def _line(points: np.ndarray, step: float = 0.002) -> np.ndarray:
     """Return a polyline's points (n, 2) thinned to about ``step`` [m] apart, as (m, 3) at z = 0."""
-    seg = np.hypot(*np.diff(points, axis=0).T)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    keep = np.unique(np.searchsorted(s, np.arange(0.0, s[-1], step)))
-    keep = np.append(keep[keep < len(points) - 1], len(points) - 1)
-    pts = points[keep]
+    pts = thin_polyline(points, step)
     return np.column_stack([pts, np.zeros(len(pts))])
 
 
@@ -164,13 +167,7 @@ def write_run_mcap(
     joints = urdf_joints(urdf)
     moving = [j for j in joints if j.kind != "fixed"]
     log = Ros2Log(stream, {"polishbot_version": __version__, "seed": str(sc.seed)})
-    log.write_string("/robot_description", urdf, 0.0)
-    static = []
-    for j in joints:
-        if j.kind == "fixed":
-            xyz, quat = joint_transforms(j, [0.0])
-            static.append((j.parent, j.child, xyz[0], quat[0]))
-    log.write_tf("/tf_static", 0.0, static)
+    _write_description(log, urdf, joints)
     log.write_markers("/walls", 0.0, _walls(result, first))
     spec = sc.sensing.sensor
     fov = 2.0 * spec.beam_half_angle
@@ -184,6 +181,27 @@ def write_run_mcap(
     log.write_markers("/removal", t_end, _removal_markers(result, first, t_end))
     log.finish()
     return dict(log.counts)
+
+
+def _write_description(log: Ros2Log, urdf: str, joints: list[Any]) -> None:
+    log.write_string("/robot_description", urdf, 0.0)
+    static = []
+    for j in joints:
+        if j.kind == "fixed":
+            xyz, quat = joint_transforms(j, [0.0])
+            static.append((j.parent, j.child, xyz[0], quat[0]))
+    log.write_tf("/tf_static", 0.0, static)
+
+
+def write_description_mcap(path: str | os.PathLike[str], scenario: Scenario) -> dict[str, int]:
+    """Write an MCAP with the robot alone (/robot_description, /tf_static): the log of a job that
+    stopped before it moved (a scan that found no wall)."""
+    urdf = robot_description(scenario)
+    with open(path, "wb") as fh:
+        log = Ros2Log(fh, {"polishbot_version": __version__, "seed": str(scenario.seed)})
+        _write_description(log, urdf, urdf_joints(urdf))
+        log.finish()
+        return dict(log.counts)
 
 
 def _write_pass(
@@ -220,14 +238,14 @@ def _write_pass(
             log.write_string("/force_control/mode", m, float(lg.t[k]) + seg.t0)
             mode = m
     if lg.readings is not None:
-        for t_taken, t_deliv, sensor, fx, fy, ax, ay, value, _ in lg.readings.tolist():
+        for t_taken, t_deliv, sensor, face_x, face_y, ax, ay, value, _ in lg.readings.tolist():
             i = int(sensor)
             td = t_deliv + seg.t0
             log.write_range(f"/rangefinder_{i + 1}/range", td, f"rangefinder_{i + 1}", fov, min_range,
                             max_range, value, t_taken + seg.t0)  # fmt: skip
             hit = math.isfinite(value)
             reach = value if hit else max_range
-            beam = [(fx, fy, 0.0), (fx + reach * ax, fy + reach * ay, 0.0)]
+            beam = [(face_x, face_y, 0.0), (face_x + reach * ax, face_y + reach * ay, 0.0)]
             colour = _BEAM_COLOURS[i] if hit else _GREY
             marker = Ros2Log.marker(td, "base_link", "beam", i, "LINE_STRIP", beam, colour, 0.002)
             log.write_markers("/rangefinders/beams", td, [marker])
