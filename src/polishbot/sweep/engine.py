@@ -18,7 +18,6 @@ Nothing is lost:
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
@@ -218,8 +217,3 @@ def check_out(spec: SweepSpec, out: Path) -> None:
         raise ParameterError(
             "--out", str(out), "holds other files and no sweep.toml; choose a new or empty folder"
         )
-
-
-def finite_or_none(v: Any) -> Any:
-    """Return ``v`` unless it is a non-finite float (written as null, never as NaN)."""
-    return None if isinstance(v, float) and not math.isfinite(v) else v
