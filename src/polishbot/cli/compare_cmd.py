@@ -114,7 +114,7 @@ def _compare_seeds(
     from polishbot.sim.compare import KEY_METRICS
     from polishbot.sweep.engine import run_in_memory
     from polishbot.sweep.spec import sweep_from_mapping
-    from polishbot.sweep.stats import summarize
+    from polishbot.sweep.stats import cell_stats, summarize
 
     keys = [k.strip() for k in seed_keys.split(",") if k.strip()]
     doc = {
@@ -129,16 +129,17 @@ def _compare_seeds(
     failed = [r for r in rows if r.get("error")]
     if failed:
         click.echo(f"compare: {len(failed)} runs failed, e.g. {failed[0]['error']}", err=True)
+    # Each key metric as one number per run (a list's largest entry), then the statistics per cell.
+    scalars = [
+        {**{a: r[a] for a in spec.axis_names}, **{k: _scalar(r, k) for k in KEY_METRICS}} for r in rows
+    ]
     table: list[dict[str, Any]] = []
-    for p in planners:
-        for c in controllers:
-            cell = [r for r in rows if r["planning.planner"] == p and r["control.controller"] == c]
-            stats = {}
-            for k in KEY_METRICS:
-                values = [_scalar(r, k) for r in cell]
-                st = summarize([v for v in values if v is not None])
-                stats[k] = {"n": st.n, "mean": st.mean, "ci95_low": st.ci_low, "ci95_high": st.ci_high}
-            table.append({"planner": p, "controller": c, "seeds": seeds, "metrics": stats})
+    none = summarize([])  # a metric no run of the cell has (every run failed)
+    for (p, c), per in cell_stats(scalars, spec.axis_names):
+        st = {k: per.get(k, none) for k in KEY_METRICS}
+        stats = {k: {"n": st[k].n, "mean": st[k].mean, "ci95_low": st[k].ci_low, "ci95_high": st[k].ci_high}
+                 for k in KEY_METRICS}  # fmt: skip
+        table.append({"planner": p, "controller": c, "seeds": seeds, "metrics": stats})
     if as_json:
         click.echo(json.dumps(table, indent=2))
         return

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from polishbot.cli.simulate_cmd import load_scenario
+from polishbot.cli.simulate_cmd import load_and_note_drawing, load_scenario
 
 if TYPE_CHECKING:
     import numpy as np
@@ -97,15 +97,5 @@ def _drawing_points(scenario: Scenario, config_file: Path | None) -> np.ndarray 
     wp = scenario.workpiece
     if wp.drawing == "unknown":
         return None
-    path = None
-    if wp.is_file:
-        from polishbot.io import load_drawing
-
-        base = config_file.parent if config_file is not None else Path.cwd()
-        loaded = load_drawing(
-            (base / wp.drawing).resolve(), layer=wp.dxf_layer, corner_radius=wp.corner_radius_m
-        )
-        for note in loaded.notes:
-            click.echo(f"polishbot: note: {note}", err=True)
-        path = loaded.path
-    return sample_profile(drawing_path(scenario, path))
+    loaded = load_and_note_drawing(scenario, config_file.parent if config_file is not None else Path.cwd())
+    return sample_profile(drawing_path(scenario, loaded.path if loaded is not None else None))

@@ -130,19 +130,15 @@ def simulate(
     if changes:
         scenario = scenario.model_copy(update=changes)
     drawing = None
-    if scenario.workpiece.is_file:
-        from polishbot.io import load_drawing
-
-        wp = scenario.workpiece
-        # A file named in a scenario file is relative to that file's folder; on the command line,
-        # to the working folder. The resolved scenario records the absolute path.
-        base = config_file.parent if (config_file is not None and drawing_opt is None) else Path.cwd()
-        file = (base / wp.drawing).resolve()
-        loaded = load_drawing(file, layer=wp.dxf_layer, corner_radius=wp.corner_radius_m)
-        for note in loaded.notes:
-            click.echo(f"polishbot: note: {note}", err=True)
+    # A file named in a scenario file is relative to that file's folder; on the command line, to
+    # the working folder. The resolved scenario records the absolute path.
+    base = config_file.parent if (config_file is not None and drawing_opt is None) else Path.cwd()
+    loaded = load_and_note_drawing(scenario, base)
+    if loaded is not None:
         drawing = loaded.path
-        scenario = scenario.model_copy(update={"workpiece": wp.replace(drawing=str(file))})
+        scenario = scenario.model_copy(
+            update={"workpiece": scenario.workpiece.replace(drawing=str(loaded.file))}
+        )
 
     actual = None
     if actual_file is not None:
@@ -264,6 +260,17 @@ def simulate(
     click.echo(f"  faults: {faults or 'none'}")
     if aborted:
         raise click.exceptions.Exit(EXIT_ABORTED)
+
+
+def load_and_note_drawing(scenario: Any, base: Path) -> Any:
+    """Return the drawing file the scenario's ``[workpiece]`` names (relative to ``base``), its
+    notes echoed on stderr; None for "shell" and "unknown"."""
+    from polishbot.io import load_workpiece_drawing
+
+    loaded = load_workpiece_drawing(scenario.workpiece, base)
+    for note in loaded.notes if loaded is not None else ():
+        click.echo(f"polishbot: note: {note}", err=True)
+    return loaded
 
 
 def load_scenario(config_file: Path | None, embedded: str | None) -> Any:

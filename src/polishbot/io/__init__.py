@@ -1,7 +1,7 @@
 """File formats and atomic output: TOML parameter files, CSV and DXF profiles, run folders."""
 
 from polishbot.io.atomic import atomic_directory, check_output_location, write_bytes_atomic, write_text_atomic
-from polishbot.io.drawing import Drawing, load_drawing, load_real_wall
+from polishbot.io.drawing import Drawing, load_drawing, load_real_wall, load_workpiece_drawing
 from polishbot.io.profile_csv import (
     ProfileFileError,
     load_profile_csv,
@@ -27,6 +27,7 @@ __all__ = [
     "load_profile_csv",
     "load_real_wall",
     "load_robot_params",
+    "load_workpiece_drawing",
     "read_profile_points",
     "read_profile_table",
     "read_toml",

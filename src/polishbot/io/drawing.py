@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path as FilePath
+from typing import Any
 
 import numpy as np
 
@@ -13,16 +14,18 @@ from polishbot.environment import Surface
 from polishbot.geometry import Path, ProfileError, check_profile, path_from_measured, path_from_points
 from polishbot.io.profile_csv import ProfileFileError, read_profile_table
 
-__all__ = ["Drawing", "load_drawing", "load_real_wall"]
+__all__ = ["Drawing", "load_drawing", "load_real_wall", "load_workpiece_drawing"]
 
 
 @dataclass(frozen=True)
 class Drawing:
-    """A drawing read from a file: its path (the planner's sections), name and notes."""
+    """A drawing read from a file: its path (the planner's sections), name, notes and the file's
+    absolute path."""
 
     path: Path
     name: str
     notes: tuple[str, ...] = ()
+    file: FilePath | None = None
 
 
 def load_drawing(
@@ -52,7 +55,7 @@ def load_drawing(
             raise ProfileFileError(
                 f"{file}: the chain's ends could not be oriented pole to pole"
             )  # pragma: no cover
-        return Drawing(p, file.stem, dxf.notes)
+        return Drawing(p, file.stem, dxf.notes, file.resolve())
     if suffix in (".csv", ".txt", ""):
         pts, sigma = read_profile_table(file)
         try:
@@ -63,11 +66,21 @@ def load_drawing(
         try:
             if sigma is not None:  # a measured profile: planned as the scan-first job plans it
                 sig = sigma[::-1] if checked.notes else sigma
-                return Drawing(path_from_measured(checked.points, sig), file.stem, notes)
-            return Drawing(path_from_points(checked.points), file.stem, notes)
+                return Drawing(path_from_measured(checked.points, sig), file.stem, notes, file.resolve())
+            return Drawing(path_from_points(checked.points), file.stem, notes, file.resolve())
         except ValueError as exc:
             raise ProfileFileError(f"{file}: {exc}") from None
     raise ProfileFileError(f"{file}: unknown kind of drawing {suffix!r}: use .csv or .dxf")
+
+
+def load_workpiece_drawing(workpiece: Any, base: str | os.PathLike[str] = ".") -> Drawing | None:
+    """Return the drawing a scenario's ``[workpiece]`` names when it is a file (relative to
+    ``base``: the scenario file's folder, or the working folder), read by :func:`load_drawing`
+    with the section's layer and corner radius; None for "shell" and "unknown"."""
+    if not workpiece.is_file:
+        return None
+    file = (FilePath(base) / workpiece.drawing).resolve()
+    return load_drawing(file, layer=workpiece.dxf_layer, corner_radius=workpiece.corner_radius_m)
 
 
 def load_real_wall(path: str | os.PathLike[str]) -> tuple[Surface, tuple[str, ...]]:

@@ -4,8 +4,8 @@ Contents: ``scenario.toml`` (the resolved scenario, with the version and the see
 ``summary.json`` (the metrics, units in the keys), ``timeseries.csv`` and
 ``timeseries.parquet`` (units in the column names), ``run.mcap`` (the run as a ROS 2 log, for
 Foxglove: :mod:`polishbot.report.run_mcap`), the PNG figures and ``report.html`` (self-contained,
-with an animated view of the job). The folder appears only when complete: it is built beside its place and
-renamed into it, so a run killed midway leaves no half-written folder.
+with an animated view of the job). The folder appears only when complete: it is built beside
+its place and renamed into it, so a run killed midway leaves no half-written folder.
 """
 
 from __future__ import annotations

@@ -305,7 +305,7 @@ def run_closed_loop(
                     # The touch is where the wall is: the tracks start from it, and the bite is
                     # the tool's against it.
                     wo, wa = _touch_measurement(fn, stiffness, r, cx, cy, nxc, nyc, px, py, nx, ny, gamma)
-                    sense.touch(s, wo, wa, TOUCH_SIGMA_OFFSET, TOUCH_SIGMA_ANGLE, first=True)
+                    sense.touch(k, s, wo, wa, TOUCH_SIGMA_OFFSET, TOUCH_SIGMA_ANGLE, first=True)
                     corr_g, off = sense.angle.output, sense.offset.output
                     pcx, pcy = px - off * nx, py - off * ny
                     bite_now = -((a_cx - pcx) * nx + (a_cy - pcy) * ny - r)
@@ -320,7 +320,7 @@ def run_closed_loop(
             if sense is not None and fn > 0.0 and k % touch_every == 0:
                 # The contact measures the wall where the tool is (see SensingBlock.touch).
                 wo, wa = _touch_measurement(fn, stiffness, r, cx, cy, nxc, nyc, px, py, nx, ny, gamma)
-                sense.touch(s, wo, wa, TOUCH_SIGMA_OFFSET, TOUCH_SIGMA_ANGLE)
+                sense.touch(k, s, wo, wa, TOUCH_SIGMA_OFFSET, TOUCH_SIGMA_ANGLE)
             g_tool = gamma + corr_g
             bite = force.step(fn)
             # The tool's centre stands off the corrected wall point along the wall's normal as

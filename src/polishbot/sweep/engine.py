@@ -58,12 +58,10 @@ def run_one(scenario_json: str) -> dict[str, Any]:
 
     try:
         scenario = Scenario.from_mapping(json.loads(scenario_json))
-        drawing = None
-        if scenario.workpiece.is_file:
-            from polishbot.io import load_drawing
+        from polishbot.io import load_workpiece_drawing
 
-            wp = scenario.workpiece
-            drawing = load_drawing(wp.drawing, layer=wp.dxf_layer, corner_radius=wp.corner_radius_m).path
+        loaded = load_workpiece_drawing(scenario.workpiece)  # the sweep resolved its path
+        drawing = loaded.path if loaded is not None else None
         if scenario.coverage.passes > 1:
             from polishbot.sim.coverage import run_coverage
 

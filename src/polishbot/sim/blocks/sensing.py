@@ -18,8 +18,9 @@ are authoritative: they anchor the tracks. While the tool touches (a contact mea
 the last query interval), the rangefinders' estimates are not offered to the tracks: they are
 asked about the very point the contact measures ten times finer, and where they are biased (past
 a knuckle, by millimetres) they would only pull the track off; they speak again as soon as the
-contact is lost. (At the near pole the mount sits beyond the pole, outside the part: its estimates there
-are tens of degrees off while claiming a fraction of a degree; docs/simulation.md.)
+contact is lost. (At the near pole the mount sits beyond the pole, outside the part: its
+estimates there are tens of degrees off while claiming a fraction of a degree;
+docs/simulation.md.)
 """
 
 from __future__ import annotations
@@ -112,7 +113,6 @@ class SensingBlock:
         #: each sample: the log of what the sensors did.
         self.readings: list[tuple[float, ...]] = []
         self.mount: list[float] = []
-        self._k = 0
         self._touched_at = -(10**9)  # the sample of the last contact measurement
 
     @property
@@ -128,7 +128,6 @@ class SensingBlock:
         x = ``joint_x`` [m]; the plan at sample index ``j`` (arc length s [m], point (px, py),
         normal (nx, ny), tangent angle γ [rad])."""
         sl = self.s
-        self._k = k
         ax, ay = self.aims[min(int(j) + self.look, len(self.aims) - 1)]
         pose = ArrayPose(joint_x, math.atan2(ay - self.geo.a, ax - joint_x - self.geo.l0))
         readings = sl.array.step(t, pose)
@@ -165,6 +164,7 @@ class SensingBlock:
 
     def touch(
         self,
+        k: int,
         s: float,
         offset: float,
         angle: float,
@@ -172,11 +172,12 @@ class SensingBlock:
         sigma_angle: float,
         first: bool = False,
     ) -> None:
-        """Take the contact's measurement of the wall at arc length s [m]: its offset from the
-        drawing [m] and the angle correction [rad], with their σ (authoritative). The ``first``
+        """Take the contact's measurement of the wall at control sample k and arc length s [m]: its
+        offset from the drawing [m] and the angle correction [rad], with their σ (authoritative),
+        which keeps the rangefinders' estimates out of the tracks until contact is lost. The ``first``
         touch sets the tracks and their outputs to it at once (so that the landing's reference
         starts where the tool is)."""
-        self._touched_at = self._k
+        self._touched_at = k
         if first:
             if self.s.correct_distance:
                 self.offset.snap(s, offset, sigma_offset)
