@@ -1,12 +1,17 @@
-"""Benchmark: the real-time factor of the default job, and where the time goes.
+"""Benchmark: the default job's real-time factor on the compiled plant and on its reference, the
+plant alone both ways, the kernel's cold and warm start, and where the time goes.
 
-Runs the embedded default scenario (the shell, head–cylinder–head) once under cProfile, then
-prints the real-time factor (simulated seconds per wall second) and the functions that take the
-most time. Reference in the same run: the plant alone (RK4 at the scenario's substeps per 1 ms,
-the loop's plain-float path) over the same number of control samples, the floor of any closed
-loop built on it.
+In one run, on this machine:
 
-Target (issue 6): real-time factor >= 20.
+- the default job (the embedded scenario), best of three, with ``[simulation] plant =
+  "compiled"`` (numba) and once with ``"reference"`` (plain Python, the same bits);
+- the plant alone over the same number of control samples (a step and an observation each),
+  compiled and reference: the floor of any loop built on it;
+- the kernel's start in a fresh process: cold (an empty numba cache: compiling) and warm (the
+  cache filled);
+- the job under cProfile (a fourth run), the functions that take the most time.
+
+Target (issue 13): the default job at a real-time factor >= 100.
 
 Run:  python benchmarks/bench_simulate.py
 """
@@ -15,7 +20,11 @@ from __future__ import annotations
 
 import cProfile
 import io
+import os
 import pstats
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -26,41 +35,84 @@ from polishbot.sim.job import run_job
 from polishbot.sim.plant import ArmPlant
 from polishbot.sim.scenario import Scenario, default_scenario_text
 
+START = (
+    "import time; t = time.perf_counter()\n"
+    "from polishbot.sim.plant import ArmPlant\n"
+    "from polishbot.environment import Surface\n"
+    "from polishbot.robot import RobotParams\n"
+    "p = ArmPlant(RobotParams(), Surface.shell())\n"
+    "y = [0.2, 0.1, -1.4, 0.0, 0.0, 0.0, 0.0, 0.0]\n"
+    "p.step_floats(y, (0.0, 0.0, 0.0), 1e-3, 3)\n"
+    "p.fast.observe(y)\n"
+    "print(time.perf_counter() - t)\n"
+)
+
+
+def _start(cache: str) -> float:
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+    out = subprocess.run([sys.executable, "-c", START], env=env, capture_output=True, text=True, check=True)
+    return float(out.stdout.strip())
+
+
+def _best(scenario: Scenario, runs: int) -> tuple[float, object]:
+    best, result = float("inf"), None
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        result = run_job(scenario)
+        best = min(best, time.perf_counter() - t0)
+    return best, result
+
+
+def _plant_alone(scenario: Scenario, n: int, substeps: int, compiled: bool) -> float:
+    plant = ArmPlant(scenario.robot, Surface.shell(x0=scenario.shell.x0_m), compiled=compiled)
+    q = inverse_kinematics(scenario.robot, 0.9, 0.313, 0.0)
+    y = [float(v) for v in np.concatenate([q, np.zeros(5)])]
+    u = (0.0, 0.0, 0.0)
+    plant.step_floats(y, u, 1e-3, substeps)
+    t0 = time.perf_counter()
+    for _ in range(n):
+        y = plant.step_floats(y, u, 1e-3, substeps)
+        plant.fast.observe(y)
+    return time.perf_counter() - t0
+
 
 def main() -> None:
     scenario = Scenario.from_toml_text(default_scenario_text(), "default")
-    t0 = time.perf_counter()
-    result = run_job(scenario)
-    wall = time.perf_counter() - t0
+    reference = scenario.model_copy(update={"simulation": scenario.simulation.replace(plant="reference")})
+    run_job(scenario)  # the kernel loaded (or compiled) once
+    wall, result = _best(scenario, 3)
+    wall_ref, _ = _best(reference, 1)
+    assert result is not None
+    log = result.log  # type: ignore[attr-defined]
+    sim_time, n = float(log.t[-1]), len(log.t)
+    substeps = result.steps.substeps if result.steps is not None else 1  # type: ignore[attr-defined]
+    plant_c = _plant_alone(scenario, n, substeps, True)
+    plant_r = _plant_alone(scenario, n, substeps, False)
+    with tempfile.TemporaryDirectory() as cache:
+        cold = _start(cache)
+        warm = _start(cache)
+    print(f"default job, {sim_time:.2f} s simulated ({n} control samples, {substeps} RK4 substeps each):")
+    print(f"  compiled plant:  {wall:6.2f} s wall (best of 3), real-time factor {sim_time / wall:6.1f}")
+    print(
+        f"  reference plant: {wall_ref:6.2f} s wall,             real-time factor {sim_time / wall_ref:6.1f}"
+    )
+    print(f"  ratio: the compiled job takes {wall / wall_ref:.2f}x the reference's time")
+    print("plant alone (a step and an observation per sample, same samples):")
+    print(f"  compiled:  {plant_c:6.2f} s ({plant_c / n * 1e6:5.1f} µs per sample)")
+    print(
+        f"  reference: {plant_r:6.2f} s ({plant_r / n * 1e6:5.1f} µs per sample), "
+        f"{plant_r / plant_c:.1f}x the compiled"
+    )
+    print(f"  the compiled job takes {wall / plant_c:.1f}x the compiled plant alone")
+    print(f"kernel start in a fresh process: cold (compiling) {cold:.2f} s, warm (cached) {warm:.2f} s")
+    print("target (issue 13): real-time factor >= 100")
     prof = cProfile.Profile()
     prof.enable()
     run_job(scenario)
     prof.disable()
-    sim_time = float(result.log.t[-1])
-    n = len(result.log.t)
-
-    plant = ArmPlant(scenario.robot, Surface.shell(x0=scenario.shell.x0_m))
-    q = inverse_kinematics(scenario.robot, 0.9, 0.313, 0.0)
-    y = [float(v) for v in np.concatenate([q, np.zeros(5)])]
-    u = (0.0, 0.0, 0.0)
-    substeps = result.steps.substeps if result.steps is not None else 1
-    t1 = time.perf_counter()
-    for _ in range(n):
-        y = plant.step_floats(y, u, 1e-3, substeps)
-        plant.fast.observe(y)
-    plant_wall = time.perf_counter() - t1
-
-    rtf = sim_time / wall
-    print(f"default job: {sim_time:.2f} s simulated in {wall:.2f} s wall: real-time factor {rtf:.2f}")
-    print(
-        f"plant alone, {n} steps of {substeps} RK4 substep(s) and an observation: {plant_wall:.2f} s: "
-        f"real-time factor {sim_time / plant_wall:.2f}; the job takes {wall / plant_wall:.2f}x the plant"
-    )
-    print(f"per control sample: job {wall / n * 1e6:.0f} µs, plant {plant_wall / n * 1e6:.0f} µs")
-    print("target: real-time factor >= 20")
     out = io.StringIO()
-    print("where the time goes (a second run, under cProfile):")
-    pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(12)
+    pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(14)
+    print("where the time goes (a fourth run, under cProfile):")
     print(out.getvalue())
 
 

@@ -243,6 +243,22 @@ def main() -> None:
         cells = [str(m[k]) if isinstance(m[k], str) else fmt(m[k], 4) for k in keys]
         w(f"| {name} | {kind} | " + " | ".join(cells) + " |")
     w("")
+    w("## Full coverage: the strategies (`python tools/coverage_strategies.py`)")
+    w("")
+    table = Path(__file__).resolve().parent.parent / "docs" / "data" / "coverage" / "strategies.md"
+    if table.exists():
+        w("The embedded full-coverage shell five ways (docs/coverage.md has the model and the maps):")
+        w("meridian passes at one force; meridian passes with the force ∝ ρ; the spiral to a uniform")
+        w("0.2 µm; the spiral to a form error varying ±25 % with s and φ; the spiral at the meridian")
+        w("passes' mean depth. Measured by that script, about 13 minutes; read here from")
+        w("docs/data/coverage/strategies.md.")
+        w("")
+        for line in table.read_text(encoding="utf-8").splitlines():
+            if not line.startswith("<!--"):
+                w(line)
+    else:
+        w("Not measured yet: run `python tools/coverage_strategies.py`.")
+    w("")
     w("## HSIC's two readings on the force loop")
     w("")
     w("Eq. (18) as printed is positional: in ψ3 (PD) and ψ4 (P) the output drops the integral")

@@ -64,6 +64,61 @@ def test_a_spindle_takes_its_share_of_the_friction_out_of_the_plane() -> None:
     assert st.force[0] == pytest.approx(expected, rel=1e-9)
 
 
+def test_the_turning_shell_loads_the_deputy_body_with_mu_fn_rho() -> None:
+    """The shell turning at φ̇ under a tool at rest slides the contact point out of the plane at
+    φ̇·ρ: the friction F_z = −μF_n·v_z/√(v_z² + v_ε²), its reaction's torque on the shell about x
+    −p_y·F_z, which is −μ·F_n·ρ·sign(φ̇) (closed form, ρ the contact's distance from the axis)
+    once φ̇ρ ≫ v_ε, and the in-plane friction vanishes."""
+    params = ContactParams(damping=0.0, slip_velocity=1e-5)
+    r, mu, rate = 0.025, 0.3, 0.8
+    centre = (0.9, 0.313 - r + 4e-4)
+    st = contact_force(WALL, centre, (0.0, 0.0), r, params, shell_rate=rate)
+    rho = centre[1] + r  # the contact point p = c − r·n̂, n̂ = (0, −1) on this wall
+    assert st.slip_z == pytest.approx(-rate * rho, rel=1e-12)
+    assert st.force_z == pytest.approx(mu * st.normal_force * rate * rho / math.hypot(rate * rho, 1e-5))
+    assert st.shell_torque == pytest.approx(-mu * st.normal_force * rho, rel=1e-8)
+    assert st.force[0] == pytest.approx(0.0, abs=1e-15)
+    # Sliding along the meridian as well, the friction is shared in proportion to the speeds.
+    v = 0.05
+    both = contact_force(WALL, centre, (v, 0.0), r, params, shell_rate=rate)
+    root = math.sqrt(v * v + (rate * rho) ** 2 + 1e-10)
+    assert both.force[0] == pytest.approx(-mu * both.normal_force * v / root, rel=1e-9)
+    assert both.shell_torque == pytest.approx(-mu * both.normal_force * rho * rate * rho / root, rel=1e-9)
+
+
+def test_the_fast_plant_turns_the_shell_as_the_reference_does() -> None:
+    """With the shell turning and a spindle, the plain-float right-hand side equals the numpy
+    reference to 1e-9 relative, and its out-of-plane friction equals the contact's."""
+    plant = ArmPlant(ROBOT, WALL, ContactParams(), spindle_rpm=1200.0)
+    plant.shell_rate = -0.7
+    q = inverse_kinematics(ROBOT, 0.9, 0.313 + 4e-4, 0.2)
+    y = np.concatenate([q, [0.04, 0.3, -0.8], [1e-5, 0.0]])
+    u = (10.0, 5.0, 1.0)
+    np.testing.assert_allclose(
+        plant.fast(list(map(float, y)), u), plant.derivative(y, np.array(u)), rtol=1e-9, atol=1e-9
+    )
+    out = plant.outputs(y).contact
+    assert plant.fast.out_of_plane == pytest.approx((out.slip_z, out.force_z, out.shell_torque), rel=1e-9)
+    assert abs(out.shell_torque) > 0.1
+
+
+def test_the_fast_plant_steps_a_moving_wall_as_the_reference_does() -> None:
+    """The wall shifted along y and moving (the runout on a turning shell), the shell turning:
+    a step of the plain-float plant (RK4, the shift growing through the step) equals the numpy
+    reference's to 1e-10, and the contact sees the shifted wall (0.2 mm more bite here)."""
+    plant = ArmPlant(ROBOT, WALL, ContactParams())
+    q = inverse_kinematics(ROBOT, 0.9, 0.313 + 4e-4, 0.0)
+    y = np.concatenate([q, [0.04, 0.0, 0.0], [0.0, 0.0]])
+    u = np.array([10.0, 5.0, 1.0])
+    still = plant.outputs(y).contact.penetration
+    plant.shell_rate = 0.8
+    plant.wall_shift = (-2e-4, 3e-3)
+    assert plant.outputs(y).contact.penetration == pytest.approx(still + 2e-4, rel=1e-9)
+    np.testing.assert_allclose(
+        plant.step(y, u, 1e-3, 4), plant.step_reference(y, u, 1e-3, 4), rtol=1e-10, atol=1e-13
+    )
+
+
 def test_the_fast_plant_carries_the_moment_as_the_reference_does() -> None:
     """In contact, sliding and turning, with a spindle: the plain-float right-hand side equals the
     numpy reference (the moment on θ3 included) to 1e-9 relative."""

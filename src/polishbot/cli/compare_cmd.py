@@ -88,8 +88,8 @@ def compare(
         if bad or not items:
             raise click.UsageError(f"{name}: {', '.join(bad) or 'empty'}; choose from {', '.join(allowed)}")
     scenario = load_scenario(config_file, embedded)
-    if scenario.coverage.passes != 1:
-        scenario = scenario.model_copy(update={"coverage": scenario.coverage.replace(passes=1)})
+    if scenario.coverage.is_full:
+        scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
         click.echo("compare runs the single pass of the scenario (coverage.passes = 1)", err=True)
     if seeds > 1:
         _compare_seeds(scenario, p_list, c_list, seeds, seed_keys, jobs, as_json)

@@ -154,6 +154,8 @@ def simulate(
 
     check_output_location(out, "--out", folder=True)
     passes = scenario.coverage.passes
+    spiral = scenario.coverage.strategy == "spiral"
+    target = load_and_check_target(scenario, config_file, drawing)
     if scenario.workpiece.drawing != "unknown":
         # Plan before any work: the plan's own checks (the feeds per section, the pass's size)
         # name the scenario's file.
@@ -165,11 +167,15 @@ def simulate(
         except ParameterError as exc:
             source = f"{config_file}: " if config_file is not None else ""
             raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
-    what = "the job" if passes == 1 else f"full coverage, {passes} passes"
+    what = (
+        "full coverage, a spiral"
+        if spiral
+        else ("the job" if passes == 1 else f"full coverage, {passes} passes")
+    )
     click.echo(f"polishbot {__version__}: simulating {what} (seed {scenario.seed}) …", err=True)
     t0 = time.perf_counter()
     result: Any
-    if passes == 1 and scenario.workpiece.drawing == "unknown":
+    if passes == 1 and not spiral and scenario.workpiece.drawing == "unknown":
         from polishbot.report.run_folder import write_scan_abort_folder
         from polishbot.sim.job import ScanAbortedError
 
@@ -184,7 +190,7 @@ def simulate(
             raise click.exceptions.Exit(EXIT_ABORTED) from None
         for note in result.scan.notes:
             click.echo(f"polishbot: note: {note}", err=True)
-    elif passes == 1:
+    elif passes == 1 and not spiral:
         plan_samples = _samples(scenario, drawing)
         with progress_bar("simulating", plan_samples) as progress:
             result = run_job(scenario, actual_surface=actual, progress=progress, drawing=drawing)
@@ -201,9 +207,9 @@ def simulate(
                 write_scan_abort_folder(out, scenario, exc.summary)
                 click.echo(f"polishbot: aborted: {exc}", err=True)
                 raise click.exceptions.Exit(EXIT_ABORTED) from None
-        with progress_bar("passes", passes) as progress:
+        with progress_bar("spiral" if spiral else "passes", 1 if spiral else passes) as progress:
             result = run_coverage(
-                scenario, actual_surface=actual, jobs=jobs, progress=progress, drawing=drawing
+                scenario, actual_surface=actual, jobs=jobs, progress=progress, drawing=drawing, target=target
             )
     wall = time.perf_counter() - t0
     m = result.metrics
@@ -284,6 +290,37 @@ def load_scenario(config_file: Path | None, embedded: str | None) -> Any:
         return Scenario.from_mapping(read_toml(config_file), prefix=f"{config_file}: ")
     name = embedded or "default"
     return Scenario.from_toml_text(embedded_scenario_text(name), f"{name} scenario")
+
+
+def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any) -> Any:
+    """Return the ``[coverage] target`` map a file names (None otherwise), checked against the
+    meridian; and check that the spiral can remove the target (its pitch), before any work.
+    Errors name the scenario's file and the key."""
+    from polishbot.errors import ParameterError
+    from polishbot.sim.coverage import coverage_target
+
+    cov = scenario.coverage
+    source = f"{config_file}: " if config_file is not None else ""
+    target = None
+    if cov.target_is_file:
+        from polishbot.io import load_target_map
+
+        base = config_file.parent if config_file is not None else Path.cwd()
+        file = Path(cov.target) if Path(cov.target).is_absolute() else base / cov.target
+        length = None
+        if scenario.workpiece.drawing != "unknown":
+            from polishbot.sim.job import drawing_path
+
+            length = drawing_path(scenario, drawing).length
+        target = load_target_map(file, length)
+    if cov.strategy == "spiral":
+        from polishbot.sim.spiral_job import spiral_pitch
+
+        try:
+            spiral_pitch(scenario, coverage_target(scenario, target))
+        except ParameterError as exc:
+            raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
+    return target
 
 
 def _samples(scenario: Any, drawing: Any = None) -> int:

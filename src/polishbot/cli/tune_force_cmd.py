@@ -56,8 +56,8 @@ def tune_force(
 
         check_output_location(out_file, "--out")
     scenario = load_scenario(config_file, embedded)
-    if scenario.coverage.passes != 1:
-        scenario = scenario.model_copy(update={"coverage": scenario.coverage.replace(passes=1)})
+    if scenario.coverage.is_full:
+        scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
     base: dict[str, Any] = json.loads(scenario.model_dump_json(exclude_none=True))
     address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
     t0 = time.perf_counter()

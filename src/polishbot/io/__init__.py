@@ -9,6 +9,7 @@ from polishbot.io.profile_csv import (
     read_profile_table,
     write_profile_csv,
 )
+from polishbot.io.target_map import TargetFileError, load_target_map, write_target_map
 from polishbot.io.toml_files import (
     ConfigFileError,
     load_robot_params,
@@ -21,12 +22,14 @@ __all__ = [
     "ConfigFileError",
     "Drawing",
     "ProfileFileError",
+    "TargetFileError",
     "atomic_directory",
     "check_output_location",
     "load_drawing",
     "load_profile_csv",
     "load_real_wall",
     "load_robot_params",
+    "load_target_map",
     "load_workpiece_drawing",
     "read_profile_points",
     "read_profile_table",
@@ -35,5 +38,6 @@ __all__ = [
     "save_robot_params",
     "write_bytes_atomic",
     "write_profile_csv",
+    "write_target_map",
     "write_text_atomic",
 ]

@@ -4,6 +4,8 @@ surface and the deputy body's index moves. Lengths in mm, angles in degrees (lab
 
 from __future__ import annotations
 
+from typing import Any
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -122,17 +124,13 @@ def _robot_in_shell(result: JobResult) -> Figure:
     return fig
 
 
-def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
-    """Return the full-coverage figures by file name: the removal map and the index moves."""
-    figs: dict[str, Figure] = {}
-    s, phi, m = result.removal_map
-    fig, ax = plt.subplots(figsize=(10, 4.5))
-    # Scaled to the largest removal outside the pole caps (where every pass overlaps and the
-    # removal runs far above the rest; shown saturated).
-    body = m[result.outside_pole_caps]
-    rel = m / max(float(body.max()) if body.size else float(m.max()), 1e-300)
+def _map(
+    ax: Any, result: CoverageResult, values: Any, label: str, cmap: str, limits: tuple[float, float]
+) -> None:
+    """Draw one map over (s [mm], φ [deg]) on ``ax`` with its colour bar."""
+    s, phi, _ = result.removal_map
     img = ax.imshow(
-        rel.T,
+        values.T,
         origin="lower",
         aspect="auto",
         extent=(
@@ -141,18 +139,80 @@ def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
             float(units.rad_to_deg(phi[0])),
             float(units.rad_to_deg(phi[-1])),
         ),
-        cmap="viridis",
-        vmin=0.0,
-        vmax=1.0,
+        cmap=cmap,
+        vmin=limits[0],
+        vmax=limits[1],
     )
-    fig.colorbar(img, ax=ax, label="removal / max outside the pole caps (Preston)")
-    ax.set_xlabel("arc length along the meridian s [mm]")
+    ax.figure.colorbar(img, ax=ax, label=label)
     ax.set_ylabel("angle about x φ [deg]")
-    ax.set_title(
-        f"Removal over the inner surface, {len(result.passes)} passes: "
-        f"uniformity (min/max, outside the pole caps) {result.metrics['removal_uniformity']:.2f}"
+    # The pole caps (ρ < a), where the removal is not judged.
+    caps = ~result.outside_pole_caps
+    for i in np.flatnonzero(np.diff(caps.astype(int)) != 0):
+        ax.axvline(float(units.m_to_mm(0.5 * (s[i] + s[i + 1]))), color="w", lw=0.8, ls="--")
+
+
+def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
+    """Return the full-coverage figures by file name: the removal map (and, with a target, the
+    target and the error), and the deputy body's index moves or its motion in the spiral."""
+    figs: dict[str, Figure] = {}
+    m = result.removal_map[2]
+    depth_um = units.m_to_um(m)
+    body = depth_um[result.outside_pole_caps]
+    top = float(body.max()) if body.size else float(depth_um.max())
+    metrics = result.metrics
+    how = (
+        f"a spiral of {metrics.get('spiral_turns', 0.0):.0f} turns"
+        if result.spiral is not None
+        else f"{len(result.passes)} meridian passes"
     )
+    rows = 1 if result.target is None else 3
+    fig, axes = plt.subplots(rows, 1, figsize=(10, 3.6 * rows), sharex=True, squeeze=False)
+    # Scaled to the largest depth outside the pole caps (dashed lines; inside them the removal
+    # may run far above the rest, shown saturated).
+    _map(axes[0, 0], result, depth_um, "depth removed [µm] (Preston)", "viridis", (0.0, max(top, 1e-12)))
+    axes[0, 0].set_title(
+        f"Removal over the inner surface, {how}\nmean {metrics['removal_depth_mean_um']:.3g} µm, "
+        f"uniformity (min/max outside the pole caps) {metrics['removal_uniformity']:.3f}",
+        fontsize=10,
+    )
+    if result.target is not None:
+        goal_um = units.m_to_um(result.target)
+        _map(
+            axes[1, 0], result, goal_um, "target depth [µm]", "viridis", (0.0, max(top, float(goal_um.max())))
+        )
+        axes[1, 0].set_title(f"Target ({result.scenario.coverage.target})")
+        mean_goal = float(np.mean(goal_um[result.outside_pole_caps])) if body.size else 1.0
+        err_pct = 100.0 * (depth_um - goal_um) / max(mean_goal, 1e-300)
+        span = max(5.0, float(np.max(np.abs(err_pct[result.outside_pole_caps]))) if body.size else 5.0)
+        _map(axes[2, 0], result, err_pct, "achieved − target [% of the mean target]", "RdBu_r", (-span, span))
+        axes[2, 0].set_title(
+            f"Error: RMS {metrics['removal_error_rms_pct']:.2f} %, "
+            f"largest {metrics['removal_error_max_pct']:.2f} % outside the pole caps"
+        )
+    axes[-1, 0].set_xlabel("arc length along the meridian s [mm]")
+    fig.tight_layout()
     figs["removal_map.png"] = fig
+    dep = result.passes[0].log.deputy
+    if dep is not None:
+        log = result.passes[0].log
+        fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+        a1.plot(log.t, dep[:, 2], lw=0.8)
+        a1.set_ylabel("shell rate φ̇ [rad/s]")
+        a2.plot(log.t, units.rad_to_deg(dep[:, 0] - dep[:, 1]) * 3600.0, lw=0.8)
+        a2.set_ylabel("tracking error [arcsec]")
+        a3.plot(log.t, dep[:, 3], lw=0.8, label="motor")
+        a3.plot(log.t, dep[:, 4], lw=0.8, label="tool's friction (load)")
+        a3.axhline(result.scenario.deputy.torque_max_N_m, color="r", lw=0.8, ls="--", label="limit")
+        a3.set_ylabel("torque [N·m]")
+        a3.set_xlabel("time [s]")
+        a3.legend(fontsize=8)
+        a1.set_title(
+            f"Deputy body in the spiral: torque peak {metrics['deputy_torque_peak_N_m']:.3g} N·m "
+            f"of {result.scenario.deputy.torque_max_N_m:g}"
+        )
+        for ax in (a1, a2, a3):
+            ax.grid(alpha=0.3)
+        figs["deputy_spiral.png"] = fig
     if result.moves:
         fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
         for mv in result.moves:

@@ -43,7 +43,9 @@ CAPTIONS = {
     "force_phase_plane.png": "The force loop's e–Δe plane (like Fig. 8), coloured by the controller's mode.",
     "robot_in_shell.png": "The arm in the shell at nine instants of the pass.",
     "removal_profile.png": "Material removal along the pass (Preston), relative to its maximum.",
-    "removal_map.png": "Material removal over the inner surface (arc length × angle about x).",
+    "removal_map.png": "Depth removed over the inner surface (arc length × angle about x), with a target:"
+    " the target and the error.",
+    "deputy_spiral.png": "The deputy body in the spiral: its rate, tracking error, motor torque and load.",
     "deputy_index.png": "The deputy body's index moves between passes: angle error and torque.",
 }
 

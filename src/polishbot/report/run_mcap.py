@@ -218,11 +218,14 @@ def _write_pass(
     mount_full = lg.mount_angle if lg.mount_angle is not None else np.full(n, math.pi / 2)
     mount_rate = np.gradient(np.unwrap(mount_full), dt) if n > 1 else np.zeros(n)
     qd = lg.qd if lg.qd is not None else np.zeros((n, 3))
-    pos = urdf_joint_positions(lg.q[idx], mount_full[idx], seg.angle)
-    vel = np.column_stack(
-        [qd[idx, 0], qd[idx, 1], qd[idx, 2] - qd[idx, 1], mount_rate[idx], np.zeros(len(idx))]
-    )
-    eff = np.column_stack([lg.u[idx], np.zeros((len(idx), 2))])
+    # The shell's angle: the pass's, or the deputy body's in the loop (the spiral).
+    dep = lg.deputy
+    shell = dep[idx, 0] if dep is not None else seg.angle
+    shell_rate = dep[idx, 2] if dep is not None else np.zeros(len(idx))
+    shell_torque = dep[idx, 3] if dep is not None else np.zeros(len(idx))
+    pos = urdf_joint_positions(lg.q[idx], mount_full[idx], shell)
+    vel = np.column_stack([qd[idx, 0], qd[idx, 1], qd[idx, 2] - qd[idx, 1], mount_rate[idx], shell_rate])
+    eff = np.column_stack([lg.u[idx], np.zeros(len(idx)), shell_torque])
     by_name = {name: pos[:, i] for i, name in enumerate(JOINT_NAMES)}
     tfs = [(j, *joint_transforms(j, by_name[j.name])) for j in moving]
     wrench = lg.contact_wrench if lg.contact_wrench is not None else np.zeros((n, 3))

@@ -244,6 +244,9 @@ class RangefinderArray:
         #: Intervals [s] during which no sensor hears an echo (a burst of dropouts, e.g. a
         #: splash of polishing slurry); readings taken then are reported as dropouts.
         self.blackouts = tuple((float(a), float(b)) for a, b in blackouts)
+        #: The wall moved along y [m] from ``surface`` (the shell's runout on the turning deputy
+        #: body, set by the loop each sample; 0: as given).
+        self.wall_shift_y = 0.0
         self.reset()
 
     def reset(self) -> None:
@@ -256,7 +259,9 @@ class RangefinderArray:
     def measure(self, k: int, face: Array, axis: Array, t: float) -> Reading:
         """Return sensor k's reading taken now from ``face`` along ``axis`` (noise included)."""
         spec = self.sensors[k]
-        hit = cone_range(self.surface, face, axis, spec.beam_half_angle, spec.max_range)
+        # A wall shifted by Δy is the given one seen from a face shifted by −Δy.
+        seen_from = face if self.wall_shift_y == 0.0 else face - np.array([0.0, self.wall_shift_y])
+        hit = cone_range(self.surface, seen_from, axis, spec.beam_half_angle, spec.max_range)
         f = (float(face[0]), float(face[1]))
         ax = (float(axis[0]), float(axis[1]))
         # Draw every random number every time, so that one sensor's fate does not shift another's.

@@ -20,6 +20,10 @@ Every 1 kHz sample k, at t_k = k·dt, from the state measured at t_k:
 7. **plant** (:class:`~polishbot.sim.plant.ArmPlant`) — the arm, the contact and the wall mode
    advance one period by RK4 (``substeps`` steps) to t_k+1.
 
+In the spiral a **deputy** block (:mod:`~polishbot.sim.blocks.deputy`) runs first each sample:
+its rate and the runout's shift of the wall are the plant's inputs for the period, and it
+advances under its motor and the load the contact's friction put on the shell at t_k.
+
 Without ``approach`` the pass starts at rest against the wall at the nominal bite F_d/k (the
 planar studies of the tests); the job (:func:`polishbot.sim.job.run_job`) always approaches.
 """
@@ -28,7 +32,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +44,7 @@ from polishbot.errors import ParameterError
 from polishbot.planning import PathTrajectory, plan_scurve
 from polishbot.robot import RobotParams, UnreachableError, inverse_kinematics
 from polishbot.sensing import RangefinderArray, WallEstimator
+from polishbot.sim.blocks.deputy import DeputyBlock
 from polishbot.sim.blocks.force import ForceBlock
 from polishbot.sim.blocks.joints import JOINT_CONTROL, JointBlock
 from polishbot.sim.blocks.sensing import SensingBlock, SensingLoop
@@ -161,6 +166,16 @@ class LoopLog:
     #: and its moment about the tool's centre [N·m] (the spindle's out-of-plane friction is borne
     #: by the structure and not simulated).
     contact_wrench: Array | None = None
+    #: The contact point's sliding at t_k [m/s]: along the wall in the plane (v_t) and out of it
+    #: (v_z, the spindle's and the turning shell's), zero off the wall.
+    slip: Array | None = None
+    #: The deputy body in the loop (the spiral), at t_k: φ and φ_ref [rad], φ̇ [rad/s], the
+    #: motor's torque and the friction's load on the shell [N·m], the motor saturated (0/1), the
+    #: runout's shift of the wall along y [m]; None when the shell does not turn.
+    deputy: Array | None = None
+    #: The force loop's set point F_ref at t_k [N] (the landing's ramp, then F_d or the dwell
+    #: plan's profile; F_d outside the landing and the polishing).
+    force_ref: Array | None = None
 
     @property
     def polishing(self) -> npt.NDArray[np.bool_]:
@@ -194,6 +209,8 @@ def run_closed_loop(
     approach: ApproachParams | None = None,
     retract: RetractParams | None = None,
     limits: SupervisorLimits | None = None,
+    deputy: DeputyBlock | None = None,
+    force_profile: Sequence[float] | None = None,
 ) -> LoopLog:
     """Run the pass along ``trajectory`` (sampled at the controller's period) on ``wall``.
 
@@ -201,10 +218,12 @@ def run_closed_loop(
     ``sensing``: a :class:`SensingLoop` (or an array and an estimator, asked every sample, the
     angle corrected only). ``approach`` / ``retract``: the phases before and after the feed
     (None: start against the wall, stop at the feed's end). ``limits``: the supervisor's (None:
-    none). ``substeps``: RK4 steps per control period. ``progress`` is called every 1000
-    samples with the number done. Raises :class:`~polishbot.robot.UnreachableError` if the
-    planned path leaves the arm's workspace, :class:`~polishbot.sim.plant.IntegrationError` if
-    the integration goes unstable.
+    none). ``deputy``: the deputy body turning the shell along the plan (the spiral; None: the
+    shell at rest). ``force_profile``: the force set point F_d [N] per plan sample (the dwell
+    plan's; None: ``desired_force`` throughout). ``substeps``: RK4 steps per control period.
+    ``progress`` is called every 1000 samples with the number done. Raises
+    :class:`~polishbot.robot.UnreachableError` if the planned path leaves the arm's workspace,
+    :class:`~polishbot.sim.plant.IntegrationError` if the integration goes unstable.
     """
     if isinstance(sensing, tuple):
         sensing = SensingLoop(sensing[0], sensing[1], estimate_every=1, correct_distance=False)
@@ -242,7 +261,7 @@ def run_closed_loop(
     q0 = inverse_kinematics(robot, start[0], start[1], gam[0])
     y = [float(q0[0]), float(q0[1]), float(q0[2]), 0.0, 0.0, 0.0, 0.0, 0.0]
     joints = JointBlock(robot, joint_control, joint_bandwidth_hz, dt, (y[0], y[1], y[2]))
-    force = ForceBlock(force_controller, desired_force, force_gain, dt)
+    force = ForceBlock(force_controller, desired_force, force_gain, dt, force_profile)
     sense = SensingBlock(sensing, pts_l, dt) if sensing is not None else None
     supervisor = Supervisor(limits) if limits is not None else None
     retract_pos = _retract_profile(retract, dt).tolist() if retract is not None else [0.0]
@@ -267,10 +286,22 @@ def run_closed_loop(
     fast = plant.fast
     stiffness = plant.contact.stiffness
     touch_every = sensing.estimate_every if sensing is not None else 1
+    deputy_row: tuple[float, ...] = (0.0,) * 7
     for k in range(k_max):
         t = k * dt
+        if deputy is not None:
+            fast.shell_rate = deputy.rate
+            shift = deputy.wall_shift
+            fast.wall_shift = shift
+            if sense is not None:
+                sense.s.array.wall_shift_y = shift[0]
         fn, nxc, nyc, cx, cy = fast.observe(y)
-        penetration, wrench = fast.last[1], fast.force
+        penetration, slip_in, wrench = fast.last[1], fast.last[2], fast.force
+        slip_z, _, load = fast.out_of_plane
+        if deputy is not None:
+            rate_k = deputy.rate
+            phi_ref, phi_k = deputy.step(j, load)
+            deputy_row = (phi_k, phi_ref, rate_k, deputy.torque, load, float(deputy.saturated), shift[0])
         px, py = pts_l[j]
         nx, ny = nrm_l[j]
         gamma, s = gam_l[j], s_l[j]
@@ -322,7 +353,7 @@ def run_closed_loop(
                 wo, wa = _touch_measurement(fn, stiffness, r, cx, cy, nxc, nyc, px, py, nx, ny, gamma)
                 sense.touch(k, s, wo, wa, TOUCH_SIGMA_OFFSET, TOUCH_SIGMA_ANGLE)
             g_tool = gamma + corr_g
-            bite = force.step(fn)
+            bite = force.step(fn, j)
             # The tool's centre stands off the corrected wall point along the wall's normal as
             # tracked (the drawing's where the sensors have nothing to say).
             ntx, nty = math.sin(g_tool), -math.cos(g_tool)
@@ -371,7 +402,7 @@ def run_closed_loop(
         rows.append(
             (t, y[0], y[1], y[2], q_ref[0], q_ref[1], q_ref[2], s1, s2, s3, fn, bite, y[6], cx, cy, g_tool,
              off, float(joints.saturated), float(have), float(phase), float(j), y[3], y[4], y[5], y[7],
-             *wrench)
+             *wrench, slip_in, slip_z, *deputy_row, force.used)
         )  # fmt: skip
         modes.append(force.mode if phase in (LANDING, POLISH) else PHASES[phase])
         if reason is not None and phase != RETRACT:
@@ -394,7 +425,7 @@ def run_closed_loop(
         y = plant.step_floats(y, (s1, s2, s3), dt, substeps)
         if progress is not None and (k + 1) % 1000 == 0:
             progress(k + 1)
-    a = np.array(rows, dtype=np.float64).reshape(len(rows), 28)
+    a = np.array(rows, dtype=np.float64).reshape(len(rows), 38)
     centres = a[:, 13:15]
     plan_index = a[:, 20].astype(np.int64)
     # Path error: where the tool touches the real wall against where the plan of the same sample
@@ -402,9 +433,14 @@ def run_closed_loop(
     # less r along the wall's normal, projected onto the wall: projected from the centre itself,
     # 25 mm off a 1 mm polyline, the nearest point would flip between neighbouring chords at every
     # vertex (a ±0.04 mm ripple at the vertex rate).
-    s_c, _, _ = wall.closest(centres)
-    _, touch, _ = wall.closest(centres - r * wall.normal(s_c))
-    _, wanted, _ = wall.closest(pts[plan_index])
+    # With the deputy turning the shell, the wall moved along y by the runout: found in its own
+    # frame, then moved back.
+    moved = np.column_stack([np.zeros(len(a)), a[:, 36]]) if deputy is not None else np.zeros((len(a), 2))
+    s_c, _, _ = wall.closest(centres - moved)
+    _, touch, _ = wall.closest(centres - moved - r * wall.normal(s_c))
+    touch = touch + moved
+    _, wanted, _ = wall.closest(pts[plan_index] - moved)
+    wanted = wanted + moved
     est = _estimates(sense.idx if sense else [], sense.rows if sense else [], gam)
     taken = np.array([row[5] for row in sense.rows], dtype=bool) if sense else np.zeros(0, dtype=bool)
     return LoopLog(
@@ -436,6 +472,9 @@ def run_closed_loop(
         np.array(sense.readings, dtype=np.float64).reshape(-1, 9) if sense else None,
         np.array(sense.mount, dtype=np.float64) if sense else None,
         a[:, 25:28].copy(),
+        a[:, 28:30].copy(),
+        a[:, 30:37].copy() if deputy is not None else None,
+        a[:, 37].copy(),
     )
 
 

@@ -10,11 +10,15 @@ along the wall's normal n̂ into the free side. Friction acts at the contact poi
 opposes its sliding, regularized Coulomb: the contact point of the rigid tool moves at
 v_c + ω × (p − c) = v_c − r θ̇3 t̂ (θ̇3 the tool's rotation), so the in-plane sliding speed is
 v_t = v_c·t̂ − r θ̇3; a spindle spinning the tool about its axis â at ω_s adds, at a contact r·sin φ
-off the axis (φ the angle between â and −n̂), the surface speed v_s = ω_s r sin φ out of the arm's
-plane. F_t = −μ F_n · v_t / sqrt(v_t² + v_s² + v_ε²) along t̂; the out-of-plane part, −μ F_n ·
-v_s / sqrt(...), is borne by the structure (the arm is planar) and not simulated. Taken at the
-contact point, the friction puts the moment (p − c) × F_t t̂ = −r F_t on the tool, the wrist's
-link. The elastic part is conservative (potential ½kδ²), the damping, the clamp at zero and the
+off the axis (φ the angle between â and −n̂), the surface velocity −ω_s r (â × n̂)·ẑ out of the
+arm's plane; the deputy body turning the shell about x at φ̇ moves the wall's contact point out of
+the plane at φ̇·p_y. The out-of-plane sliding is v_z = −ω_s r (â × n̂)·ẑ − φ̇ p_y, and
+F_t = −μ F_n · v_t / sqrt(v_t² + v_z² + v_ε²) along t̂, F_z = −μ F_n · v_z / sqrt(...) along ẑ.
+The arm is planar: its dynamics see F_n n̂ + F_t t̂; F_z is borne by the arm's structure (its
+joints' bearings), and its reaction −F_z at the contact point loads the deputy body with the
+torque −p_y F_z about x (≈ −μ F_n ρ sign φ̇ when the shell's turning dominates the sliding).
+Taken at the contact point, the friction puts the moment (p − c) × F_t t̂ = −r F_t on the tool,
+the wrist's link. The elastic part is conservative (potential ½kδ²), the damping, the clamp at zero and the
 friction only remove energy (tested).
 
 Distance: d is the projection (c − q)·n̂ of the centre on the normal interpolated at its nearest
@@ -86,6 +90,11 @@ class ContactState:
     in_contact: bool
     moment: float = 0.0
     spindle_speed: float = 0.0
+    #: The contact point's sliding out of the plane v_z [m/s], the friction's force along ẑ on
+    #: the tool F_z [N], and the torque about x its reaction puts on the shell [N·m].
+    slip_z: float = 0.0
+    force_z: float = 0.0
+    shell_torque: float = 0.0
 
 
 def contact_force(
@@ -99,15 +108,21 @@ def contact_force(
     tool_rate: float = 0.0,
     tool_angle: float | None = None,
     spindle: float = 0.0,
+    shell_rate: float = 0.0,
+    wall_shift: tuple[float, float] = (0.0, 0.0),
 ) -> ContactState:
     """Return the contact of the tool's sphere (centre [m], velocity [m/s]) with the wall.
 
     ``wall_offset`` w [m] and ``wall_velocity`` ẇ [m/s] move the wall along its normal (the
     flexible mode; positive into the free side). ``tool_rate`` θ̇3 [rad/s] turns the tool about
     its centre; ``tool_angle`` θ3 [rad] is its axis's direction and ``spindle`` ω_s [rad/s] the
-    tool's spin about it (``[tool] spindle_rpm``; None angle: along −n̂).
+    tool's spin about it (``[tool] spindle_rpm``; None angle: along −n̂). ``shell_rate`` φ̇
+    [rad/s] turns the shell (and its wall) about the x axis; ``wall_shift`` (Δy [m], its rate
+    [m/s]) moves the whole wall along y (the shell's runout on the turning deputy body).
     """
-    s, q, _ = surface.closest(np.asarray(centre))
+    dy, vy_wall = wall_shift
+    s, q, _ = surface.closest(np.asarray((centre[0], centre[1] - dy)))
+    q = np.array([float(q[0]), float(q[1]) + dy])
     n = surface.normal(s)
     nx, ny = float(n[0]), float(n[1])
     cx, cy = centre
@@ -118,16 +133,23 @@ def contact_force(
     if delta <= 0.0:
         return ContactState((0.0, 0.0), 0.0, delta, (nx, ny), (tx, ty), 0.0, False)
     vx, vy = velocity
-    vn = vx * nx + vy * ny - wall_velocity
+    vn = vx * nx + (vy - vy_wall) * ny - wall_velocity
     delta_dot = -vn
     fn = max(0.0, params.stiffness * delta + params.damping * delta_dot)
-    vt = vx * tx + vy * ty - radius * tool_rate
+    vt = vx * tx + (vy - vy_wall) * ty - radius * tool_rate
     vs = 0.0
+    vz = 0.0
     if spindle > 0.0 and tool_angle is not None:
-        # sin φ between the tool axis (cos θ3, sin θ3) and −n̂.
-        sin_phi = abs(math.cos(tool_angle) * ny - math.sin(tool_angle) * nx)
-        vs = spindle * radius * sin_phi
-    ft = -params.friction * fn * vt / math.sqrt(vt * vt + vs * vs + params.slip_velocity**2)
+        # (â × n̂)·ẑ = sin of the angle from the tool axis (cos θ3, sin θ3) to n̂.
+        cross = math.cos(tool_angle) * ny - math.sin(tool_angle) * nx
+        vs = spindle * radius * abs(cross)
+        vz = -spindle * radius * cross
+    py = cy - radius * ny  # the contact point's y: its distance from the shell's axis, signed
+    vz -= shell_rate * py
+    root = math.sqrt(vt * vt + vz * vz + params.slip_velocity**2)
+    ft = -params.friction * fn * vt / root
+    fz = -params.friction * fn * vz / root
     return ContactState(
-        (fn * nx + ft * tx, fn * ny + ft * ty), fn, delta, (nx, ny), (tx, ty), vt, True, -radius * ft, vs
-    )
+        (fn * nx + ft * tx, fn * ny + ft * ty), fn, delta, (nx, ny), (tx, ty), vt, True, -radius * ft, vs,
+        vz, fz, -py * fz,
+    )  # fmt: skip

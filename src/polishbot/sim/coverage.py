@@ -13,13 +13,15 @@ body, e·cos(φ_i + φ_e) along y. The passes are independent closed loops (each
 against the wall at the near pole), so they may run in parallel processes; the results do not
 depend on how many.
 
-The removal map: pass i removes D_i(s) along its meridian (Preston: Σ F_n·v·dt per bin of arc
-length, as in the single job), spread across its track by the profile of a Hertzian contact
-integrated along the travel, 1 − (w/a)² for |w| < a (a = half the track width), w = ρ(s)·Δφ the
-distance along the parallel circle of radius ρ(s) (the wall point's distance from the x axis).
-Its uniformity (min / max) is taken outside the pole caps (ρ < a), where every pass overlaps;
-meridian passes at one feed remove ∝ 1/ρ, so it is low, and ``removal_uniformity_widest_band``
-(where ρ is within 5 % of its largest, the cylinder) shows how well the tracks join.
+The removal map [m of depth] over (s, φ): Preston's law with the tool's Hertzian influence
+function swept along the path its footprint drew, at the force and the sliding speed the loop
+logged (:mod:`polishbot.sim.removal`); pass i's footprint runs along its meridian at φ_i. Its
+uniformity (min / max) is taken outside the pole caps (ρ < a, a half the track's width), where
+every pass overlaps; meridian passes remove ∝ 1/ρ (the depth of one pass does not depend on its
+feed), so it is low, and ``removal_uniformity_widest_band`` (where ρ is within 5 % of its
+largest, the cylinder) shows how well the tracks join. The spiral (``strategy = "spiral"``,
+:mod:`polishbot.sim.spiral_job`) is the even alternative; its result is a
+:class:`CoverageResult` too.
 """
 
 from __future__ import annotations
@@ -34,14 +36,24 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from polishbot import __version__
+from polishbot import __version__, units
 from polishbot.environment import Surface
-from polishbot.planning import Path, plan_scurve
+from polishbot.errors import ParameterError
+from polishbot.planning import Path, PathTrajectory, plan_scurve
 from polishbot.sim.deputy import DeputyBody, IndexMove
-from polishbot.sim.job import JobResult, run_job
+from polishbot.sim.job import JobResult, plan_job, run_job, run_pass
+from polishbot.sim.removal import RemovalGrid, footprint_segments, swept_depth
 from polishbot.sim.scenario import Scenario
 
-__all__ = ["CoverageResult", "radius", "removal_map", "run_coverage"]
+__all__ = [
+    "CoverageResult",
+    "TargetMap",
+    "pass_removal",
+    "radius",
+    "removal_grid",
+    "removal_map",
+    "run_coverage",
+]
 
 Array = npt.NDArray[np.float64]
 #: Resolution of the removal map: arc length [m] and angle [rad] per cell.
@@ -49,10 +61,46 @@ MAP_DS = 0.005
 MAP_DPHI = math.radians(1.0)
 
 
+#: The longest segment of the footprint's path swept as a straight line [m].
+SEGMENT_M = 0.0025
+
+
+@dataclass(frozen=True)
+class TargetMap:
+    """A removal to achieve: depth [m] on a regular grid of arc length s [m] along the meridian
+    from the near pole and of the shell's angle φ [rad] in [0, 2π), periodic; shape
+    (len(s), len(phi)). ``source`` names where it came from (a file, or "uniform")."""
+
+    s: Array
+    phi: Array
+    depth: Array
+    source: str = "uniform"
+
+    def on(self, grid: RemovalGrid) -> Array:
+        """Return the target's depth [m] at the cells of ``grid`` (bilinear, periodic in φ; held
+        beyond the first and last s)."""
+        phi = np.concatenate([self.phi[-1:] - 2.0 * math.pi, self.phi, self.phi[:1] + 2.0 * math.pi])
+        d = np.concatenate([self.depth[:, -1:], self.depth, self.depth[:, :1]], axis=1)
+        if len(self.s) == 1:
+            along_s = np.repeat(d, len(grid.s), axis=0)
+        else:
+            along_s = np.stack([np.interp(grid.s, self.s, d[:, k]) for k in range(d.shape[1])], axis=1)
+        if len(self.phi) == 1:
+            return np.repeat(along_s[:, 1:2], len(grid.phi), axis=1)
+        return np.stack([np.interp(grid.phi, phi, row) for row in along_s], axis=0)
+
+    @classmethod
+    def uniform(cls, depth: float) -> TargetMap:
+        """Return the same depth [m] everywhere."""
+        return cls(np.zeros(1), np.zeros(1), np.full((1, 1), float(depth)), "uniform")
+
+
 @dataclass(frozen=True)
 class CoverageResult:
     """The passes (each a :class:`JobResult`), their angles [rad] and start times [s], the
-    index moves between them, the removal map and the aggregate metrics (units in the keys)."""
+    index moves between them, the removal map [m of depth] and the aggregate metrics (units in
+    the keys). The spiral's result has one pass (the whole spiral, its deputy body in the log),
+    no index moves, its plan and the target on the map's cells."""
 
     scenario: Scenario
     passes: tuple[JobResult, ...]
@@ -60,9 +108,15 @@ class CoverageResult:
     start_times: Array
     moves: tuple[IndexMove, ...]
     return_time: float
-    #: (arc length bin centres [m], angle bin centres [rad], removal [N] per cell (s, φ)).
+    #: (arc length bin centres [m], angle bin centres [rad], depth removed [m] per cell (s, φ)).
     removal_map: tuple[Array, Array, Array] = (np.zeros(0), np.zeros(0), np.zeros((0, 0)))
     metrics: dict[str, Any] = field(default_factory=dict)
+    #: The target's depth [m] at the map's cells (None without a target).
+    target: Array | None = None
+    #: The spiral's plan (:class:`polishbot.planning.spiral.SpiralPlan`; None for meridians).
+    spiral: Any = None
+    #: The spiral's dwell plan to a target map (:class:`polishbot.sim.dwell.DwellPlan`).
+    dwell: Any = None
 
     @property
     def map_radius(self) -> Array:
@@ -93,9 +147,26 @@ def pass_scenario(scenario: Scenario, i: int) -> Scenario:
     )
 
 
+def meridian_force_profile(scenario: Scenario, traj: PathTrajectory) -> list[float]:
+    """Return the force set point [N] per sample of a meridian pass scheduled to even its
+    removal: F(s) = (1 + m)·F_d·ρ(s)/ρ_max within F_d·(1 ± m) (m the force modulation), so that
+    F/ρ, which a pass removes, is constant wherever the range allows (ρ ≥ ρ_max·(1 − m)/(1 + m))."""
+    cov, fd = scenario.coverage, scenario.control.desired_force_N
+    m = cov.force_modulation
+    rho = np.abs(traj.point[:, 1])
+    force = np.clip((1.0 + m) * fd * rho / float(rho.max()), (1.0 - m) * fd, (1.0 + m) * fd)
+    return [float(f) for f in force]
+
+
 def _run_pass(args: tuple[Scenario, int, Surface | None, Path | None]) -> JobResult:
     scenario, i, actual, drawing = args
-    return run_job(pass_scenario(scenario, i), actual_surface=actual, drawing=drawing)
+    sc = pass_scenario(scenario, i)
+    if scenario.coverage.meridian_force == "constant":
+        return run_job(sc, actual_surface=actual, drawing=drawing)
+    plan, path = plan_job(sc, drawing)
+    traj = plan.sample(sc.simulation.control_period_s, hold=sc.simulation.settle_s)
+    profile = meridian_force_profile(sc, traj)
+    return run_pass(sc, path, traj, actual, plan=plan, force_profile=profile)
 
 
 def run_coverage(
@@ -104,12 +175,21 @@ def run_coverage(
     jobs: int = 1,
     progress: Callable[[int, int], None] | None = None,
     drawing: Path | None = None,
+    target: TargetMap | None = None,
 ) -> CoverageResult:
-    """Return the full-coverage job: ``scenario.coverage.passes`` meridian passes.
+    """Return the full-coverage job: ``scenario.coverage.passes`` meridian passes, or the spiral
+    (``strategy = "spiral"``, :func:`polishbot.sim.spiral_job.run_spiral`).
 
     ``jobs`` processes run the passes (0: one per CPU); ``progress(done, total)`` is called
-    as passes complete. ``actual_surface`` replaces every meridian's real wall.
+    as passes complete (the spiral's: as its samples do). ``actual_surface`` replaces every
+    meridian's real wall. ``target`` is the map a ``[coverage] target`` file names (read it
+    with :func:`polishbot.io.load_target_map`); a uniform target comes from the scenario.
     """
+    target = coverage_target(scenario, target)
+    if scenario.coverage.strategy == "spiral":
+        from polishbot.sim.spiral_job import run_spiral
+
+        return run_spiral(scenario, actual_surface, progress, drawing, target)
     cov = scenario.coverage
     n = cov.passes
     workers = (os.cpu_count() or 1) if jobs == 0 else max(1, jobs)
@@ -142,28 +222,89 @@ def run_coverage(
         starts.append(t_end + max(move.duration, return_time))
     angles = 2.0 * math.pi * np.arange(n) / n
     result = CoverageResult(scenario, tuple(results), angles, np.array(starts), tuple(moves), return_time)
+    return finish(result, target)
+
+
+def coverage_target(scenario: Scenario, target: TargetMap | None) -> TargetMap | None:
+    """Return the job's target: ``target`` (a file's map), the scenario's uniform depth, or None;
+    raise :class:`ParameterError` if the scenario names a file and no map is given."""
+    cov = scenario.coverage
+    if target is not None:
+        return target
+    if cov.target == "uniform":
+        assert cov.target_depth_um is not None
+        return TargetMap.uniform(units.um_to_m(cov.target_depth_um))
+    if cov.target is not None:
+        raise ParameterError(
+            "coverage.target", cov.target, "is a file: read it with polishbot.io.load_target_map and pass it"
+        )
+    return None
+
+
+def finish(result: CoverageResult, target: TargetMap | None) -> CoverageResult:
+    """Return ``result`` with its removal map, its target on the map's cells and its metrics."""
     removal = removal_map(result)
     object.__setattr__(result, "removal_map", removal)
+    if target is not None:
+        grid = RemovalGrid(removal[0], removal[1], result.map_radius)
+        object.__setattr__(result, "target", target.on(grid))
     object.__setattr__(result, "metrics", _metrics(result))
     return result
 
 
+def removal_grid(scenario: Scenario, job: JobResult) -> RemovalGrid:
+    """Return the removal map's cells over the meridian of ``job``'s drawing."""
+    length = float(job.trajectory.s[-1]) if job.drawing is None else float(job.drawing.s[-1])
+    return RemovalGrid.regular(length, lambda s: radius(job, s), MAP_DS, MAP_DPHI)
+
+
+def pass_removal(job: JobResult, phi: Array | float, grid: RemovalGrid) -> Array:
+    """Return the depth [m] one pass removed on ``grid``: its footprint where the tool touched
+    the wall (the drawing's arc length there) at the shell's angle ``phi`` [rad] (one per log
+    row, or constant), the work F_n·|v_rel|·dt of every row in contact."""
+    log, sc = job.log, job.scenario
+    fn = log.normal_force
+    dt = sc.simulation.control_period_s
+    if log.touch is None or not np.any(fn > 0.0):
+        return np.zeros(grid.shape)
+    wall = job.drawing if job.drawing is not None else job.real_wall
+    assert wall is not None
+    # The touch in the wall's own frame (the runout moved the spiral's wall along y).
+    shift = log.deputy[:, 6] if log.deputy is not None else np.zeros(len(fn))
+    s, _, _ = wall.closest(log.touch - np.column_stack([np.zeros(len(fn)), shift]))
+    slip = log.slip if log.slip is not None else np.zeros((len(fn), 2))
+    work = np.where(fn > 0.0, fn * np.hypot(slip[:, 0], slip[:, 1]) * dt, 0.0)
+    angle = np.broadcast_to(np.asarray(phi, dtype=np.float64), fn.shape)
+    if log.deputy is not None:
+        cov = sc.coverage
+        angle = material_angle(angle, log.touch[:, 1], cov.runout_m, cov.runout_phase_rad)
+    ends_s, ends_phi, seg_work = footprint_segments(s, angle, work, SEGMENT_M, radius(job, s))
+    return swept_depth(
+        grid, ends_s, ends_phi, seg_work, 0.5 * sc.coverage.footprint_width_m, sc.tool.preston_m2_N
+    )
+
+
+def material_angle(phi: Array, y: Array, runout: float, phase: float) -> Array:
+    """Return the shell's own angle [rad] of the contact points at world heights ``y`` [m] in the
+    arm's plane when the deputy body has turned it by ``phi`` [rad]: φ plus the angle the runout
+    (the shell's axis e [m] off the rotation's, at phase φ_e) adds, the contact seen from the
+    shell's axis rather than the rotation's. So on a shell turning eccentrically the footprint's
+    speed over the map is the contact's sliding speed, φ̇·(ρ + e·cos(φ + φ_e))."""
+    if runout == 0.0:
+        return np.asarray(phi, dtype=np.float64)
+    psi = phi + phase
+    seen = np.arctan2(-runout * np.sin(psi), y - runout * np.cos(psi)) - np.arctan2(0.0, y)
+    return np.asarray(phi - (np.remainder(seen + np.pi, 2.0 * np.pi) - np.pi), dtype=np.float64)
+
+
 def removal_map(result: CoverageResult) -> tuple[Array, Array, Array]:
-    """Return (s bin centres [m], φ bin centres [rad], removal [N] per (s, φ) cell)."""
-    cov = result.scenario.coverage
-    a = 0.5 * cov.footprint_width_m
-    first = result.passes[0]
-    s_centres = np.asarray(first.removal[0], dtype=np.float64)
-    phi = (np.arange(round(2.0 * math.pi / MAP_DPHI)) + 0.5) * MAP_DPHI
-    rho = radius(first, s_centres)
-    out = np.zeros((len(s_centres), len(phi)))
+    """Return (s bin centres [m], φ bin centres [rad], depth removed [m] per (s, φ) cell)."""
+    grid = removal_grid(result.scenario, result.passes[0])
+    out = np.zeros(grid.shape)
     for p, phi_i in zip(result.passes, result.angles, strict=True):
-        depth = np.asarray(p.removal[1], dtype=np.float64)
-        m = min(len(depth), len(s_centres))
-        dphi = np.remainder(phi - phi_i + math.pi, 2.0 * math.pi) - math.pi
-        w = rho[:m, None] * np.abs(dphi[None, :])
-        out[:m] += depth[:m, None] * np.clip(1.0 - (w / a) ** 2, 0.0, None)
-    return s_centres, np.asarray(phi, dtype=np.float64), out
+        phi = p.log.deputy[:, 0] if p.log.deputy is not None else float(phi_i)
+        out += pass_removal(p, phi, grid)
+    return grid.s, grid.phi, out
 
 
 def _min_over_max(cells: Array) -> float:
@@ -183,6 +324,34 @@ def _combine_rms(values: list[float | None], weights: list[int]) -> float | None
 def _max_of(values: list[float | None]) -> float | None:
     known = [v for v in values if v is not None]
     return max(known) if known else None
+
+
+def removal_metrics(res: CoverageResult) -> dict[str, Any]:
+    """Return the removal's measures outside the pole caps: the mean depth (by area) [µm] and,
+    with a target, the achieved less the target over the target's mean [%], RMS (by area) and
+    largest; with the share of the area more than 5 % of the mean short of the target."""
+    m = res.removal_map[2]
+    keep = res.outside_pole_caps
+    rho = res.map_radius
+    area = np.broadcast_to(rho[:, None], m.shape)[keep]
+    body = m[keep]
+    mean = float(np.sum(body * area) / np.sum(area)) if body.size and np.sum(area) > 0 else 0.0
+    out: dict[str, Any] = {
+        "removal_depth_mean_um": units.m_to_um(mean),
+        "removal_depth_min_um": units.m_to_um(float(body.min())) if body.size else 0.0,
+        "removal_depth_max_um": units.m_to_um(float(body.max())) if body.size else 0.0,
+        "removal_error_rms_pct": None,
+        "removal_error_max_pct": None,
+        "removal_short_area_pct": None,
+    }
+    if res.target is not None and body.size:
+        goal = res.target[keep]
+        goal_mean = float(np.sum(goal * area) / np.sum(area))
+        err = (body - goal) / goal_mean
+        out["removal_error_rms_pct"] = 100.0 * float(np.sqrt(np.sum(err**2 * area) / np.sum(area)))
+        out["removal_error_max_pct"] = 100.0 * float(np.max(np.abs(err)))
+        out["removal_short_area_pct"] = 100.0 * float(np.sum(area[err < -0.05]) / np.sum(area))
+    return out
 
 
 def _metrics(res: CoverageResult) -> dict[str, Any]:
@@ -211,7 +380,9 @@ def _metrics(res: CoverageResult) -> dict[str, Any]:
         "polishing_time_s": float(sum(pm["cycle_time_s"] for pm in per)),
         "index_time_s": float(sum(mv.duration for mv in res.moves)),
         "return_time_s": res.return_time,
+        "strategy": res.scenario.coverage.strategy,
         "deputy_tracking_error_max_rad": max((mv.max_error for mv in res.moves), default=0.0),
+        "deputy_torque_peak_N_m": max((float(np.max(np.abs(mv.torque))) for mv in res.moves), default=0.0),
         "path_error_rms_mm": _combine_rms([pm["path_error_rms_mm"] for pm in per], counts),
         "path_error_max_mm": _max_of([pm["path_error_max_mm"] for pm in per]),
         "force_error_rms_N": _combine_rms([pm["force_error_rms_N"] for pm in per], counts),
@@ -228,6 +399,7 @@ def _metrics(res: CoverageResult) -> dict[str, Any]:
         "saturation_time_s": float(sum(pm["saturation_time_s"] for pm in per)),
         "removal_uniformity": uniformity,
         "removal_uniformity_widest_band": uniformity_band,
+        **removal_metrics(res),
         "faults": faults,
         "seed": res.scenario.seed,
         "version": __version__,

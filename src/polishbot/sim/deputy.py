@@ -26,7 +26,7 @@ from pydantic import Field
 from polishbot._model import FrozenModel
 from polishbot.planning import plan_scurve
 
-__all__ = ["DeputyBody", "DeputyParams", "IndexMove"]
+__all__ = ["DeputyBody", "DeputyParams", "IndexMove", "rotor_step"]
 
 Array = npt.NDArray[np.float64]
 
@@ -43,6 +43,26 @@ class DeputyParams(FrozenModel):
     bandwidth_Hz: float = Field(8.0, gt=0, allow_inf_nan=False)
     settle_tolerance_rad: float = Field(1e-4, gt=0, allow_inf_nan=False)
     max_settle_s: float = Field(1.0, ge=0, allow_inf_nan=False)
+
+
+def rotor_step(
+    params: DeputyParams, angle: float, rate: float, torque: float, dt: float
+) -> tuple[float, float]:
+    """Return (φ [rad], φ̇ [rad/s]) after ``dt`` [s] of J φ̈ = τ − b φ̇ with the total torque τ
+    [N·m] held: the exact solution of the first-order system in φ̇."""
+    j, b = params.inertia_kg_m2, params.friction_N_m_s
+    if b > 0:
+        decay = math.exp(-b * dt / j)
+        w_inf = torque / b
+        return angle + w_inf * dt + (rate - w_inf) * (1.0 - decay) * j / b, w_inf + (rate - w_inf) * decay
+    return angle + rate * dt + 0.5 * torque / j * dt * dt, rate + torque / j * dt
+
+
+def rotor_gains(params: DeputyParams) -> tuple[float, float]:
+    """Return the computed-torque loop's K_p [1/s²] and K_d [1/s]: natural frequency
+    ``bandwidth_Hz``, damping 0.9."""
+    wn = 2.0 * math.pi * params.bandwidth_Hz
+    return wn * wn, 2.0 * 0.9 * wn
 
 
 @dataclass(frozen=True)
@@ -89,10 +109,8 @@ class DeputyBody:
         n_move = max(1, math.ceil(prof.duration / dt))
         t_prof = np.minimum(np.arange(n_move + 1) * dt, prof.duration)
         s, v, a = prof.sample(t_prof)[:3]
-        wn = 2.0 * math.pi * p.bandwidth_Hz
-        kp, kd = wn * wn, 2.0 * 0.9 * wn
+        kp, kd = rotor_gains(p)
         j, b, lim = p.inertia_kg_m2, p.friction_N_m_s, p.torque_max_N_m
-        decay = math.exp(-b * dt / j) if b > 0 else 1.0
         rows: list[tuple[float, float, float, float, float]] = []
         target = start + sign * abs(delta)
         k, settled_for = 0, 0
@@ -104,15 +122,7 @@ class DeputyBody:
             tau = j * (ref_a + kp * e + kd * ed) + b * ref_v
             tau_s = min(max(tau, -lim), lim)
             rows.append((t0 + k * dt, self.angle, ref, tau_s, float(tau_s != tau)))
-            # Exact step of J φ̈ = τ − b φ̇ with τ held over dt.
-            if b > 0:
-                w_inf = tau_s / b
-                w_new = w_inf + (self.rate - w_inf) * decay
-                self.angle += w_inf * dt + (self.rate - w_inf) * (1.0 - decay) * j / b
-            else:
-                w_new = self.rate + tau_s / j * dt
-                self.angle += self.rate * dt + 0.5 * tau_s / j * dt * dt
-            self.rate = w_new
+            self.angle, self.rate = rotor_step(p, self.angle, self.rate, tau_s, dt)
             k += 1
             if k > n_move:
                 settled_for = settled_for + 1 if abs(self.angle - target) < p.settle_tolerance_rad else 0

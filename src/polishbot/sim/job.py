@@ -33,7 +33,7 @@ from polishbot.sensing.profile_fit import (
     fit_profile,
     poor_caps,
 )
-from polishbot.sim.blocks import SensingLoop, SupervisorLimits, TrackParams
+from polishbot.sim.blocks import DeputyBlock, SensingLoop, SupervisorLimits, TrackParams
 from polishbot.sim.closed_loop import ApproachParams, LoopLog, RetractParams, run_closed_loop
 from polishbot.sim.plant import ArmPlant
 from polishbot.sim.scan import ScanRecord, scan_wall
@@ -47,6 +47,7 @@ __all__ = [
     "drawing_path",
     "plan_job",
     "run_job",
+    "run_pass",
     "scan_workpiece",
     "unknown_real_wall",
 ]
@@ -252,6 +253,28 @@ def run_job(
         drawing = scan.drawing
     plan, path = plan_job(scenario, drawing)
     traj = plan.sample(dt, hold=scenario.simulation.settle_s)
+    return run_pass(scenario, path, traj, actual_surface, progress, plan=plan, scan=scan)
+
+
+def run_pass(
+    scenario: Scenario,
+    path: Path,
+    traj: PathTrajectory,
+    actual_surface: Surface | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    *,
+    plan: PathPlan | None = None,
+    scan: ScanOutcome | None = None,
+    deputy: DeputyBlock | None = None,
+    force_profile: list[float] | None = None,
+) -> JobResult:
+    """Return one pass along the drawing ``path`` on the trajectory ``traj`` (sampled at the
+    control period), simulated in closed loop: :func:`run_job`'s pass, or the spiral's
+    (:mod:`polishbot.sim.spiral_job`) with the deputy body turning the shell along the plan and
+    the force set point per plan sample ``force_profile`` [N] (None: ``desired_force_N``).
+    ``plan`` is the feed plan ``traj`` was sampled from (its junctions are measured), ``scan``
+    the scan the drawing came from."""
+    dt = scenario.simulation.control_period_s
     surface = Surface.from_path(path, name="drawing")
     real = actual_surface if actual_surface is not None else scenario.deviations.apply(surface)
     ap, rt = scenario.approach, scenario.retract
@@ -267,7 +290,14 @@ def run_job(
         joint_bandwidth_hz=scenario.control.joint_bandwidth_Hz,
         substeps=steps.substeps,
         joint_control=scenario.control.joint_control,
-        plant=ArmPlant(scenario.robot, real, scenario.contact, scenario.wall_mode, scenario.tool.spindle_rpm),
+        plant=ArmPlant(
+            scenario.robot,
+            real,
+            scenario.contact,
+            scenario.wall_mode,
+            scenario.tool.spindle_rpm,
+            compiled=scenario.simulation.plant == "compiled",
+        ),
         sensing=_sensing(scenario, real, float(np.arctan2(traj.tangent[0, 1], traj.tangent[0, 0]))),
         progress=None if progress is None else (lambda k: progress(min(k, total), total)),
         approach=ApproachParams(
@@ -283,8 +313,10 @@ def run_job(
         ),
         retract=RetractParams(rt.distance_m, rt.speed_m_s, rt.accel_m_s2, rt.jerk_m_s3, rt.hold_s),
         limits=_limits(scenario, real),
+        deputy=deputy,
+        force_profile=force_profile,
     )
-    junction_times = tuple(float(t) for t in plan.section_start_times[1:])
+    junction_times = tuple(float(t) for t in plan.section_start_times[1:]) if plan is not None else ()
     result = JobResult(
         scenario,
         traj,
@@ -296,7 +328,8 @@ def run_job(
         steps=steps,
         plan=plan,
     )
-    object.__setattr__(result, "metrics", _metrics(result, plan.cycle_time))
+    polish_time = plan.cycle_time if plan is not None else float(traj.t[-1]) - scenario.simulation.settle_s
+    object.__setattr__(result, "metrics", _metrics(result, polish_time))
     return result
 
 
@@ -436,7 +469,7 @@ def _metrics(res: JobResult, polish_time: float) -> dict[str, Any]:
     pol = log.polishing
     idx = log.plan_index[pol] if log.plan_index is not None else np.arange(int(pol.sum()))
     fn = log.normal_force[pol]
-    f_err = fn - fd
+    f_err = fn - (log.force_ref[pol] if log.force_ref is not None else fd)
     jerk = traj.sampled_jerk
     limits = np.array([sc.robot.f1_max, sc.robot.tau2_max, sc.robot.tau3_max])
     ratio = np.abs(log.u) / limits
@@ -556,9 +589,11 @@ def _faults(res: JobResult) -> dict[str, int]:
     out of range, outliers, stale episodes, estimates held back by the tracks, track restarts)
     and the polishing's episodes (contact lost after the first touch, force beyond F_d ± F_d/2
     after it had settled) and the job's actuator saturation."""
-    log, fd = res.log, res.scenario.control.desired_force_N
+    log = res.log
     out = dict(log.sensor_faults or {})
     fn = log.normal_force[log.polishing]
+    # The set point of each row (the dwell plan's profile, or F_d).
+    fd = log.force_ref[log.polishing] if log.force_ref is not None else res.scenario.control.desired_force_N
     touched = np.flatnonzero(fn > 0.0)
     after = np.zeros(len(fn), dtype=bool)
     if len(touched):

@@ -35,7 +35,7 @@ from polishbot.robot import (
     potential_energy,
 )
 from polishbot.sim.contact import ContactParams, ContactState, WallModeParams, contact_force
-from polishbot.sim.fast import FastRHS
+from polishbot.sim.fast import CompiledRHS, FastRHS
 
 __all__ = ["ArmPlant", "IntegrationError", "PlantOutputs"]
 
@@ -66,6 +66,7 @@ class ArmPlant:
         contact: ContactParams | None = None,
         wall_mode: WallModeParams | None = None,
         spindle_rpm: float = 0.0,
+        compiled: bool = True,
     ) -> None:
         self.robot = robot
         self.surface = surface
@@ -76,10 +77,35 @@ class ArmPlant:
         self._ks = self.wall_mode.stiffness
         self._cs = self.wall_mode.damping
         self._ms = self.wall_mode.modal_mass
-        self.fast = FastRHS(robot, surface, self.contact, self.wall_mode, self.spindle)
+        #: The right-hand side the loop steps: compiled (:class:`~polishbot.sim.fast.CompiledRHS`),
+        #: or with ``compiled=False`` its plain-float reference (:class:`~polishbot.sim.fast.FastRHS`).
+        rhs = CompiledRHS if compiled else FastRHS
+        self.fast = rhs(robot, surface, self.contact, self.wall_mode, self.spindle)
 
-    def outputs(self, y: Array) -> PlantOutputs:
-        """Return the contact and the tool centre's position and velocity for state y."""
+    @property
+    def shell_rate(self) -> float:
+        """The deputy body's rate φ̇ [rad/s] turning the shell about x (an input, held over each
+        step; 0: the shell at rest)."""
+        return self.fast.shell_rate
+
+    @shell_rate.setter
+    def shell_rate(self, value: float) -> None:
+        self.fast.shell_rate = float(value)
+
+    @property
+    def wall_shift(self) -> tuple[float, float]:
+        """The whole wall's shift along y, (Δy [m], its rate [m/s]) at the step's start (an
+        input: the shell's runout on the turning deputy body; Δy grows at the rate through the
+        step)."""
+        return self.fast.wall_shift
+
+    @wall_shift.setter
+    def wall_shift(self, value: tuple[float, float]) -> None:
+        self.fast.wall_shift = (float(value[0]), float(value[1]))
+
+    def outputs(self, y: Array, elapsed: float = 0.0) -> PlantOutputs:
+        """Return the contact and the tool centre's position and velocity for state y,
+        ``elapsed`` [s] into the step (the wall's shift moves through it)."""
         q, qd = y[0:3], y[3:6]
         centre = forward_kinematics(self.robot, q).tool_centre
         j = jacobian(self.robot, q)
@@ -87,19 +113,21 @@ class ArmPlant:
         c = (float(centre[0]), float(centre[1]))
         vel = (float(v[0]), float(v[1]))
         w, wd, rate, angle = float(y[6]), float(y[7]), float(y[5]), float(y[2])
+        dy, vy = self.fast.wall_shift
         state = contact_force(
-            self.surface, c, vel, self.robot.r, self.contact, w, wd, rate, angle, self.spindle
-        )
+            self.surface, c, vel, self.robot.r, self.contact, w, wd, rate, angle, self.spindle,
+            self.fast.shell_rate, (dy + vy * elapsed, vy),
+        )  # fmt: skip
         return PlantOutputs(state, c, vel)
 
     def observe(self, y: Array) -> tuple[float, float, float, float, float]:
         """Return (F_n [N], n̂_x, n̂_y, tool centre x, y [m]) fast (plain floats) at state y."""
         return self.fast.observe(list(map(float, y)))
 
-    def derivative(self, y: Array, u: Array) -> Array:
-        """Return ẏ for state y and motor forces u (held)."""
+    def derivative(self, y: Array, u: Array, elapsed: float = 0.0) -> Array:
+        """Return ẏ for state y and motor forces u (held), ``elapsed`` [s] into the step."""
         q, qd = y[0:3], y[3:6]
-        out = self.outputs(y)
+        out = self.outputs(y, elapsed)
         j = jacobian(self.robot, q)
         f = np.array(out.contact.force)
         # The contact force at the tool's centre, and the friction's moment about it on the wrist's
@@ -113,8 +141,8 @@ class ArmPlant:
     def step(self, y: Array, u: Array, dt: float, substeps: int = 4) -> Array:
         """Return the state after ``dt`` seconds of RK4 in ``substeps`` equal steps, u held.
 
-        Runs on the plain-float right-hand side (:class:`~polishbot.sim.fast.FastRHS`), which
-        ``tests/sim`` checks against :meth:`derivative`.
+        Runs on the compiled right-hand side (or its plain-float reference, ``compiled=False``),
+        which ``tests/sim`` checks against :meth:`derivative`.
         """
         u3 = (float(u[0]), float(u[1]), float(u[2]))
         return np.array(self.step_floats(list(map(float, y)), u3, dt, substeps))
@@ -141,11 +169,12 @@ class ArmPlant:
     def step_reference(self, y: Array, u: Array, dt: float, substeps: int = 4) -> Array:
         """Return the same step as :meth:`step`, on the numpy right-hand side (slow; for tests)."""
         h = dt / substeps
-        for _ in range(substeps):
-            k1 = self.derivative(y, u)
-            k2 = self.derivative(y + 0.5 * h * k1, u)
-            k3 = self.derivative(y + 0.5 * h * k2, u)
-            k4 = self.derivative(y + h * k3, u)
+        for i in range(substeps):
+            t0 = i * h
+            k1 = self.derivative(y, u, t0)
+            k2 = self.derivative(y + 0.5 * h * k1, u, t0 + 0.5 * h)
+            k3 = self.derivative(y + 0.5 * h * k2, u, t0 + 0.5 * h)
+            k4 = self.derivative(y + h * k3, u, t0 + h)
             y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return y
 

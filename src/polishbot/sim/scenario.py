@@ -157,6 +157,10 @@ class ToolConfig(FrozenModel):
     (:mod:`polishbot.sim.contact`)."""
 
     spindle_rpm: float = Field(0.0, ge=0, le=30000.0, allow_inf_nan=False)
+    #: Preston's coefficient k_p [m²/N = 1/Pa]: the depth removed grows at k_p·p·|v_rel|
+    #: (:mod:`polishbot.sim.removal`). Measure it: one straight pass at force F removes
+    #: D₀ = k_p·3F/(4a) on its centre line.
+    preston_m2_N: float = Field(1e-10, gt=0, le=1e-6, allow_inf_nan=False)
 
 
 class ControlConfig(FrozenModel):
@@ -289,17 +293,77 @@ class SimulationConfig(FrozenModel):
         return value
 
     settle_s: float = Field(0.3, ge=0, le=10.0, allow_inf_nan=False)
+    #: The plant's step: "compiled" (numba) or "reference", the plain-Python one it is tested
+    #: against; both give the same numbers, bit for bit (tests/sim/test_kernel.py).
+    plant: Literal["compiled", "reference"] = "compiled"
 
 
 class CoverageConfig(FrozenModel):
-    """Full coverage (SI, radians): meridian passes with the deputy body indexing the shell
-    between them (``passes = 1``: the single pass of the default job)."""
+    """Full coverage (SI, radians; the target's depth in µm, as a user states it).
 
+    ``strategy = "meridians"``: ``passes`` meridian passes with the deputy body indexing the
+    shell between them (``passes = 1``: the single pass of the default job).
+    ``strategy = "spiral"``: the deputy body turns the shell while the arm feeds along the
+    meridian (:mod:`polishbot.sim.spiral_job`), at the surface speed ``surface_speed_m_s``
+    (capped by the deputy body's rate), the helix advancing by ``pitch_m`` per turn, or by the
+    pitch that removes the ``target``'s depth.
+
+    ``target``: what the job should remove, ``"uniform"`` (``target_depth_um`` everywhere) or
+    the path of a CSV map (columns ``s_mm,phi_deg,depth_um``; read by
+    :func:`polishbot.io.load_target_map`); None: no target, the removal is only measured.
+    """
+
+    strategy: Literal["meridians", "spiral"] = "meridians"
     passes: int = Field(1, ge=1, le=3600)
-    footprint_width_m: float = Field(0.03, gt=0, allow_inf_nan=False)
+    footprint_width_m: float = Field(0.03, gt=0, le=1.0, allow_inf_nan=False)
     runout_m: float = Field(0.0, ge=0, le=0.05, allow_inf_nan=False)
     runout_phase_rad: float = Field(0.0, allow_inf_nan=False)
-    return_speed_m_s: float = Field(0.2, gt=0, allow_inf_nan=False)
+    return_speed_m_s: float = Field(0.2, gt=0, le=10.0, allow_inf_nan=False)
+    surface_speed_m_s: float = Field(0.25, gt=0, le=10.0, allow_inf_nan=False)
+    pitch_m: float | None = Field(None, gt=0, le=1.0, allow_inf_nan=False)
+    target: str | None = Field(None, min_length=1)
+    target_depth_um: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
+    #: A target map's dwell plan varies the force set point within desired_force_N·(1 ± this).
+    force_modulation: float = Field(0.5, ge=0, lt=1, allow_inf_nan=False)
+    #: Meridian passes: "constant" force, or "scheduled" along the meridian ∝ ρ(s) within the
+    #: modulation's range (a pass removes ∝ F/ρ: see polishbot.sim.coverage).
+    meridian_force: Literal["constant", "scheduled"] = "constant"
+
+    @model_validator(mode="after")
+    def _consistent(self) -> CoverageConfig:
+        if self.target == "uniform" and self.target_depth_um is None:
+            raise ValueError('target = "uniform" needs target_depth_um')
+        if self.target is None and self.target_depth_um is not None:
+            raise ValueError('target_depth_um needs target = "uniform"')
+        if self.target not in (None, "uniform") and self.target_depth_um is not None:
+            raise ValueError("target_depth_um is for a uniform target; a map file gives its own depths")
+        if self.strategy == "spiral":
+            if self.pitch_m is None and self.target is None:
+                raise ValueError("the spiral needs pitch_m or a target (its depth sets the pitch)")
+            if self.pitch_m is not None and self.target is not None:
+                raise ValueError("give the spiral pitch_m or a target, not both: the target sets the pitch")
+            if self.pitch_m is not None and self.pitch_m > self.footprint_width_m:
+                raise ValueError(
+                    f"pitch_m {self.pitch_m:g} leaves bare bands between the turns"
+                    f" (at most the footprint's width, {self.footprint_width_m:g} m)"
+                )
+        elif self.pitch_m is not None:
+            raise ValueError('pitch_m is the spiral\'s (strategy = "spiral")')
+        return self
+
+    @property
+    def is_full(self) -> bool:
+        """Return whether the job covers the surface (a spiral, or more than one meridian)."""
+        return self.strategy == "spiral" or self.passes > 1
+
+    def single_pass(self) -> CoverageConfig:
+        """Return the coverage of the single meridian pass (the default job's)."""
+        return self.replace(strategy="meridians", passes=1, pitch_m=None)
+
+    @property
+    def target_is_file(self) -> bool:
+        """Return whether ``target`` names a map file."""
+        return self.target not in (None, "uniform")
 
 
 class Scenario(FrozenModel):

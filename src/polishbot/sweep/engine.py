@@ -62,10 +62,14 @@ def run_one(scenario_json: str) -> dict[str, Any]:
 
         loaded = load_workpiece_drawing(scenario.workpiece)  # the sweep resolved its path
         drawing = loaded.path if loaded is not None else None
-        if scenario.coverage.passes > 1:
+        if scenario.coverage.is_full:
+            from polishbot.io import load_target_map
             from polishbot.sim.coverage import run_coverage
 
-            metrics = run_coverage(scenario, jobs=1, drawing=drawing).metrics
+            cov = scenario.coverage
+            # A target map's path, like a drawing's, was resolved by the sweep.
+            target = load_target_map(cov.target) if cov.target is not None and cov.target_is_file else None
+            metrics = run_coverage(scenario, jobs=1, drawing=drawing, target=target).metrics
         else:
             from polishbot.sim.job import run_job
 

@@ -149,6 +149,10 @@ def _base_scenario(value: Any, where: str, folder: Path) -> tuple[str, Scenario]
         sc = sc.model_copy(
             update={"workpiece": wp.replace(drawing=str((file.parent / wp.drawing).resolve()))}
         )
+    cov = sc.coverage
+    if cov.target_is_file:  # so is a target map
+        assert cov.target is not None
+        sc = sc.model_copy(update={"coverage": cov.replace(target=str((file.parent / cov.target).resolve()))})
     return str(file), sc
 
 

@@ -6,9 +6,12 @@ the error F_ref − F_n. At the handover from the approach the controller starts
 δ_0 is the bite the tool has at that moment, so the command does not jump (a bumpless
 transfer); the set point then ramps from the force at the touch to F_d over ``ramp_s``
 (the landing). Without an approach, δ_0 = F_d / k and the set point is F_d from the start.
+A force profile (the dwell plan's, :mod:`polishbot.sim.dwell`) gives F_d per plan sample instead.
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 from polishbot.control.base import Controller
 
@@ -18,9 +21,17 @@ __all__ = ["ForceBlock"]
 class ForceBlock:
     """State of the outer loop: the controller, the bite's base and the set point's ramp."""
 
-    def __init__(self, controller: Controller, desired_force: float, force_gain: float, dt: float) -> None:
+    def __init__(
+        self,
+        controller: Controller,
+        desired_force: float,
+        force_gain: float,
+        dt: float,
+        profile: Sequence[float] | None = None,
+    ) -> None:
         self.controller = controller
-        self.fd = desired_force
+        self.profile = profile
+        self.fd = desired_force if profile is None else float(profile[0])
         self.gain = force_gain
         self.dt = dt
         self.base = 0.0
@@ -28,6 +39,8 @@ class ForceBlock:
         self.ramp = 0.0
         self.elapsed = 0.0
         self.active = False
+        #: The set point of the last step [N] (F_d before the first).
+        self.used = self.fd
 
     def start(self, bite: float, force: float, ramp_s: float) -> None:
         """Take over at bite ``bite`` [m] and contact force ``force`` [N]; ramp to F_d over
@@ -46,9 +59,13 @@ class ForceBlock:
             return self.fd
         return self.f0 + (self.fd - self.f0) * self.elapsed / self.ramp
 
-    def step(self, fn: float) -> float:
-        """Return the commanded bite [m] for the contact force ``fn`` [N] of this sample."""
-        u = self.controller.update(self.set_point - fn)
+    def step(self, fn: float, j: int = 0) -> float:
+        """Return the commanded bite [m] for the contact force ``fn`` [N] of this sample, at plan
+        sample ``j`` (the profile's F_d there)."""
+        if self.profile is not None:
+            self.fd = self.profile[j]
+        self.used = self.set_point
+        u = self.controller.update(self.used - fn)
         self.elapsed += self.dt
         return self.base + self.gain * u
 

@@ -1,0 +1,204 @@
+"""The spiral: the deputy body turns the shell while the arm feeds along the meridian, so that the
+tool draws a helix on the inner surface, at constant surface speed as a lathe turns at G96.
+
+The rotation: the deputy body's rate φ̇ follows the constant-surface-speed rate
+ω*(s) = min(v_c / ρ(s), ω_max) (the G196 cap binds near the poles, where ρ is small) with its
+acceleration within ±α_max and its jerk within ±j_max: a sampled jerk-limited follower, which
+makes the S-curves of the paper's planner between speeds and joins them at speed as the
+target moves (its step response is time-optimal within a sample of Ruckig's velocity
+interface, ``tests/planning``). At the far end it brakes so as to come to rest there.
+
+The feed is geared to the rotation, like a lathe's thread cutting: ṡ = p(s)·φ̇ / 2π, so the
+helix advances by the pitch p(s) [m] per turn wherever the rotation is, in its ramps too; the
+dwell per area stays right where the cap binds, since the feed slows with the rotation. The
+feed's acceleration and jerk are the rotation's scaled by p / 2π (and by p' where the pitch
+changes), far within the arm's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from polishbot.errors import ParameterError
+from polishbot.geometry import Path
+from polishbot.planning.path_planner import PathTrajectory
+
+__all__ = ["SpiralLimits", "SpiralPlan", "plan_spiral"]
+
+Array = npt.NDArray[np.float64]
+#: The longest spiral, in control samples: the loop's log holds every sample (about 1.3 kB each
+#: while it runs), so 5 million take some 7 GB.
+MAX_SAMPLES = 5_000_000
+
+
+@dataclass(frozen=True)
+class SpiralLimits:
+    """The deputy body's rate ω_max [rad/s], acceleration α_max [rad/s²] and jerk j_max
+    [rad/s³], and the arm's feed v_max [m/s], a_max [m/s²], j_max [m/s³] along the meridian."""
+
+    rate: float
+    accel: float
+    jerk: float
+    feed: float = math.inf
+    feed_accel: float = math.inf
+    feed_jerk: float = math.inf
+
+
+@dataclass(frozen=True)
+class SpiralPlan:
+    """The spiral sampled every ``dt``: time t [s]; the shell's angle φ [rad], rate φ̇ [rad/s],
+    acceleration φ̈ [rad/s²]; the arc length s [m] along the meridian and its feed ṡ [m/s],
+    tangential acceleration [m/s²] and jerk [m/s³]; the pitch p [m] and the surface speed
+    ρ·φ̇ [m/s] at each sample."""
+
+    t: Array
+    phi: Array
+    rate: Array
+    accel: Array
+    s: Array
+    feed: Array
+    feed_accel: Array
+    feed_jerk: Array
+    pitch: Array
+    surface_speed: Array
+
+    @property
+    def duration(self) -> float:
+        """Return the spiral's time [s]."""
+        return float(self.t[-1])
+
+    @property
+    def turns(self) -> float:
+        """Return how many turns the shell makes."""
+        return float(self.phi[-1] / (2.0 * math.pi))
+
+    def trajectory(self, path: Path, hold: float = 0.0) -> PathTrajectory:
+        """Return the arm's feed along ``path`` (the meridian the spiral was planned on) as a
+        :class:`PathTrajectory` at the same samples, held ``hold`` [s] at the end."""
+        dt = float(self.t[1] - self.t[0])
+        extra = math.ceil(hold / dt - 1e-9) if hold > 0 else 0
+        s = np.concatenate([self.s, np.full(extra, self.s[-1])])
+        z = np.zeros(extra)
+        v = np.concatenate([self.feed, z])
+        a = np.concatenate([self.feed_accel, z])
+        j = np.concatenate([self.feed_jerk, z])
+        t = np.arange(len(s), dtype=np.float64) * dt
+        s = np.clip(s, 0.0, path.length)
+        section = np.clip(np.searchsorted(path.joint_s, s, side="right") - 1, 0, len(path.sections) - 1)
+        return PathTrajectory(t, s, v, a, j, path.point(s), path.tangent(s), section)
+
+
+def _follow(
+    w: float, acc: float, target: float, a_max: float, j_max: float, dt: float
+) -> tuple[float, float, float]:
+    """Return the rate [rad/s], acceleration [rad/s²] and the turn [rad] of one sample of the
+    jerk-limited follower of ``target``: the acceleration aims at the braking curve
+    √(2·j_max·|e|) (on which ramping it to zero at j_max lands on the target), taken one sample
+    ahead and at most |e|/2dt (so that it neither overshoots nor chatters), within ±a_max; the
+    jerk within ±j_max; the rate integrated by the trapezoid."""
+    e = target - w - acc * dt
+    want = math.copysign(min(math.sqrt(2.0 * j_max * abs(e)), a_max, abs(e) / (2.0 * dt)), e)
+    acc_new = acc + min(max((want - acc) / dt, -j_max), j_max) * dt
+    w_new = w + 0.5 * (acc + acc_new) * dt
+    return w_new, acc_new, 0.5 * (w + w_new) * dt
+
+
+def plan_spiral(
+    length: float,
+    rho: Callable[[float], float],
+    pitch: Callable[[float], float],
+    surface_speed: float,
+    limits: SpiralLimits,
+    dt: float = 1e-3,
+    start: float = 0.0,
+) -> SpiralPlan:
+    """Return the spiral from arc length ``start`` to ``length`` [m] of the meridian.
+
+    ``rho(s)`` is the wall's distance from the axis [m], ``pitch(s)`` the helix's advance per
+    turn [m], ``surface_speed`` v_c [m/s]. Raises :class:`ParameterError` for a limit or speed
+    that is not finite and positive, a pitch that is not, or a spiral longer than
+    ``MAX_SAMPLES`` samples; the feed's own limits are checked on the result.
+    """
+    for name, value in (
+        ("surface_speed", surface_speed), ("rate", limits.rate), ("accel", limits.accel),
+        ("jerk", limits.jerk), ("dt", dt),
+    ):  # fmt: skip
+        if not (math.isfinite(value) and value > 0.0):
+            raise ParameterError(name, value, "must be finite and > 0")
+    if not (math.isfinite(length) and 0.0 <= start < length):
+        raise ParameterError("start", start, f"must lie in [0, {length:g}) m")
+    w_max, a_max, j_max = limits.rate, limits.accel, limits.jerk
+    two_pi = 2.0 * math.pi
+    # A bound on the samples, before any work: the slowest feed is at the smallest pitch and rate.
+    probe = np.linspace(start, length, 64)
+    p_probe = np.array([pitch(float(x)) for x in probe])
+    if not (np.all(np.isfinite(p_probe)) and np.all(p_probe > 0.0)):
+        raise ParameterError("pitch", float(p_probe.min()), "must be finite and > 0 along the meridian")
+    w_probe = np.array([min(surface_speed / max(rho(float(x)), 1e-12), w_max) for x in probe])
+    est = float(np.mean(two_pi / (p_probe * w_probe))) * (length - start) / dt
+    if est > MAX_SAMPLES:
+        raise ParameterError(
+            "pitch",
+            f"{float(p_probe.min()):.4g} m",
+            f"the spiral would take about {est * dt:.4g} s in {est:.3g} samples (at most {MAX_SAMPLES:g})",
+        )
+    t_l: list[float] = []
+    phi_l: list[float] = []
+    w_l: list[float] = []
+    a_l: list[float] = []
+    s_l: list[float] = []
+    p_l: list[float] = []
+    r_l: list[float] = []
+    phi, w, acc, s = 0.0, 0.0, 0.0, start
+    braking = False
+    k = 0
+    while True:
+        p = pitch(s)
+        r = rho(s)
+        t_l.append(k * dt)
+        phi_l.append(phi)
+        w_l.append(w)
+        a_l.append(acc)
+        s_l.append(s)
+        p_l.append(p)
+        r_l.append(r)
+        if braking and w <= 1e-12:
+            break
+        # Brake when the turn needed to stop (α to zero, then ω to zero at α_max, then α back)
+        # carries the feed to the end.
+        stop_turn = w * (w / a_max + a_max / j_max) * 0.5 + w * abs(acc) / a_max
+        if not braking and s + p * stop_turn / two_pi >= length:
+            braking = True
+        target = 0.0 if braking else min(surface_speed / max(r, 1e-12), w_max)
+        w, acc, dphi = _follow(w, acc, target, a_max, j_max, dt)
+        phi += dphi
+        s = min(s + p * dphi / two_pi, length)
+        k += 1
+        if k > MAX_SAMPLES:
+            raise ParameterError("pitch", p, "the spiral does not end within the samples allowed")
+    t = np.asarray(t_l)
+    s_a = np.asarray(s_l)
+    w_a = np.asarray(w_l)
+    p_a = np.asarray(p_l)
+    feed = p_a * w_a / two_pi
+    feed_accel = np.gradient(feed, dt) if len(t) > 1 else np.zeros_like(t)
+    feed_jerk = np.gradient(feed_accel, dt) if len(t) > 1 else np.zeros_like(t)
+    plan = SpiralPlan(
+        t, np.asarray(phi_l), w_a, np.asarray(a_l), s_a, feed, feed_accel, feed_jerk, p_a,
+        np.asarray(r_l) * w_a,
+    )  # fmt: skip
+    for name, value, bound in (
+        ("feed", float(np.max(np.abs(feed))), limits.feed),
+        ("feed_accel", float(np.max(np.abs(feed_accel))), limits.feed_accel),
+        ("feed_jerk", float(np.max(np.abs(feed_jerk))), limits.feed_jerk),
+    ):
+        if value > bound * (1.0 + 1e-9):
+            raise ParameterError(
+                name, f"{value:.4g}", f"the spiral's {name} exceeds the arm's limit {bound:.4g}"
+            )
+    return plan

@@ -1,0 +1,179 @@
+"""Material removal over the shell's inner surface: Preston's law, the tool's influence function
+swept along the path the tool's footprint drew.
+
+Preston's law: the depth removed at a point of the surface grows at k_p·p·|v_rel|, p the contact
+pressure there [Pa], |v_rel| the tool's sliding speed over the surface [m/s] and k_p the
+Preston coefficient [1/Pa = m²/N] of the pad, the abrasive and the material (``[tool]
+preston_coefficient_1_Pa``).
+
+The pressure under the tool is Hertz's over a disc of radius a (half the track's width,
+``[coverage] footprint_width_m``): p(r) = p₀·√(1 − r²/a²), p₀ = 3F_n/(2πa²), so that it sums to
+the normal force. A footprint moving at constant force along a straight line removes, at a
+point w off the line, k_p·(3F_n/(4a))·(1 − w²/a²)·|v_rel|/|v_f| (|v_f| the footprint's speed over
+the surface: the depth of one pass of a sliding pad does not depend on its speed). The sweep here
+is exact for straight segments: along a segment of length L, the pressure's line integral at a
+point (u along, w across) is (p₀/a)·[½(u√(c² − u²) + c² asin(u/c))] over u ∈ [u₀, u₁] clipped to
+±c, c² = a² − w².
+
+The surface is mapped by (s, φ): s the arc length along the drawing's meridian from the near
+pole [m], φ the shell's angle about x [rad], periodic. Around each cell the surface is developed
+flat, with lengths s along the meridian and ρ(s)·φ along the parallel (ρ the distance from the
+axis), so a helix of constant pitch is a straight line there. Over the pole caps (ρ < a) the
+development is poor and the removal is not judged there.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["RemovalGrid", "footprint_segments", "line_depth", "swept_depth"]
+
+Array = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class RemovalGrid:
+    """The removal map's cells: centres in s [m] and φ [rad] (φ uniform over [0, 2π)), and ρ [m]
+    of the wall at each s centre."""
+
+    s: Array
+    phi: Array
+    rho: Array
+
+    @classmethod
+    def regular(
+        cls, length: float, rho_of_s: Callable[[Array], Array] | npt.ArrayLike, ds: float, dphi: float
+    ) -> RemovalGrid:
+        """Return cells of ``ds`` [m] over [0, length] and of ``dphi`` [rad] over [0, 2π);
+        ``rho_of_s`` maps arc lengths to ρ [m] (a callable) or is ρ at the s centres."""
+        n_s = max(1, math.ceil(length / ds - 1e-9))
+        s = np.asarray((np.arange(n_s) + 0.5) * (length / n_s), dtype=np.float64)
+        n_phi = max(1, round(2.0 * math.pi / dphi))
+        phi = np.asarray((np.arange(n_phi) + 0.5) * (2.0 * math.pi / n_phi), dtype=np.float64)
+        rho = np.asarray(rho_of_s(s) if callable(rho_of_s) else rho_of_s, dtype=np.float64)
+        return cls(s, phi, rho)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Return (cells along s, cells along φ)."""
+        return len(self.s), len(self.phi)
+
+
+def line_depth(w: Array, force: float, half_width: float, preston: float) -> Array:
+    """Return the depth [m] that one straight pass at constant normal force ``force`` [N] removes
+    at distances ``w`` [m] off its line (closed form; the pad's sliding speed equal to its
+    footprint's): k_p·(3F/(4a))·(1 − w²/a²) for |w| < a."""
+    a = half_width
+    return np.asarray(preston * 3.0 * force / (4.0 * a) * np.clip(1.0 - (np.asarray(w) / a) ** 2, 0.0, None))
+
+
+def _antiderivative(u: Array, c2: Array) -> Array:
+    """Return ∫₀ᵘ √(c² − x²) dx for |u| ≤ c."""
+    c = np.sqrt(c2)
+    ratio = np.divide(u, c, out=np.zeros_like(u), where=c > 0)
+    out = 0.5 * (u * np.sqrt(np.maximum(c2 - u * u, 0.0)) + c2 * np.arcsin(np.clip(ratio, -1.0, 1.0)))
+    return np.asarray(out, dtype=np.float64)
+
+
+def footprint_segments(
+    s: Array, phi: Array, work: Array, max_length: float, rho_of_s: npt.ArrayLike
+) -> tuple[Array, Array, Array]:
+    """Return the footprint's path merged into segments no longer than ``max_length`` [m] on
+    the surface: the ends' (s [m], φ [rad]) and each segment's work Σ F_n·|v_rel|·dt [N·m].
+
+    ``s``, ``phi`` are the footprint's centre at each sample, ``work`` each sample's
+    F_n·|v_rel|·dt [N·m] (zero off the wall), ``rho_of_s`` ρ [m] at the samples.
+    """
+    s = np.asarray(s, dtype=np.float64)
+    phi = np.asarray(phi, dtype=np.float64)
+    work = np.asarray(work, dtype=np.float64)
+    if len(s) < 2:
+        return s.copy(), phi.copy(), np.zeros(0)
+    rho = np.asarray(rho_of_s, dtype=np.float64)
+    dphi = np.diff(phi)
+    step = np.hypot(np.diff(s), 0.5 * (rho[1:] + rho[:-1]) * dphi)
+    travelled = np.concatenate([[0.0], np.cumsum(step)])
+    # Ends where the travel crosses a multiple of max_length, and never more than 1000 samples
+    # apart (a footprint at rest still ends its segments, so that its dwell is placed).
+    cut = np.flatnonzero(np.diff(np.floor(travelled / max_length)) > 0) + 1
+    ends = np.unique(np.concatenate([[0], cut, np.arange(0, len(s), 1000), [len(s) - 1]]))
+    seg_work = np.add.reduceat(work[:-1], ends[:-1]) if len(ends) > 1 else np.zeros(0)
+    return s[ends], phi[ends], np.asarray(seg_work, dtype=np.float64)
+
+
+def swept_depth(
+    grid: RemovalGrid,
+    s: Array,
+    phi: Array,
+    work: Array,
+    half_width: float,
+    preston: float,
+) -> Array:
+    """Return the depth removed [m] in each cell of ``grid``, shape ``grid.shape``.
+
+    The footprint moves along straight segments from (``s[i]``, ``phi[i]``) to
+    (``s[i+1]``, ``phi[i+1]``) [m, rad] (φ unwrapped or not: each step is taken the short way
+    round), doing ``work[i]`` = ∫ F_n·|v_rel| dt [N·m] on each; the work is spread uniformly
+    along the segment (the depth at a point is k_p·∫ p·|v_rel| dt). A segment of no length places
+    its work as a dwell, k_p·p(r)·work/F_n.
+    """
+    a = float(half_width)
+    out = np.zeros(grid.shape)
+    n_phi = len(grid.phi)
+    dphi_cell = 2.0 * math.pi / n_phi
+    ds_cell = float(grid.s[1] - grid.s[0]) if len(grid.s) > 1 else max(a, 1e-3)
+    p_scale = preston * 3.0 / (2.0 * math.pi * a * a)  # k_p·p₀ per newton
+    s = np.asarray(s, dtype=np.float64)
+    phi = np.asarray(phi, dtype=np.float64)
+    work = np.asarray(work, dtype=np.float64)
+    for i in np.flatnonzero(work > 0.0):
+        s0, s1 = float(s[i]), float(s[i + 1])
+        p0 = float(phi[i])
+        dp = math.remainder(float(phi[i + 1]) - p0, 2.0 * math.pi)
+        lo, hi = min(s0, s1) - a, max(s0, s1) + a
+        r0 = max(0, math.floor(lo / ds_cell - 0.5))
+        r1 = min(len(grid.s), math.ceil(hi / ds_cell + 0.5))
+        if r0 >= r1:
+            continue
+        rows = np.arange(r0, r1)
+        rho = grid.rho[rows]
+        # The columns within reach at the rows' smallest ρ (all of them near a pole).
+        rho_min = max(float(rho.min()), 1e-9)
+        reach = (a / rho_min) + abs(dp)
+        mid = p0 + 0.5 * dp
+        if reach >= math.pi:
+            cols = np.arange(n_phi)
+        else:
+            c0 = math.floor((mid - reach) / dphi_cell - 0.5)
+            c1 = math.ceil((mid + reach) / dphi_cell + 0.5)
+            cols = np.arange(c0, c1 + 1) % n_phi
+            cols = np.unique(cols)
+        # Developed coordinates around each cell: (s, ρ_cell·φ), the segment from its start.
+        du_s = grid.s[rows][:, None] - s0
+        dphi_cell_seg = np.remainder(grid.phi[cols][None, :] - p0 + math.pi, 2.0 * math.pi) - math.pi
+        du_t = rho[:, None] * dphi_cell_seg
+        es, et = s1 - s0, rho[:, None] * dp
+        length = np.sqrt(es * es + et * et)
+        moving = length > 1e-9
+        safe = np.where(moving, length, 1.0)
+        ux, uy = es / safe, et / safe
+        along = du_s * ux + du_t * uy
+        across2 = (du_s * uy - du_t * ux) ** 2
+        c2 = a * a - across2
+        inside = c2 > 0.0
+        c = np.sqrt(np.maximum(c2, 0.0))
+        u0 = np.clip(-along, -c, c)
+        u1 = np.clip(length - along, -c, c)
+        integral = (_antiderivative(u1, np.maximum(c2, 0.0)) - _antiderivative(u0, np.maximum(c2, 0.0))) / a
+        line = np.where(moving, integral / safe, 0.0)
+        # A footprint at rest: the pressure per newton at the cell, times the work.
+        r2 = du_s * du_s + du_t * du_t
+        dwell = np.where(~moving, np.sqrt(np.clip(1.0 - r2 / (a * a), 0.0, None)), 0.0)
+        depth = p_scale * float(work[i]) * np.where(inside, line, 0.0) + p_scale * float(work[i]) * dwell
+        out[np.ix_(rows, cols)] += depth
+    return out
