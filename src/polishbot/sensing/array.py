@@ -38,6 +38,7 @@ __all__ = [
     "Reading",
     "SensorSpec",
     "cone_range",
+    "cone_range_reference",
     "sensor_poses",
 ]
 
@@ -135,23 +136,46 @@ def cone_range(
 ) -> tuple[float, Array] | None:
     """Return (distance, point) of the wall point nearest to ``face`` inside the beam, or None.
 
+    Compiled (:mod:`polishbot.sensing._cone_kernel`): the same numbers as
+    :func:`cone_range_reference`, bit for bit, which it falls back to when no vertex lies in
+    the cone (the beam's edge rays).
+    """
+    from polishbot.sensing._cone_kernel import cone_range_kernel
+
+    status, dist, x, y = cone_range_kernel(
+        surface.vertices, float(face[0]), float(face[1]), float(axis[0]), float(axis[1]),
+        float(half_angle), float(max_range), COARSE,
+    )  # fmt: skip
+    if status == 1:
+        return dist, np.array((x, y))
+    if status == 0:
+        return None
+    return _edge_only(surface, face, axis, half_angle, max_range)
+
+
+def cone_range_reference(
+    surface: Surface, face: Array, axis: Array, half_angle: float, max_range: float
+) -> tuple[float, Array] | None:
+    """Return :func:`cone_range` in numpy and plain floats (the compiled one's reference).
+
     The beam is the cone of half-angle α about ``axis``. A coarse search over every sixth
     vertex finds the neighbourhood; on the dense segments there, the nearest point of each
     segment inside the cone is exact: the cone (α < 90°) is the intersection of two half-planes,
     so it cuts a segment in an interval, and the distance, convex along the segment, is least
-    at the foot of the perpendicular clipped to that interval.
+    at the foot of the perpendicular clipped to that interval. (Lengths as √(x² + y²) and dot
+    products written out, so that the compiled kernel's arithmetic is the same.)
     """
     v = surface.vertices
     coarse = v[::COARSE]
     w = coarse - face
-    dist = np.hypot(w[:, 0], w[:, 1])
+    dist = np.sqrt(w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1])
     cos_a = math.cos(half_angle)
-    inside = (w @ axis >= cos_a * dist) & (dist <= max_range * 1.05 + 0.01)
+    inside = (w[:, 0] * axis[0] + w[:, 1] * axis[1] >= cos_a * dist) & (dist <= max_range * 1.05 + 0.01)
     if not inside.any():
         # A thin sliver of wall may sit inside the cone between coarse vertices: look densely.
         w = v - face
-        dist = np.hypot(w[:, 0], w[:, 1])
-        inside = (w @ axis >= cos_a * dist) & (dist <= max_range * 1.05 + 0.01)
+        dist = np.sqrt(w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1])
+        inside = (w[:, 0] * axis[0] + w[:, 1] * axis[1] >= cos_a * dist) & (dist <= max_range * 1.05 + 0.01)
         if not inside.any():
             return _edge_only(surface, face, axis, half_angle, max_range)
         j = int(np.argmin(np.where(inside, dist, np.inf)))
@@ -206,7 +230,8 @@ def _segments_in_cone(
         tau = -(wx * ex + wy * ey) / ee if ee > 0.0 else 0.0
         tau = lo if tau < lo else (hi if tau > hi else tau)
         px, py = ax + tau * ex, ay + tau * ey
-        d = math.hypot(px - ox, py - oy)
+        dx, dy = px - ox, py - oy
+        d = math.sqrt(dx * dx + dy * dy)
         if d < best:
             best, bx, by = d, px, py
     if not math.isfinite(best) or best > max_range * 1.05 + 0.01:

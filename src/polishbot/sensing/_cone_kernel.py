@@ -1,0 +1,86 @@
+"""A rangefinder's cone range compiled with numba: :func:`polishbot.sensing.array.cone_range`'s
+coarse search and exact segment test, statement for statement in machine code.
+
+The Python function stays the reference (``tests/sensing/test_cone_kernel.py`` holds this one
+against it, bit for bit, on seeded beams); it also keeps the rare case this kernel hands back,
+a wall that no vertex of which lies in the cone (the beam's edge rays, then, on the surface's
+own ray intersection). Cached as :mod:`polishbot.sim._plant_kernel` is.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["cone_range_kernel"]
+
+
+@njit(cache=True, error_model="numpy")
+def _nearest_in_cone(
+    V: np.ndarray, step: int, ox: float, oy: float, ux: float, uy: float, cos_a: float, reach: float
+) -> int:
+    """Return the index of the nearest of every ``step``-th vertex inside the cone, or −1."""
+    best = math.inf
+    bi = -1
+    for i in range(0, V.shape[0], step):
+        wx, wy = V[i, 0] - ox, V[i, 1] - oy
+        d = math.sqrt(wx * wx + wy * wy)
+        if wx * ux + wy * uy >= cos_a * d and d <= reach and d < best:
+            best, bi = d, i
+    return bi
+
+
+@njit(cache=True, error_model="numpy")
+def cone_range_kernel(
+    V: np.ndarray, ox: float, oy: float, ux: float, uy: float, half_angle: float, max_range: float,
+    coarse: int,
+) -> tuple[int, float, float, float]:  # fmt: skip
+    """Return (status, distance [m], x, y [m]) of the wall point nearest to the face (ox, oy)
+    inside the beam about (ux, uy): status 1 a hit, 0 no hit, −1 no vertex in the cone (the
+    caller's edge rays decide)."""
+    cos_a = math.cos(half_angle)
+    reach = max_range * 1.05 + 0.01
+    n = V.shape[0]
+    j = _nearest_in_cone(V, coarse, ox, oy, ux, uy, cos_a, reach)
+    if j < 0:
+        j = _nearest_in_cone(V, 1, ox, oy, ux, uy, cos_a, reach)
+        if j < 0:
+            return -1, 0.0, 0.0, 0.0
+    lo, hi = max(j - coarse - 2, 0), min(j + coarse + 2, n - 1)
+    c, s = math.cos(half_angle), math.sin(half_angle)
+    erx, ery = c * ux + s * uy, -s * ux + c * uy
+    elx, ely = c * ux - s * uy, s * ux + c * uy
+    best = math.inf
+    bx = by = 0.0
+    for k in range(lo, hi):
+        ax, ay = V[k, 0], V[k, 1]
+        qx, qy = V[k + 1, 0], V[k + 1, 1]
+        ex, ey = qx - ax, qy - ay
+        wx, wy = ax - ox, ay - oy
+        t_lo, t_hi = 0.0, 1.0
+        for edge in range(2):
+            if edge == 0:
+                c0, c1 = erx * wy - ery * wx, erx * ey - ery * ex
+            else:
+                c0, c1 = wx * ely - wy * elx, ex * ely - ey * elx
+            if c1 > 0.0:
+                t_lo = max(t_lo, -c0 / c1)
+            elif c1 < 0.0:
+                t_hi = min(t_hi, -c0 / c1)
+            elif c0 < 0.0:
+                t_hi = -1.0
+        if t_lo > t_hi:
+            continue
+        ee = ex * ex + ey * ey
+        tau = -(wx * ex + wy * ey) / ee if ee > 0.0 else 0.0
+        tau = t_lo if tau < t_lo else (t_hi if tau > t_hi else tau)
+        px, py = ax + tau * ex, ay + tau * ey
+        dx, dy = px - ox, py - oy
+        d = math.sqrt(dx * dx + dy * dy)
+        if d < best:
+            best, bx, by = d, px, py
+    if not math.isfinite(best) or best > reach:
+        return 0, 0.0, 0.0, 0.0
+    return 1, best, bx, by
