@@ -37,6 +37,23 @@ class ProfileFileError(PolishbotError, ValueError):
     """A profile file that cannot be used; the message names the file, the line and the problem."""
 
 
+def read_csv_lines(path: Path, error: type[PolishbotError]) -> list[tuple[int, list[str]]]:
+    """Return the non-blank rows of the CSV at ``path`` with their line numbers (a spreadsheet's
+    byte-order mark accepted); a file that is missing, unreadable or empty raises ``error``
+    naming it."""
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise error(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{path}: cannot be read ({exc})") from None
+    rows = csv.reader(text.splitlines())
+    lines = [(i + 1, r) for i, r in enumerate(rows) if r and any(c.strip() for c in r)]
+    if not lines:
+        raise error(f"{path}: line 1: the file is empty")
+    return lines
+
+
 def read_profile_points(path: str | os.PathLike[str]) -> np.ndarray:
     """Return the points (n, 2) [m] of the profile CSV at ``path``, checked."""
     return read_profile_table(path)[0]
@@ -46,16 +63,7 @@ def read_profile_table(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.nda
     """Return the points (n, 2) [m] of the profile CSV at ``path`` and their σ (n,) [m] if the
     file has a sigma column (else None), checked."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise ProfileFileError(f"{p}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProfileFileError(f"{p}: cannot be read ({exc})") from None
-    rows = [r for r in csv.reader(text.splitlines())]
-    lines = [(i + 1, r) for i, r in enumerate(rows) if r and not (len(r) == 1 and not r[0].strip())]
-    if not lines:
-        raise ProfileFileError(f"{p}: line 1: the file is empty")
+    lines = read_csv_lines(p, ProfileFileError)
     head_line, head = lines[0]
     key = tuple(h.strip().lower() for h in head)
     sigma_scale = SIGMA.get(key[2]) if len(key) == 3 else None

@@ -10,7 +10,6 @@ Errors name the file, the line where there is one, and the problem (a
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from pathlib import Path
@@ -19,6 +18,7 @@ import numpy as np
 
 from polishbot import units
 from polishbot.errors import PolishbotError
+from polishbot.io.profile_csv import read_csv_lines
 from polishbot.sim.coverage import TargetMap
 
 __all__ = ["TargetFileError", "load_target_map", "write_target_map"]
@@ -51,17 +51,7 @@ def load_target_map(path: str | os.PathLike[str], meridian_length: float | None 
     finite numbers, depths ≥ 0 and not all zero, φ in [0, 360), s in [0, ``meridian_length``]
     (when given, [m]), a regular and complete grid."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise TargetFileError(f"{p}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TargetFileError(f"{p}: cannot be read ({exc})") from None
-    rows = [
-        (i + 1, r) for i, r in enumerate(csv.reader(text.splitlines())) if r and any(c.strip() for c in r)
-    ]
-    if not rows:
-        raise TargetFileError(f"{p}: line 1: the file is empty")
+    rows = read_csv_lines(p, TargetFileError)
     head_line, head = rows[0]
     if tuple(h.strip().lower() for h in head) != HEADER:
         raise TargetFileError(
