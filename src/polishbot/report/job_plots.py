@@ -4,6 +4,7 @@ surface and the deputy body's index moves. Lengths in mm, angles in degrees (lab
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import matplotlib
@@ -180,7 +181,8 @@ def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
         _map(
             axes[1, 0], result, goal_um, "target depth [µm]", "viridis", (0.0, max(top, float(goal_um.max())))
         )
-        axes[1, 0].set_title(f"Target ({result.scenario.coverage.target})")
+        name = str(result.scenario.coverage.target)
+        axes[1, 0].set_title(f"Target ({name if name == 'uniform' else Path(name).name})")
         mean_goal = float(np.mean(goal_um[result.outside_pole_caps])) if body.size else 1.0
         err_pct = 100.0 * (depth_um - goal_um) / max(mean_goal, 1e-300)
         span = max(5.0, float(np.max(np.abs(err_pct[result.outside_pole_caps]))) if body.size else 5.0)

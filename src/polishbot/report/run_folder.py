@@ -81,10 +81,21 @@ def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: f
     plan = log.plan_index if log.plan_index is not None else np.arange(n)
     phase = log.phase if log.phase is not None else np.full(n, 2, dtype=np.int8)
     traj = result.trajectory
+    dep = log.deputy
+    slip = log.slip if log.slip is not None else np.zeros((n, 2))
+    shell = dep[:, 0] if dep is not None else np.full(n, angle)
+    spiral: dict[str, Any] = {}
+    if dep is not None:  # the deputy body turning the shell in the loop
+        spiral = {
+            "shell_rate_deg_s": units.rad_to_deg(dep[:, 2]),
+            "deputy_torque_Nm": dep[:, 3],
+            "deputy_load_Nm": dep[:, 4],
+            "runout_shift_mm": units.m_to_mm(dep[:, 6]),
+        }
     return {
         "t_s": log.t + t0,
         "pass": np.full(n, pass_index, dtype=np.int64),
-        "shell_angle_deg": np.full(n, units.rad_to_deg(angle)),
+        "shell_angle_deg": units.rad_to_deg(shell),
         "phase": np.array([PHASE_NAMES[int(p)] for p in phase], dtype=object),
         "s_mm": units.m_to_mm(traj.s[plan]),
         "feed_mm_s": np.where(phase == 2, units.m_to_mm(traj.v[plan]), 0.0),
@@ -103,6 +114,9 @@ def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: f
         "u2_Nm": log.u[:, 1],
         "u3_Nm": log.u[:, 2],
         "normal_force_N": log.normal_force,
+        "force_set_point_N": log.force_ref if log.force_ref is not None else np.zeros(n),
+        "slip_mm_s": units.m_to_mm(slip[:, 0]),
+        "slip_out_of_plane_mm_s": units.m_to_mm(slip[:, 1]),
         "bite_mm": units.m_to_mm(log.bite),
         "path_error_mm": units.m_to_mm(log.path_error),
         "wall_mode_mm": units.m_to_mm(log.wall_mode),
@@ -114,6 +128,7 @@ def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: f
         "force_mode": np.array(log.force_mode if log.force_mode else [""] * n, dtype=object),
         "tool_x_mm": units.m_to_mm(log.tool_centre[:, 0]) if log.tool_centre is not None else np.zeros(n),
         "tool_y_mm": units.m_to_mm(log.tool_centre[:, 1]) if log.tool_centre is not None else np.zeros(n),
+        **spiral,
     }
 
 
@@ -179,16 +194,35 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
             ]
         )
         figures = {**plot_job(result.passes[0]), **plot_coverage(result)}
-        animation = animation_html(
-            animation_data(result.passes[0]),
-            "The first pass (the deputy body at 0°); run.mcap holds every pass.",
-        )
-        title = f"polishbot {__version__}: full coverage, {len(result.passes)} passes (seed {scenario.seed})"
-        notes = [
-            "The figures of the single pass show the first pass; the removal map and the index "
-            "moves cover all of them. Time series: every pass, on the job's clock; passes.csv: "
-            "each pass's metrics.",
-        ]
+        if result.spiral is not None:
+            turns = result.metrics.get("spiral_turns", 0.0)
+            animation = animation_html(
+                animation_data(result.passes[0]),
+                "The spiral in the arm's plane (the shell turning about x under it); run.mcap turns it.",
+            )
+            title = (
+                f"polishbot {__version__}: full coverage, a spiral of {turns:.0f} turns "
+                f"(seed {scenario.seed})"
+            )
+            notes = [
+                "One closed-loop pass with the deputy body turning the shell: the figures of the "
+                "pass, the removal map over the whole surface (with the target and the error when "
+                "there is one) and the deputy body's motion; the time series carry the shell's "
+                "angle and the deputy body's torque at every sample.",
+            ]
+        else:
+            animation = animation_html(
+                animation_data(result.passes[0]),
+                "The first pass (the deputy body at 0°); run.mcap holds every pass.",
+            )
+            title = (
+                f"polishbot {__version__}: full coverage, {len(result.passes)} passes (seed {scenario.seed})"
+            )
+            notes = [
+                "The figures of the single pass show the first pass; the removal map and the index "
+                "moves cover all of them. Time series: every pass, on the job's clock; passes.csv: "
+                "each pass's metrics.",
+            ]
     else:
         scenario = result.scenario
         table = timeseries(result)
