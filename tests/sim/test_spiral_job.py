@@ -150,6 +150,8 @@ def test_simulate_polishes_a_target_map_within_5_percent(tmp_path, capsys) -> No
         assert key in m
     for name in ("removal_map.png", "deputy_spiral.png", "run.mcap", "report.html"):
         assert (out / name).exists()
+    # The resolved scenario names the map by its absolute path, so that it reloads anywhere.
+    assert f'target = "{(tmp_path / "map.csv").resolve()}"' in (out / "scenario.toml").read_text()
 
 
 def test_a_target_too_deep_for_the_sample_budget_is_refused_naming_its_key() -> None:

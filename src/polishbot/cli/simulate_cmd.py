@@ -155,7 +155,7 @@ def simulate(
     check_output_location(out, "--out", folder=True)
     passes = scenario.coverage.passes
     spiral = scenario.coverage.strategy == "spiral"
-    target = load_and_check_target(scenario, config_file, drawing)
+    scenario, target = load_and_check_target(scenario, config_file, drawing)
     if scenario.workpiece.drawing != "unknown":
         # Plan before any work: the plan's own checks (the feeds per section, the pass's size)
         # name the scenario's file.
@@ -292,8 +292,9 @@ def load_scenario(config_file: Path | None, embedded: str | None) -> Any:
     return Scenario.from_toml_text(embedded_scenario_text(name), f"{name} scenario")
 
 
-def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any) -> Any:
-    """Return the ``[coverage] target`` map a file names (None otherwise), checked against the
+def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any) -> tuple[Any, Any]:
+    """Return the scenario (a target file's path made absolute, as the resolved scenario records
+    it) and the ``[coverage] target`` map the file holds (None otherwise), checked against the
     meridian; and check that the spiral can remove the target (its pitch), before any work.
     Errors name the scenario's file and the key."""
     from polishbot.errors import ParameterError
@@ -313,6 +314,7 @@ def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any)
 
             length = drawing_path(scenario, drawing).length
         target = load_target_map(file, length)
+        scenario = scenario.model_copy(update={"coverage": cov.replace(target=str(file.resolve()))})
     if cov.strategy == "spiral":
         from polishbot.sim.spiral_job import spiral_pitch
 
@@ -320,7 +322,7 @@ def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any)
             spiral_pitch(scenario, coverage_target(scenario, target))
         except ParameterError as exc:
             raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
-    return target
+    return scenario, target
 
 
 def _samples(scenario: Any, drawing: Any = None) -> int:
