@@ -91,3 +91,15 @@ def test_simulate_refuses_a_target_the_spiral_cannot_remove_evenly(
 
 def test_a_uniform_target_map_is_the_same_everywhere() -> None:
     assert TargetMap.uniform(2e-7).depth.shape == (1, 1)
+
+
+def test_the_example_form_error_loads_and_checks() -> None:
+    """examples/coverage_form_error.toml names examples/targets/form_error.csv: the scenario
+    loads, the map passes every check against the meridian, and its depth is 0.2 µm ± 25 %."""
+    from polishbot.cli.simulate_cmd import load_and_check_target, load_scenario
+
+    cfg = Path(__file__).resolve().parents[2] / "examples" / "coverage_form_error.toml"
+    scenario, target = load_and_check_target(load_scenario(cfg, None), cfg, None)
+    assert Path(scenario.coverage.target).is_absolute() and Path(scenario.coverage.target).exists()
+    assert float(target.depth.mean()) == pytest.approx(0.2e-6, rel=0.01)
+    assert target.depth.min() >= 0.75 * 0.2e-6 - 1e-12 and target.depth.max() <= 1.25 * 0.2e-6 + 1e-12
