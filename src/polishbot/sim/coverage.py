@@ -19,7 +19,8 @@ logged (:mod:`polishbot.sim.removal`); pass i's footprint runs along its meridia
 uniformity (min / max) is taken outside the pole caps (ρ < a, a half the track's width), where
 every pass overlaps; meridian passes remove ∝ 1/ρ (the depth of one pass does not depend on its
 feed), so it is low, and ``removal_uniformity_widest_band`` (where ρ is within 5 % of its
-largest, the cylinder) shows how well the tracks join. The spiral (``strategy = "spiral"``,
+largest, the cylinder) shows how well the tracks join; ``meridian_force = "scheduled"`` sets the
+force ∝ ρ within its range (:func:`meridian_force_profile`). The spiral (``strategy = "spiral"``,
 :mod:`polishbot.sim.spiral_job`) is the even alternative; its result is a
 :class:`CoverageResult` too.
 """
