@@ -24,6 +24,7 @@ import numpy.typing as npt
 from numba import njit
 
 from polishbot.robot import _dynamics_generated as gen
+from polishbot.robot.dynamics import solve_sym3
 
 __all__ = ["OBS_SIZE", "observe", "pack", "step"]
 
@@ -151,8 +152,10 @@ def _contact(
     obs[10], obs[11], obs[12] = vz, fz, -pcy * fz
 
 
-#: The generated ``forward_terms_s`` (polishbot.robot._dynamics_generated), compiled as it is.
+#: The generated ``forward_terms_s`` (polishbot.robot._dynamics_generated) and the reference's
+#: 3×3 solve (polishbot.robot.dynamics.solve_sym3), compiled as they are.
 _forward_terms_s = njit(cache=True, error_model="numpy")(gen.forward_terms_s)
+_solve_sym3 = njit(cache=True, error_model="numpy")(solve_sym3)
 
 
 @njit(cache=True, error_model="numpy")
@@ -174,18 +177,9 @@ def _rhs(
         P[c], P[c + 1], P[c + 2], P[c + 3], P[c + 4], P[c + 5], P[c + 6], P[c + 7], P[c + 8], P[c + 9],
         y[0], th2, th3, y[3], y[4], y[5],
     )  # fmt: skip
-    b1, b2, b3 = t1 - h1, t2 - h2, t3 - h3
-    a11 = m22 * m33 - m23 * m23
-    a12 = m13 * m23 - m12 * m33
-    a13 = m12 * m23 - m13 * m22
-    a22 = m11 * m33 - m13 * m13
-    a23 = m12 * m13 - m11 * m23
-    a33 = m11 * m22 - m12 * m12
-    det = m11 * a11 + m12 * a12 + m13 * a13
+    a1, a2, a3 = _solve_sym3(m11, m12, m13, m22, m23, m33, t1 - h1, t2 - h2, t3 - h3)
     out[0], out[1], out[2] = y[3], y[4], y[5]
-    out[3] = (a11 * b1 + a12 * b2 + a13 * b3) / det
-    out[4] = (a12 * b1 + a22 * b2 + a23 * b3) / det
-    out[5] = (a13 * b1 + a23 * b2 + a33 * b3) / det
+    out[3], out[4], out[5] = a1, a2, a3
     out[6] = y[7]
     out[7] = (-P[_KS] * y[6] - P[_CS] * y[7] - fn) / P[_MS]
 
