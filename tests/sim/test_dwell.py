@@ -4,8 +4,6 @@ its limits are kept and what they leave out of reach is reported."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -99,4 +97,3 @@ def test_a_force_range_up_to_the_supervisors_limit_is_refused() -> None:
     with pytest.raises(ParameterError, match="force_max_N") as err:
         _plan(sc, TargetMap.uniform(2e-7))
     assert err.value.field == "coverage.force_modulation"
-    assert math.isfinite(0.0)
