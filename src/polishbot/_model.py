@@ -22,16 +22,22 @@ def parameter_error_from(exc: ValidationError, prefix: str = "") -> ParameterErr
     """Return a :class:`ParameterError` describing the first problem in ``exc``."""
     err = exc.errors(include_url=False)[0]
     loc = ".".join(str(p) for p in err.get("loc", ()))
-    field = f"{prefix}{loc}" if loc else (prefix.rstrip(".") or exc.title)
     kind = err.get("type", "")
     inner = (err.get("ctx") or {}).get("error")
     if isinstance(inner, ParameterError):
-        # A nested model's own error: keep its field below this one's location.
+        # A model's own error naming its key (or a nested model's): keep it below the location.
         nested = inner.field if inner.field and inner.field[0].islower() else ""
-        name = ".".join(x for x in (field, nested) if x)
+        name = ".".join(x for x in (prefix.rstrip("."), loc, nested) if x) or exc.title
         return ParameterError(name, inner.value, inner.rule)
+    field = f"{prefix}{loc}" if loc else (prefix.rstrip(".") or exc.title)
     if kind == "extra_forbidden":
         return ParameterError(field, err.get("input"), "unknown key")
+    if kind == "missing" and isinstance(err.get("loc", ())[-1:][0] if err.get("loc") else None, int):
+        # A fixed-length tuple given too few values: name the tuple, not its missing element.
+        whole = ".".join(str(p) for p in err["loc"][:-1])
+        return ParameterError(
+            f"{prefix}{whole}", None, f"has too few values (one at index {err['loc'][-1]} is missing)"
+        )
     if kind == "missing":
         return ParameterError(field, None, "is required")
     msg = str(err.get("msg", "invalid"))
@@ -42,6 +48,8 @@ def parameter_error_from(exc: ValidationError, prefix: str = "") -> ParameterErr
 def _kinds(annotation: Any) -> tuple[bool, bool]:
     """Return (whether ``annotation`` takes numbers, whether it also takes strings)."""
     origin = typing.get_origin(annotation)
+    if origin is typing.Annotated:
+        return _kinds(typing.get_args(annotation)[0])
     if annotation in (int, float):
         return True, False
     if annotation is str or origin is Literal:

@@ -1,6 +1,6 @@
 """A fuzz of the scenario loader: random values of random types in random keys either load and
-plan a finite pass, or are refused with a PolishbotError (one line, a named key) — never another
-exception, a NaN plan or a hang."""
+plan a finite pass on a wall in reach, or are refused with a PolishbotError (one line, a named
+key) — never another exception, a NaN plan or a hang."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from polishbot.errors import PolishbotError
-from polishbot.sim.job import plan_job
+from polishbot.sim.job import check_workpiece
 from polishbot.sim.scenario import Scenario, default_scenario_text
 
 BASE = Scenario.from_toml_text(default_scenario_text()).model_dump(exclude_none=True)
@@ -56,7 +56,7 @@ def test_any_value_in_any_key_is_refused_cleanly_or_plans_a_finite_pass(
         assert "\n" not in str(exc)
         return
     try:
-        plan, _ = plan_job(sc)
+        plan, _ = check_workpiece(sc)  # the plan, and the drawing and real wall in reach
     except PolishbotError as exc:
         assert "\n" not in str(exc)
         return

@@ -41,7 +41,7 @@ def _bad(lines: list[str]) -> str:
 
 BAD = {
     "nan": ([*GOOD.split("\n")[:2], "0,90,nan", *GOOD.split("\n")[3:]], "NaN"),
-    "negative": (GOOD.replace("\n100,90,", "\n100,90,-", 1).split("\n"), "must be >= 0"),
+    "negative": (GOOD.replace("\n100,90,", "\n100,90,-", 1).split("\n"), "must lie in [0, "),
     "phi 360": (GOOD.replace("\n200,270,", "\n200,360,", 1).split("\n"), "must lie in [0, 360)"),
     "beyond": (GOOD.replace("\n200,", "\n2000,").split("\n"), "beyond the meridian"),
     "irregular": (GOOD.replace("\n200,", "\n250,").split("\n"), "irregular"),

@@ -135,7 +135,7 @@ def test_full_coverage_runs_the_passes_in_parallel_with_the_same_results(
 @pytest.mark.parametrize(
     ("text", "needle"),
     [
-        ("[shell]\nradius_m = 2.0\n", "unreachable"),
+        ("[shell]\nradius_m = 2.0\n", "out of the arm's reach"),
         ("[contact]\nstiffness = -5.0\n", "contact.stiffness"),
         ("[wall_mode]\nmodal_mass = 0\n", "wall_mode.modal_mass"),
         ("[sensing.sensor]\ndropout = 1.5\n", "sensing.sensor.dropout"),

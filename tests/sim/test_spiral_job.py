@@ -91,9 +91,9 @@ def test_the_planned_helix_at_a_third_of_the_half_width_removes_evenly() -> None
 @pytest.mark.parametrize(
     ("changes", "words"),
     [
-        ({"target": "uniform", "target_depth_um": None}, "needs target_depth_um"),
+        ({"target": "uniform", "target_depth_um": None}, "is needed by target"),
         ({"target": None, "target_depth_um": 0.2}, "needs target"),
-        ({"target": None, "target_depth_um": None, "pitch_m": None}, "needs pitch_m or a target"),
+        ({"target": None, "target_depth_um": None, "pitch_m": None}, "or a target is needed by the spiral"),
         ({"pitch_m": 0.01}, "not both"),
         ({"target": None, "target_depth_um": None, "pitch_m": 0.2}, "bare bands"),
         ({"strategy": "meridians", "target": None, "target_depth_um": None, "pitch_m": 0.01}, "spiral"),

@@ -18,7 +18,13 @@ feeds_m_s = [0.2, 0.3, 0.2]
 #: One way to make each limit bite on the fast default job, and the reason expected.
 LIMITS = {
     "force": ("[supervisor]\nforce_max_N = 21.0\n", "force"),
-    "penetration": ("[supervisor]\npenetration_max_m = 0.0003\n", "penetration"),
+    # A 2 mm step toward the tool (a weld seam) at 0.6 m; the force limit set out of the way. (A
+    # limit below the pad's compression at F_d, 0.4 mm, is refused before the work.)
+    "penetration": (
+        "[supervisor]\npenetration_max_m = 0.0006\nforce_max_N = 500.0\n"
+        "[deviations]\nstep_height = 0.002\nstep_at = 0.6\nstep_width = 0.002\n",
+        "penetration",
+    ),
     "tool_angle": ("[supervisor]\ntool_angle_max_rad = 0.002\n", "tool_angle"),
     "joint_limit": ("[supervisor]\njoint_margin = [0.002, 0.5, 0.005]\n", "joint_limit"),
     # The wall 12 mm beyond its drawing, the approach looking 5 mm past it (within the stroke).

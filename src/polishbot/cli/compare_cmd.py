@@ -87,6 +87,9 @@ def compare(
         bad = [x for x in items if x not in allowed]
         if bad or not items:
             raise click.UsageError(f"{name}: {', '.join(bad) or 'empty'}; choose from {', '.join(allowed)}")
+        twice = sorted({x for x in items if items.count(x) > 1})
+        if twice:
+            raise click.UsageError(f"{name}: {', '.join(twice)} given twice; name each once")
     scenario = load_scenario(config_file, embedded)
     if scenario.coverage.is_full:
         scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
@@ -123,7 +126,14 @@ def _compare_seeds(
         "seed_keys": keys,
         "axes": {"planning.planner": planners, "control.controller": controllers},
     }
-    spec = sweep_from_mapping(doc, "compare: ", given=scenario)
+    from polishbot.errors import ParameterError
+
+    try:
+        spec = sweep_from_mapping(doc, "compare: ", given=scenario)
+    except ParameterError as exc:
+        if exc.field.startswith("compare: seed_keys"):
+            raise ParameterError("--seed-keys", exc.value, exc.rule) from None
+        raise
     with progress_bar("jobs", len(spec.runs)) as progress:
         rows = run_in_memory(spec, workers=jobs, progress=progress)
     failed = [r for r in rows if r.get("error")]

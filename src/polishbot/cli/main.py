@@ -69,6 +69,12 @@ def main(argv: list[str] | None = None) -> int:
     except PolishbotError as exc:
         click.echo(f"polishbot: error: {exc}", err=True)
         return EXIT_USAGE
+    except OSError as exc:
+        # A file that cannot be read or written after the checks (a disk full, a folder removed
+        # meanwhile): one line, and the atomic writes leave nothing half-written.
+        where = f"{exc.filename}: " if exc.filename else ""
+        click.echo(f"polishbot: error: {where}{exc.strerror or exc}", err=True)
+        return EXIT_USAGE
     return rc if isinstance(rc, int) else 0
 
 

@@ -36,6 +36,16 @@ def _check(
     return callback
 
 
+#: The bounds of the options: the sensors' range (800 mm) bounds the standoff.
+MAX_STANDOFF_MM = 800.0
+MAX_SPEED_MM_S = 1000.0
+MAX_WAVINESS_MM = 50.0
+MAX_WAVELENGTH_MM = 20000.0
+MAX_LAG_MM = 20000.0
+#: The longest scan [s].
+MAX_SCAN_S = 1.0e4
+
+
 @click.command()
 @click.option(
     "--surface",
@@ -49,7 +59,7 @@ def _check(
     type=float,
     default=0.0,
     show_default=True,
-    callback=_check("--waviness-mm", 0, None),
+    callback=_check("--waviness-mm", 0, MAX_WAVINESS_MM),
     help="Add waviness of this amplitude [mm] (wavelength --wavelength-mm), unknown to the estimator.",
 )
 @click.option(
@@ -57,14 +67,14 @@ def _check(
     type=float,
     default=200.0,
     show_default=True,
-    callback=_check("--wavelength-mm", 0, None, open_low=True),
+    callback=_check("--wavelength-mm", 0, MAX_WAVELENGTH_MM, open_low=True),
 )
 @click.option(
     "--noise-mm",
     type=float,
     default=1.0,
     show_default=True,
-    callback=_check("--noise-mm", 0, None),
+    callback=_check("--noise-mm", 0, 100.0),
     help="Range noise σ [mm].",
 )
 @click.option(
@@ -72,7 +82,7 @@ def _check(
     type=float,
     default=0.1,
     show_default=True,
-    callback=_check("--dropout", 0, 1),
+    callback=_check("--dropout", 0, 1, open_high=True),
     help="Probability of a lost echo.",
 )
 @click.option(
@@ -96,7 +106,7 @@ def _check(
     type=float,
     default=20.0,
     show_default=True,
-    callback=_check("--speed-mm-s", 0, None, open_low=True),
+    callback=_check("--speed-mm-s", 0, MAX_SPEED_MM_S, open_low=True),
     help="Scan speed along the wall [mm/s].",
 )
 @click.option(
@@ -104,15 +114,15 @@ def _check(
     type=float,
     default=120.0,
     show_default=True,
-    callback=_check("--standoff-mm", 0, None, open_low=True),
-    help="Distance of the mount's swing centre from the wall [mm].",
+    callback=_check("--standoff-mm", 0, MAX_STANDOFF_MM, open_low=True),
+    help="Distance of the mount's swing centre from the wall [mm], within the sensors' range.",
 )
 @click.option(
     "--lag-mm",
     type=float,
     default=15.0,
     show_default=True,
-    callback=_check("--lag-mm", 0, None),
+    callback=_check("--lag-mm", 0, MAX_LAG_MM),
     help="Estimate the wall this far behind the mount's bisector along the wall [mm]: a profile, "
     "with echoes on both sides of each point. 0: at the bisector, online, as the loop asks.",
 )
@@ -156,11 +166,23 @@ def sense(
 
         surface = load_profile_csv(surface_file)
     if waviness_mm > 0:
+        if waviness_mm > 0.25 * wavelength_mm:
+            raise ParameterError(
+                "--waviness-mm", waviness_mm, f"must be at most --wavelength-mm / 4 = {wavelength_mm / 4:g}"
+            )
         surface = Deviations(
             waviness_amplitude=units.mm_to_m(waviness_mm),
             waviness_wavelength=units.mm_to_m(wavelength_mm),
             seed=seed,
         ).apply(surface)
+    duration = units.m_to_mm(surface.length) / speed_mm_s
+    if duration > MAX_SCAN_S:
+        raise ParameterError(
+            "--speed-mm-s",
+            speed_mm_s,
+            f"the scan of the {units.m_to_mm(surface.length):.0f} mm wall would last {duration:.3g} s"
+            f" (at most {MAX_SCAN_S:g} s)",
+        )
     if units.mm_to_m(lag_mm) >= surface.length:
         raise ParameterError(
             "--lag-mm", lag_mm, f"must be shorter than the wall ({units.m_to_mm(surface.length):.0f} mm)"

@@ -113,9 +113,6 @@ def simulate(
     Exit codes: 0 completed, 2 bad input (nothing written), 3 stopped by the supervisor (the
     folder is written, with everything up to the retract; the reason is one line on stderr)."""
     from polishbot import __version__
-    from polishbot.report.run_folder import write_run_folder
-    from polishbot.sim.coverage import run_coverage
-    from polishbot.sim.job import run_job
 
     scenario = load_scenario(config_file, embedded)
     changes: dict[str, object] = {}
@@ -133,6 +130,13 @@ def simulate(
     # A file named in a scenario file is relative to that file's folder; on the command line, to
     # the working folder. The resolved scenario records the absolute path.
     base = config_file.parent if (config_file is not None and drawing_opt is None) else Path.cwd()
+    if scenario.workpiece.is_file and not (base / scenario.workpiece.drawing).is_file():
+        from polishbot.errors import ParameterError
+
+        key = "--drawing" if drawing_opt is not None else f"{config_file}: workpiece.drawing"
+        where = (base / scenario.workpiece.drawing).resolve()
+        rule = f"no such file ({where}); a drawing is 'shell', 'unknown' or a .csv or .dxf file"
+        raise ParameterError(key, scenario.workpiece.drawing, rule)
     loaded = load_and_note_drawing(scenario, base)
     if loaded is not None:
         drawing = loaded.path
@@ -160,18 +164,26 @@ def simulate(
         # Plan before any work: the plan's own checks (the feeds per section, the pass's size)
         # name the scenario's file.
         from polishbot.errors import ParameterError
-        from polishbot.sim.job import plan_job
+        from polishbot.sim.job import check_workpiece
 
         try:
-            plan_job(scenario, drawing)
+            check_workpiece(scenario, drawing, actual, str(actual_file))
         except ParameterError as exc:
-            source = f"{config_file}: " if config_file is not None else ""
+            given = exc.field.startswith(str(actual_file)) if actual_file is not None else False
+            if exc.field == "workpiece.drawing" and drawing_opt is not None:
+                raise ParameterError(f"--drawing {drawing_opt}", exc.value, exc.rule) from None
+            source = f"{config_file}: " if config_file is not None and not given else ""
             raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
     what = (
         "full coverage, a spiral"
         if spiral
         else ("the job" if passes == 1 else f"full coverage, {passes} passes")
     )
+    # The work's modules (and the report's, with matplotlib) load only once the input is checked.
+    from polishbot.report.run_folder import write_run_folder
+    from polishbot.sim.coverage import run_coverage
+    from polishbot.sim.job import run_job
+
     click.echo(f"polishbot {__version__}: simulating {what} (seed {scenario.seed}) …", err=True)
     t0 = time.perf_counter()
     result: Any
@@ -308,6 +320,8 @@ def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any)
 
         base = config_file.parent if config_file is not None else Path.cwd()
         file = Path(cov.target) if Path(cov.target).is_absolute() else base / cov.target
+        if not file.is_file():
+            raise ParameterError(f"{source}coverage.target", cov.target, f"no such file ({file.resolve()})")
         length = None
         if scenario.workpiece.drawing != "unknown":
             from polishbot.sim.job import drawing_path
@@ -350,7 +364,7 @@ def scenario_list() -> None:
 
 
 @scenario.command("show")
-@click.argument("name", type=click.Choice(EMBEDDED))
+@click.argument("name", type=click.Choice(EMBEDDED), metavar="NAME")
 def scenario_show(name: str) -> None:
     """Print the embedded scenario NAME (TOML, every key commented with its unit)."""
     from polishbot.sim.scenario import embedded_scenario_text

@@ -7,7 +7,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy.signal import cont2discrete
 
 from polishbot.control.base import check_positive
 from polishbot.errors import ParameterError
@@ -60,6 +59,8 @@ class DiscretePlant:
             raise ParameterError("den", list(d), "must be finite with a non-zero leading coefficient")
         if n.size > d.size:
             raise ParameterError("num", list(n), "must not be of higher degree than den")
+        from scipy.signal import cont2discrete  # scipy.signal takes 1 s to import: only when used
+
         numd, dend, _ = cont2discrete((n, d), dt, method="zoh")
         return cls(np.ravel(numd), np.ravel(dend), dt)
 

@@ -135,7 +135,8 @@ def tune_controllers(
         def cost(x: Array, to_params: Any = to_params, name: str = name, count: list[int] = count) -> Array:
             xx = np.atleast_2d(x.T).T if x.ndim == 1 else x
             count[0] += xx.shape[1] if xx.ndim == 2 else 1
-            return simulate_batch(name, to_params(xx, limit), plant, r)  # type: ignore[arg-type]
+            mae = simulate_batch(name, to_params(xx, limit), plant, r)  # type: ignore[arg-type]
+            return np.where(np.isfinite(mae), mae, np.inf)  # a diverged loop: the worst, never NaN
 
         res = differential_evolution(
             cost,

@@ -17,6 +17,7 @@ from pydantic import Field, model_validator
 
 from polishbot._model import FrozenModel
 from polishbot.environment.surface import Surface
+from polishbot.errors import ParameterError
 
 __all__ = ["Deviations", "apply_normal_offset", "mount_error"]
 
@@ -65,23 +66,27 @@ class Deviations(FrozenModel):
         Seed of every random choice here.
     """
 
-    waviness_amplitude: float = Field(0.0, ge=0, allow_inf_nan=False)
-    waviness_wavelength: float = Field(0.2, gt=0, allow_inf_nan=False)
+    waviness_amplitude: float = Field(0.0, ge=0, le=0.05, allow_inf_nan=False)
+    waviness_wavelength: float = Field(0.2, gt=0, le=20.0, allow_inf_nan=False)
     bumps: int = Field(0, ge=0, le=1000)
-    bump_height: float = Field(0.002, ge=0, allow_inf_nan=False)
-    bump_width: float = Field(0.01, gt=0, allow_inf_nan=False)
-    step_at: float = Field(0.0, ge=0, allow_inf_nan=False)
-    step_height: float = Field(0.0, allow_inf_nan=False)
-    step_width: float = Field(0.001, gt=0, allow_inf_nan=False)
-    offset_x: float = Field(0.0, allow_inf_nan=False)
-    offset_y: float = Field(0.0, allow_inf_nan=False)
+    bump_height: float = Field(0.002, ge=0, le=0.05, allow_inf_nan=False)
+    bump_width: float = Field(0.01, gt=0, le=1.0, allow_inf_nan=False)
+    step_at: float = Field(0.0, ge=0, le=20.0, allow_inf_nan=False)
+    step_height: float = Field(0.0, ge=-0.05, le=0.05, allow_inf_nan=False)
+    step_width: float = Field(0.001, gt=0, le=1.0, allow_inf_nan=False)
+    offset_x: float = Field(0.0, ge=-0.1, le=0.1, allow_inf_nan=False)
+    offset_y: float = Field(0.0, ge=-0.1, le=0.1, allow_inf_nan=False)
     tilt: float = Field(0.0, ge=-0.5, le=0.5, allow_inf_nan=False)
     seed: int = Field(0, ge=0, lt=2**63)
 
     @model_validator(mode="after")
     def _check(self) -> Deviations:
         if self.waviness_amplitude > 0.25 * self.waviness_wavelength:
-            raise ValueError("waviness_amplitude must be at most a quarter of the wavelength")
+            raise ParameterError(
+                "waviness_amplitude",
+                self.waviness_amplitude,
+                f"must be at most a quarter of waviness_wavelength ({self.waviness_wavelength:g} m)",
+            )
         return self
 
     def apply(self, surface: Surface) -> Surface:

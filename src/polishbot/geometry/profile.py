@@ -41,6 +41,8 @@ POLE_TOL = 5e-4
 #: Longest and shortest plausible profile [m].
 MAX_LENGTH = 20.0
 MIN_LENGTH = 0.01
+#: The farthest a profile's point may lie from the arm's origin [m].
+MAX_COORDINATE = 50.0
 
 
 class ProfileError(PolishbotError, ValueError):
@@ -88,6 +90,26 @@ def self_intersection(points: Any) -> tuple[int, int] | None:
     return lo, hi
 
 
+def check_scale(points: Any, hint: str = "") -> None:
+    """Refuse, with :class:`ProfileError`, finite points of an implausible scale for a workpiece
+    in the arm's cell: a coordinate beyond ``MAX_COORDINATE`` [m], or a polyline longer than
+    ``MAX_LENGTH`` or shorter than ``MIN_LENGTH`` [m]. ``hint`` is added to a message of too
+    large a scale (e.g. that millimetres under a metre header give a wall 1000 times too long)."""
+    p = np.asarray(points, dtype=np.float64)
+    far = np.abs(p).max(axis=1) > MAX_COORDINATE
+    hint = f": {hint}" if hint else ""
+    if far.any():
+        k = int(np.flatnonzero(far)[0])
+        raise ProfileError(
+            f"point {k + 1} = {p[k].tolist()} m lies beyond {MAX_COORDINATE:g} m of the arm{hint}"
+        )
+    length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+    if length > MAX_LENGTH:
+        raise ProfileError(f"the profile is {length:.4g} m long (at most {MAX_LENGTH:g} m){hint}")
+    if length < MIN_LENGTH:
+        raise ProfileError(f"the profile is {length:.3g} m long (at least {MIN_LENGTH:g} m)")
+
+
 def check_profile(points: Any, pole_tol: float = POLE_TOL) -> CheckedProfile:
     """Return the profile oriented from its near pole, or raise :class:`ProfileError`.
 
@@ -107,14 +129,7 @@ def check_profile(points: Any, pole_tol: float = POLE_TOL) -> CheckedProfile:
     if (seg <= 0).any():
         k = int(np.flatnonzero(seg <= 0)[0])
         raise ProfileError(f"point {k + 2} repeats point {k + 1}")
-    length = float(seg.sum())
-    if length > MAX_LENGTH:
-        raise ProfileError(
-            f"the profile is {length:.4g} m long (at most {MAX_LENGTH:g} m): millimetres under an "
-            "x_m,y_m header would give that; use x_mm,y_mm"
-        )
-    if length < MIN_LENGTH:
-        raise ProfileError(f"the profile is {length:.3g} m long (at least {MIN_LENGTH:g} m)")
+    check_scale(p)
     if (p[:, 1] < -pole_tol).any():
         k = int(np.flatnonzero(p[:, 1] < -pole_tol)[0])
         raise ProfileError(f"point {k + 1} has y = {p[k, 1]:.6g} m < 0: a profile lies at y >= 0")

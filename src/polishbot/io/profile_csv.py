@@ -20,6 +20,7 @@ from polishbot import units
 from polishbot.environment import Surface
 from polishbot.environment.surface import folds_back
 from polishbot.errors import PolishbotError
+from polishbot.geometry.profile import ProfileError, check_scale, self_intersection
 
 __all__ = [
     "ProfileFileError",
@@ -31,6 +32,10 @@ __all__ = [
 
 HEADERS = {("x_m", "y_m"): 1.0, ("x_mm", "y_mm"): None}
 SIGMA = {"sigma_m": 1.0, "sigma_mm": 1e-3}
+
+
+#: The most points a profile file may hold.
+MAX_POINTS = 200_000
 
 
 class ProfileFileError(PolishbotError, ValueError):
@@ -92,15 +97,29 @@ def read_profile_table(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.nda
             sig.append(vals[2] * sigma_scale)  # type: ignore[operator]
     if not pts:
         raise ProfileFileError(f"{p}: the file holds no points (empty profile)")
+    if len(pts) > MAX_POINTS:
+        raise ProfileFileError(f"{p}: {len(pts)} points, at most {MAX_POINTS} (a point every 0.1 mm of 20 m)")
     if len(pts) < 4:
         raise ProfileFileError(f"{p}: line {lines[-1][0]}: {len(pts)} points, at least 4 are needed")
     arr = np.array(pts)
     if in_mm:
         arr = units.mm_to_m(arr)
+    try:
+        check_scale(
+            arr, "" if in_mm else "millimetres under an x_m,y_m header would give that; use x_mm,y_mm"
+        )
+    except ProfileError as exc:
+        raise ProfileFileError(f"{p}: {exc}") from None
     fold = folds_back(arr)
     if fold is not None:
         raise ProfileFileError(
             f"{p}: line {lines[1 + fold][0]}: the profile folds back on itself (or repeats a point)"
+        )
+    hit = self_intersection(arr)
+    if hit is not None:
+        raise ProfileFileError(
+            f"{p}: line {lines[1 + hit[1]][0]}: the profile crosses itself (its segment from line"
+            f" {lines[1 + hit[0]][0]} crosses the one from line {lines[1 + hit[1]][0]})"
         )
     return arr, (np.array(sig) if width == 3 else None)
 

@@ -24,6 +24,8 @@ from polishbot.sim.coverage import TargetMap
 __all__ = ["TargetFileError", "load_target_map", "write_target_map"]
 
 HEADER = ("s_mm", "phi_deg", "depth_um")
+#: The deepest removal a map may ask for [µm] (as ``[coverage] target_depth_um``).
+MAX_DEPTH_UM = 1.0e4
 #: Tolerance on the spacing of a regular grid's nodes, relative to the spacing (values rounded in print).
 SPACING_TOL = 1e-3
 
@@ -67,8 +69,10 @@ def load_target_map(path: str | os.PathLike[str], meridian_length: float | None 
             raise TargetFileError(f"{p}: line {line}: not a number: {','.join(row)!r}") from None
         if not all(math.isfinite(v) for v in (s_mm, phi_deg, depth_um)):
             raise TargetFileError(f"{p}: line {line}: NaN or infinite value")
-        if depth_um < 0.0:
-            raise TargetFileError(f"{p}: line {line}: depth_um = {depth_um:g} must be >= 0")
+        if not 0.0 <= depth_um <= MAX_DEPTH_UM:
+            raise TargetFileError(
+                f"{p}: line {line}: depth_um = {depth_um:g} must lie in [0, {MAX_DEPTH_UM:g}]"
+            )
         if not 0.0 <= phi_deg < 360.0:
             raise TargetFileError(f"{p}: line {line}: phi_deg = {phi_deg:g} must lie in [0, 360)")
         if s_mm < 0.0:

@@ -95,6 +95,8 @@ class RobotParams(FrozenModel):
         lo, hi = value
         if not (math.isfinite(lo) and math.isfinite(hi)):
             raise ValueError("bounds must be finite")
+        if max(abs(lo), abs(hi)) > 10.0:
+            raise ValueError("bounds must lie within ±10 (m for the stroke, rad for the angles)")
         if not lo < hi:
             raise ValueError("must be (min, max) with min < max")
         return value

@@ -51,13 +51,13 @@ COARSE = 6
 class SensorSpec(FrozenModel):
     """One ultrasonic rangefinder (SI: m, s, rad, Hz)."""
 
-    min_range: float = Field(0.03, ge=0, allow_inf_nan=False, description="blind zone [m]")
+    min_range: float = Field(0.03, ge=0, le=10.0, allow_inf_nan=False, description="blind zone [m]")
     max_range: float = Field(0.8, gt=0, le=20.0, allow_inf_nan=False, description="largest range [m]")
     beam_half_angle: float = Field(math.radians(8.0), gt=0, lt=math.pi / 2, description="α [rad]")
     rate_hz: float = Field(40.0, gt=0, le=1000, description="update rate [Hz]")
     latency: float = Field(0.005, ge=0, le=1.0, description="delay to delivery [s]")
     noise_std: float = Field(0.001, ge=0, le=0.5, allow_inf_nan=False, description="Gaussian noise σ [m]")
-    quantization: float = Field(0.0003, ge=0, allow_inf_nan=False, description="resolution [m]")
+    quantization: float = Field(0.0003, ge=0, le=0.01, allow_inf_nan=False, description="resolution [m]")
     dropout: float = Field(0.0, ge=0, le=1, description="probability of no echo")
     spike: float = Field(0.0, ge=0, le=1, description="probability of a multipath spike")
     spike_min: float = Field(0.02, ge=0, le=10.0, description="smallest extra path of a spike [m]")
@@ -66,22 +66,34 @@ class SensorSpec(FrozenModel):
     @model_validator(mode="after")
     def _check(self) -> SensorSpec:
         if self.min_range >= self.max_range:
-            raise ValueError("min_range must be below max_range")
+            raise ParameterError(
+                "min_range", self.min_range, f"must be below max_range ({self.max_range:g} m)"
+            )
         if self.spike_min > self.spike_max:
-            raise ValueError("spike_min must not exceed spike_max")
+            raise ParameterError(
+                "spike_min", self.spike_min, f"must not exceed spike_max ({self.spike_max:g} m)"
+            )
         return self
 
 
 class ArrayGeometry(FrozenModel):
     """Where the three sensors sit on the big arm (Fig. 2), SI."""
 
-    a: float = Field(0.06, ge=0, allow_inf_nan=False, description="o' above the big arm [m]")
-    l0: float = Field(0.15, allow_inf_nan=False, description="o' ahead of the forearm joint along x [m]")
-    b: float = Field(0.04, ge=0, allow_inf_nan=False, description="sensor length [m]")
+    a: float = Field(0.06, ge=0, le=1.0, allow_inf_nan=False, description="o' above the big arm [m]")
+    l0: float = Field(
+        0.15, ge=-1.0, le=1.0, allow_inf_nan=False, description="o' ahead of the forearm joint along x [m]"
+    )
+    b: float = Field(0.04, ge=0, le=0.5, allow_inf_nan=False, description="sensor length [m]")
     psi: float = Field(
         math.radians(30.0), gt=0, lt=math.pi, description="angle between sensors 2 and 3 [rad]"
     )
-    x1: float | None = Field(None, description="sensor 1 along x from the joint [m]; default l0")
+    x1: float | None = Field(
+        None,
+        ge=-1.0,
+        le=1.0,
+        allow_inf_nan=False,
+        description="sensor 1 along x from the joint [m]; default l0",
+    )
 
     @property
     def sensor1_x(self) -> float:

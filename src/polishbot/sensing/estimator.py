@@ -41,9 +41,10 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from polishbot._model import FrozenModel
+from polishbot.errors import ParameterError
 from polishbot.sensing.array import Reading
 
 __all__ = ["ContactTarget", "EstimatorConfig", "WallEstimate", "WallEstimator"]
@@ -61,7 +62,7 @@ _RIDGE = {k: 1e-12 * np.eye(k + 1) for k in (1, 2, 3)}  # by the polynomial's or
 class EstimatorConfig(FrozenModel):
     """Settings of the wall estimator (SI); the defaults suit a scan at 20 mm/s."""
 
-    noise_std: float = Field(0.001, gt=0, description="assumed range noise σ [m]")
+    noise_std: float = Field(0.001, gt=0, le=0.1, description="assumed range noise σ [m]")
     window_time: float = Field(3.0, gt=0, le=60.0, description="how long readings are kept [s]")
     max_points: int = Field(600, ge=6, le=20000, description="most readings kept")
     min_points: int = Field(10, ge=3, le=10000, description="readings needed near the query for a fit")
@@ -71,29 +72,45 @@ class EstimatorConfig(FrozenModel):
         le=10000,
         description="refit after this many new readings (or a quarter of those kept, if fewer)",
     )
-    gate: float = Field(0.008, gt=0, description="largest residual accepted once fitted [m]")
-    huber: float = Field(1.5, gt=0, description="Huber threshold in units of σ")
-    stale_after: float = Field(0.15, gt=0, description="time without echoes before 'stale' [s]")
-    gamma_growth: float = Field(math.radians(20.0), ge=0, description="growth of σ_γ when stale [rad/s]")
-    distance_growth: float = Field(0.02, ge=0, description="growth of σ_d when stale [m/s]")
-    gamma_ref: float = Field(math.radians(1.0), gt=0, description="σ_γ at which confidence is 1/2 [rad]")
-    bandwidth: float = Field(0.06, gt=0, description="radius of the local fit around the query [m]")
+    gate: float = Field(0.008, gt=0, le=1.0, description="largest residual accepted once fitted [m]")
+    huber: float = Field(1.5, gt=0, le=100.0, description="Huber threshold in units of σ")
+    stale_after: float = Field(0.15, gt=0, le=60.0, description="time without echoes before 'stale' [s]")
+    gamma_growth: float = Field(
+        math.radians(20.0), ge=0, le=100.0, description="growth of σ_γ when stale [rad/s]"
+    )
+    distance_growth: float = Field(0.02, ge=0, le=10.0, description="growth of σ_d when stale [m/s]")
+    gamma_ref: float = Field(
+        math.radians(1.0), gt=0, le=1.6, description="σ_γ at which confidence is 1/2 [rad]"
+    )
+    bandwidth: float = Field(0.06, gt=0, le=1.0, description="radius of the local fit around the query [m]")
     iterations: int = Field(
         1, ge=1, le=50, description="Gauss-Newton iterations of a warm-started fit (cold: 3 more)"
     )
     max_sigma_gamma: float = Field(
-        math.radians(3.0), gt=0, description="largest σ_γ of a valid estimate [rad]"
+        math.radians(3.0), gt=0, le=1.6, description="largest σ_γ of a valid estimate [rad]"
     )
-    curvature_significance: float = Field(1.5, ge=0, description="keep c2 only if |c2| > this × σ(c2)")
-    cubic_significance: float = Field(3.0, ge=0, description="keep c3 only if |c3| > this × σ(c3)")
+    curvature_significance: float = Field(
+        1.5, ge=0, le=100.0, description="keep c2 only if |c2| > this × σ(c2)"
+    )
+    cubic_significance: float = Field(3.0, ge=0, le=100.0, description="keep c3 only if |c3| > this × σ(c3)")
     cubic_reach: float = Field(
-        0.5, ge=0, description="fit c3 only where the echoes reach this × bandwidth to both sides"
+        0.5, ge=0, le=2.0, description="fit c3 only where the echoes reach this × bandwidth to both sides"
     )
     max_extrapolation: float = Field(
-        0.01, ge=0, description="largest distance of a valid query beyond the fitted echoes [m]"
+        0.01, ge=0, le=1.0, description="largest distance of a valid query beyond the fitted echoes [m]"
     )
     quadratic: bool = Field(True, description="fit the wall's curvature where significant (else a line)")
     cubic: bool = Field(True, description="fit the change of the curvature along the wall where significant")
+
+    @model_validator(mode="after")
+    def _points(self) -> EstimatorConfig:
+        if self.min_points > self.max_points:
+            raise ParameterError(
+                "min_points",
+                self.min_points,
+                f"must not exceed max_points ({self.max_points}): no fit could start",
+            )
+        return self
 
 
 @dataclass(frozen=True)

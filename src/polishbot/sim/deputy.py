@@ -34,15 +34,15 @@ Array = npt.NDArray[np.float64]
 class DeputyParams(FrozenModel):
     """The deputy body's rotor, limits and index controller (SI, radians)."""
 
-    inertia_kg_m2: float = Field(5.0, gt=0, allow_inf_nan=False)
-    friction_N_m_s: float = Field(0.5, ge=0, allow_inf_nan=False)
-    torque_max_N_m: float = Field(40.0, gt=0, allow_inf_nan=False)
-    speed_max_rad_s: float = Field(1.0, gt=0, allow_inf_nan=False)
-    accel_max_rad_s2: float = Field(2.0, gt=0, allow_inf_nan=False)
-    jerk_max_rad_s3: float = Field(20.0, gt=0, allow_inf_nan=False)
-    bandwidth_Hz: float = Field(8.0, gt=0, allow_inf_nan=False)
-    settle_tolerance_rad: float = Field(1e-4, gt=0, allow_inf_nan=False)
-    max_settle_s: float = Field(1.0, ge=0, allow_inf_nan=False)
+    inertia_kg_m2: float = Field(5.0, gt=0, le=1e4, allow_inf_nan=False)
+    friction_N_m_s: float = Field(0.5, ge=0, le=1e4, allow_inf_nan=False)
+    torque_max_N_m: float = Field(40.0, gt=0, le=1e5, allow_inf_nan=False)
+    speed_max_rad_s: float = Field(1.0, gt=0, le=100.0, allow_inf_nan=False)
+    accel_max_rad_s2: float = Field(2.0, gt=0, le=1e3, allow_inf_nan=False)
+    jerk_max_rad_s3: float = Field(20.0, gt=0, le=1e5, allow_inf_nan=False)
+    bandwidth_Hz: float = Field(8.0, gt=0, le=100.0, allow_inf_nan=False)
+    settle_tolerance_rad: float = Field(1e-4, gt=0, le=0.1, allow_inf_nan=False)
+    max_settle_s: float = Field(1.0, ge=0, le=60.0, allow_inf_nan=False)
 
 
 def rotor_step(

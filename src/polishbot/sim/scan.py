@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Annotated
 
 import numpy as np
 import numpy.typing as npt
@@ -37,13 +38,17 @@ __all__ = ["ScanConfig", "ScanRecord", "scan_wall"]
 Array = npt.NDArray[np.float64]
 
 
+#: An angle of the servo's sweep [deg].
+Degrees = Annotated[float, Field(ge=-360.0, le=360.0, allow_inf_nan=False)]
+
+
 class ScanConfig(FrozenModel):
     """The scan pass (SI, degrees at the edge where named)."""
 
     speed_m_s: float = Field(0.06, gt=0, le=1.0, allow_inf_nan=False)
     accel_m_s2: float = Field(0.5, gt=0, le=10.0, allow_inf_nan=False)
     jerk_m_s3: float = Field(10.0, gt=0, le=1e4, allow_inf_nan=False)
-    sweep_deg: tuple[float, float] = (-50.0, 230.0)
+    sweep_deg: tuple[Degrees, Degrees] = (-50.0, 230.0)
     sweep_rate_deg_s: float = Field(150.0, gt=0, le=3600.0, allow_inf_nan=False)
     knot_spacing_m: float = Field(0.02, ge=0.002, le=0.2, allow_inf_nan=False)
     trust_sigma_m: float = Field(0.0005, gt=0, le=0.05, allow_inf_nan=False)

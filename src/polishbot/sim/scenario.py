@@ -3,11 +3,12 @@ key names or comments). ``default_scenario.toml`` in this package is the embedde
 
 from __future__ import annotations
 
+import itertools
 import math
 import tomllib
 from collections.abc import Sequence
 from importlib.resources import files
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
@@ -41,10 +42,19 @@ __all__ = [
 ]
 
 
+#: Bounded elements of the tuples below: a force threshold [N]; a time [s]; a joint margin [m or
+#: rad]; an x of the envelope [m]; a feed [m/s].
+Threshold = Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)]
+Seconds = Annotated[float, Field(ge=0, le=1e4, allow_inf_nan=False)]
+Margin = Annotated[float, Field(ge=0, le=0.5, allow_inf_nan=False)]
+Metres = Annotated[float, Field(ge=-10.0, le=10.0, allow_inf_nan=False)]
+Feed = Annotated[float, Field(gt=0, le=2.0, allow_inf_nan=False)]
+
+
 class ShellConfig(FrozenModel):
-    radius_m: float = Field(0.313, gt=0, allow_inf_nan=False)
-    cylinder_length_m: float = Field(0.850, gt=0, allow_inf_nan=False)
-    x0_m: float = Field(0.5, allow_inf_nan=False)
+    radius_m: float = Field(0.313, ge=0.02, le=2.0, allow_inf_nan=False)
+    cylinder_length_m: float = Field(0.850, gt=0, le=10.0, allow_inf_nan=False)
+    x0_m: float = Field(0.5, ge=-10.0, le=10.0, allow_inf_nan=False)
 
 
 class WorkpieceConfig(FrozenModel):
@@ -56,7 +66,7 @@ class WorkpieceConfig(FrozenModel):
     drawing: str = Field("shell", min_length=1)
     dxf_layer: str | None = None
     corner_radius_m: float = Field(0.05, gt=0, le=1.0, allow_inf_nan=False)
-    envelope_x_m: tuple[float, float] | None = None
+    envelope_x_m: tuple[Metres, Metres] | None = None
     envelope_radius_m: float | None = Field(None, gt=0, le=5.0, allow_inf_nan=False)
 
     @model_validator(mode="after")
@@ -64,7 +74,7 @@ class WorkpieceConfig(FrozenModel):
         if self.envelope_x_m is not None:
             lo, hi = self.envelope_x_m
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                raise ValueError(f"envelope_x_m must be finite [min, max] with min < max, got {[lo, hi]}")
+                raise ParameterError("envelope_x_m", [lo, hi], "must be [min, max] with min < max")
         return self
 
     @property
@@ -81,7 +91,7 @@ class PlanningConfig(FrozenModel):
     feed per section."""
 
     planner: Literal["scurve", "trapezoid", "stop"] = "scurve"
-    feeds_m_s: tuple[float, ...] | None = None
+    feeds_m_s: tuple[Feed, ...] | None = None
     feed_curved_m_s: float = Field(0.05, gt=0, le=2.0, allow_inf_nan=False)
     feed_straight_m_s: float = Field(0.075, gt=0, le=2.0, allow_inf_nan=False)
     amax_m_s2: float = Field(1.0, gt=0, le=100.0, allow_inf_nan=False)
@@ -117,36 +127,46 @@ class PlanningConfig(FrozenModel):
 STRAIGHT_CURVATURE = 0.2
 
 
+def _strictly_decreasing(cls: type, value: tuple[float, ...]) -> tuple[float, ...]:
+    """A field validator: HSIC's thresholds fall from the outermost to the innermost band."""
+    if not all(a > b for a, b in itertools.pairwise(value)):
+        raise ValueError("must be strictly decreasing (1 > 2 > 3 > 4 > 0)")
+    return value
+
+
 class Gains(FrozenModel):
     """Gains of a force controller: output units per N of error (K_i per N·s, K_d per N/s).
     The defaults are each controller's best of ``polishbot tune-force`` on the default job
     (docs/force_loop_tuning.md), to three digits."""
 
-    kp: float = Field(6.94, allow_inf_nan=False)
-    ki: float = Field(1030.0, allow_inf_nan=False)
-    kd: float = Field(0.00486, allow_inf_nan=False)
+    kp: float = Field(6.94, ge=0, le=1e6, allow_inf_nan=False)
+    ki: float = Field(1030.0, ge=0, le=1e6, allow_inf_nan=False)
+    kd: float = Field(0.00486, ge=0, le=1e3, allow_inf_nan=False)
 
 
 class HSICGains(Gains):
     """HSIC's gains, thresholds (N of force error, N per sample of its change) and reading."""
 
-    kp: float = Field(6.49, allow_inf_nan=False)
-    ki: float = Field(165.0, allow_inf_nan=False)
-    kd: float = Field(0.0, allow_inf_nan=False)
-    e_thresholds_N: tuple[float, float, float, float] = (8.92, 2.97, 0.892, 0.0892)
-    de_thresholds_N: tuple[float, float, float, float] = (5.0, 2.0, 0.5, 0.1)
+    kp: float = Field(6.49, ge=0, le=1e6, allow_inf_nan=False)
+    ki: float = Field(165.0, ge=0, le=1e6, allow_inf_nan=False)
+    kd: float = Field(0.0, ge=0, le=1e3, allow_inf_nan=False)
+    e_thresholds_N: tuple[Threshold, Threshold, Threshold, Threshold] = (8.92, 2.97, 0.892, 0.0892)
+    de_thresholds_N: tuple[Threshold, Threshold, Threshold, Threshold] = (5.0, 2.0, 0.5, 0.1)
     form: Literal["positional", "incremental"] = "incremental"
+
+    _decreasing = field_validator("e_thresholds_N", "de_thresholds_N")(_strictly_decreasing)
 
 
 class ExtendedHSICGains(Gains):
     """ExtendedHSIC's gains and thresholds, its peak memory and inhibition (positional form)."""
 
-    kp: float = Field(9.23, allow_inf_nan=False)
-    ki: float = Field(636.0, allow_inf_nan=False)
-    kd: float = Field(0.0, allow_inf_nan=False)
-    e_thresholds_N: tuple[float, float, float, float] = (3.32, 1.66, 0.553, 0.111)
-    de_thresholds_N: tuple[float, float, float, float] = (5.0, 2.0, 0.5, 0.1)
-    memory_gain: float = Field(0.2, ge=0, allow_inf_nan=False)
+    kp: float = Field(9.23, ge=0, le=1e6, allow_inf_nan=False)
+    ki: float = Field(636.0, ge=0, le=1e6, allow_inf_nan=False)
+    kd: float = Field(0.0, ge=0, le=1e3, allow_inf_nan=False)
+    e_thresholds_N: tuple[Threshold, Threshold, Threshold, Threshold] = (3.32, 1.66, 0.553, 0.111)
+    de_thresholds_N: tuple[Threshold, Threshold, Threshold, Threshold] = (5.0, 2.0, 0.5, 0.1)
+    _decreasing = field_validator("e_thresholds_N", "de_thresholds_N")(_strictly_decreasing)
+    memory_gain: float = Field(0.2, ge=0, le=10.0, allow_inf_nan=False)
     inhibit_samples: int = Field(5, ge=0, le=10000)
 
 
@@ -163,6 +183,10 @@ class ToolConfig(FrozenModel):
     preston_m2_N: float = Field(1e-10, gt=0, le=1e-6, allow_inf_nan=False)
 
 
+#: The most bite the force loop may command beyond its base [m]: u_max · force_gain_m.
+MAX_BITE_AUTHORITY = 0.05
+
+
 class ControlConfig(FrozenModel):
     """The force loop: which controller, its set point and authority, each controller's gains
     (so that ``--controller`` switches to gains chosen for that controller), and the joints'
@@ -170,13 +194,25 @@ class ControlConfig(FrozenModel):
 
     controller: Literal["pid", "hsic", "extended-hsic"] = "hsic"
     desired_force_N: float = Field(20.0, gt=0, le=1000.0, allow_inf_nan=False)
-    u_max: float = Field(20.0, gt=0, allow_inf_nan=False)
-    force_gain_m: float = Field(1e-4, gt=0, allow_inf_nan=False)
-    joint_bandwidth_Hz: float = Field(15.0, gt=0, allow_inf_nan=False)
+    u_max: float = Field(20.0, gt=0, le=1e6, allow_inf_nan=False)
+    force_gain_m: float = Field(1e-4, gt=0, le=0.1, allow_inf_nan=False)
+    joint_bandwidth_Hz: float = Field(15.0, gt=0, le=500.0, allow_inf_nan=False)
     joint_control: Literal["computed-torque", "pid", "pid+feedforward"] = "computed-torque"
     pid: Gains = Field(default_factory=Gains)
     hsic: HSICGains = Field(default_factory=HSICGains)
     extended_hsic: ExtendedHSICGains = Field(default_factory=ExtendedHSICGains)
+
+    @model_validator(mode="after")
+    def _authority(self) -> ControlConfig:
+        if self.u_max * self.force_gain_m > MAX_BITE_AUTHORITY:
+            raise ParameterError(
+                "force_gain_m",
+                self.force_gain_m,
+                f"with u_max = {self.u_max:g} gives the force loop"
+                f" {self.u_max * self.force_gain_m * 1e3:.3g} mm of bite;"
+                f" u_max · force_gain_m must be at most {MAX_BITE_AUTHORITY * 1e3:g} mm",
+            )
+        return self
 
     @property
     def thresholds(self) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
@@ -221,7 +257,7 @@ class SensingConfig(FrozenModel):
     angle_slope_noise: float = Field(100.0, ge=0, le=1e6, allow_inf_nan=False)
     angle_time_constant_s: float = Field(0.05, gt=0, le=10.0, allow_inf_nan=False)
     angle_rate_max_rad_s: float = Field(3.0, gt=0, le=100.0, allow_inf_nan=False)
-    blackouts_s: tuple[tuple[float, float], ...] = ()
+    blackouts_s: tuple[tuple[Seconds, Seconds], ...] = ()
     seed_offset: int = Field(1, ge=0, lt=2**63, description="added to the scenario's seed for the sensors")
     sensor: SensorSpec = Field(default_factory=SensorSpec)
     geometry: ArrayGeometry = Field(default_factory=ArrayGeometry)
@@ -237,7 +273,7 @@ class SensingConfig(FrozenModel):
     def _blackouts(self) -> SensingConfig:
         for t0, t1 in self.blackouts_s:
             if not (t1 >= t0):
-                raise ValueError(f"blackouts_s: each [start, end] needs end >= start, got {[t0, t1]}")
+                raise ParameterError("blackouts_s", [t0, t1], "each [start, end] needs end >= start")
         return self
 
 
@@ -249,7 +285,7 @@ class SupervisorConfig(FrozenModel):
     penetration_max_m: float = Field(0.003, gt=0, le=0.1, allow_inf_nan=False)
     tool_angle_max_rad: float = Field(0.35, gt=0, le=1.6, allow_inf_nan=False)
     contact_loss_max_s: float = Field(0.5, gt=0, le=100.0, allow_inf_nan=False)
-    joint_margin: tuple[float, float, float] = (0.002, 0.005, 0.005)
+    joint_margin: tuple[Margin, Margin, Margin] = (0.002, 0.005, 0.005)
     approach_timeout_s: float = Field(30.0, gt=0, le=1000.0, allow_inf_nan=False)
 
 
@@ -317,7 +353,7 @@ class CoverageConfig(FrozenModel):
     passes: int = Field(1, ge=1, le=3600)
     footprint_width_m: float = Field(0.03, gt=0, le=1.0, allow_inf_nan=False)
     runout_m: float = Field(0.0, ge=0, le=0.05, allow_inf_nan=False)
-    runout_phase_rad: float = Field(0.0, allow_inf_nan=False)
+    runout_phase_rad: float = Field(0.0, ge=-2 * math.pi, le=2 * math.pi, allow_inf_nan=False)
     return_speed_m_s: float = Field(0.2, gt=0, le=10.0, allow_inf_nan=False)
     surface_speed_m_s: float = Field(0.25, gt=0, le=10.0, allow_inf_nan=False)
     pitch_m: float | None = Field(None, gt=0, le=1.0, allow_inf_nan=False)
@@ -332,23 +368,31 @@ class CoverageConfig(FrozenModel):
     @model_validator(mode="after")
     def _consistent(self) -> CoverageConfig:
         if self.target == "uniform" and self.target_depth_um is None:
-            raise ValueError('target = "uniform" needs target_depth_um')
+            raise ParameterError("target_depth_um", None, 'is needed by target = "uniform"')
         if self.target is None and self.target_depth_um is not None:
-            raise ValueError('target_depth_um needs target = "uniform"')
+            raise ParameterError("target_depth_um", self.target_depth_um, 'needs target = "uniform"')
         if self.target not in (None, "uniform") and self.target_depth_um is not None:
-            raise ValueError("target_depth_um is for a uniform target; a map file gives its own depths")
+            raise ParameterError(
+                "target_depth_um",
+                self.target_depth_um,
+                "is for a uniform target; a map file gives its own depths",
+            )
         if self.strategy == "spiral":
             if self.pitch_m is None and self.target is None:
-                raise ValueError("the spiral needs pitch_m or a target (its depth sets the pitch)")
+                raise ParameterError(
+                    "pitch_m", None, "or a target is needed by the spiral (a target's depth sets the pitch)"
+                )
             if self.pitch_m is not None and self.target is not None:
-                raise ValueError("give the spiral pitch_m or a target, not both: the target sets the pitch")
+                raise ParameterError("pitch_m", self.pitch_m, "give the spiral pitch_m or a target, not both")
             if self.pitch_m is not None and self.pitch_m > self.footprint_width_m:
-                raise ValueError(
-                    f"pitch_m {self.pitch_m:g} leaves bare bands between the turns"
-                    f" (at most the footprint's width, {self.footprint_width_m:g} m)"
+                raise ParameterError(
+                    "pitch_m",
+                    self.pitch_m,
+                    "leaves bare bands between the turns"
+                    f" (at most footprint_width_m, {self.footprint_width_m:g} m)",
                 )
         elif self.pitch_m is not None:
-            raise ValueError('pitch_m is the spiral\'s (strategy = "spiral")')
+            raise ParameterError("pitch_m", self.pitch_m, 'is the spiral\'s (strategy = "spiral")')
         return self
 
     @property
@@ -387,6 +431,29 @@ class Scenario(FrozenModel):
     simulation: SimulationConfig = Field(default_factory=SimulationConfig)
     coverage: CoverageConfig = Field(default_factory=CoverageConfig)
     deputy: DeputyParams = Field(default_factory=DeputyParams)
+
+    @model_validator(mode="after")
+    def _rates(self) -> Scenario:
+        # The joint loops are discrete at the control period: beyond a tenth of its rate they ring.
+        top = 0.1 / self.simulation.control_period_s
+        if self.control.joint_bandwidth_Hz > top:
+            raise ParameterError(
+                "control.joint_bandwidth_Hz",
+                self.control.joint_bandwidth_Hz,
+                f"must be at most a tenth of the control rate ({top:g} Hz at"
+                f" simulation.control_period_s = {self.simulation.control_period_s:g} s)",
+            )
+        # The pad's compression at the set point: past the supervisor's limit the job would stop at
+        # the touch (and the tool's target would lie that far behind the wall).
+        squeeze = self.control.desired_force_N / self.contact.stiffness
+        if squeeze > self.supervisor.penetration_max_m:
+            raise ParameterError(
+                "control.desired_force_N",
+                self.control.desired_force_N,
+                f"compresses the pad by F_d / contact.stiffness = {squeeze * 1e3:.3g} mm,"
+                f" beyond supervisor.penetration_max_m = {self.supervisor.penetration_max_m * 1e3:g} mm",
+            )
+        return self
 
     @classmethod
     def from_toml_text(cls, text: str, source: str = "<scenario>") -> Scenario:
