@@ -134,6 +134,16 @@ _add("simulate scenario: missing file", ["simulate", "--config", "nothere.toml",
 _add("simulate scenario: a folder", ["simulate", "--config", ".", "--out", "run"])
 _add("compare scenario: bad value", ["compare", "--config", "job.toml"], {"job.toml": "[robot]\nm1 = -1\n"})
 _add(
+    "compare scenario: out of reach",
+    ["compare", "--config", "job.toml"],
+    {"job.toml": "[deviations]\noffset_y = 0.08\n"},
+)
+_add(
+    "tune-force scenario: out of reach",
+    ["tune-force", "--config", "job.toml", "--trials", "1"],
+    {"job.toml": "[shell]\nradius_m = 0.6\n"},
+)
+_add(
     "tune-force scenario: bad value",
     ["tune-force", "--config", "job.toml", "--trials", "1"],
     {"job.toml": "[control]\ndesired_force_N = nan\n"},

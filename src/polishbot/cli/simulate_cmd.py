@@ -304,6 +304,22 @@ def load_scenario(config_file: Path | None, embedded: str | None) -> Any:
     return Scenario.from_toml_text(embedded_scenario_text(name), f"{name} scenario")
 
 
+def check_shell_in_reach(scenario: Any, config_file: Path | None) -> None:
+    """Refuse, before any work, a ``[shell]`` drawing or its ``[deviations]`` out of the arm's
+    reach, or a pass too long (:func:`polishbot.sim.job.check_workpiece`), naming the scenario's
+    file; drawing files and "unknown" are checked where they are loaded."""
+    if scenario.workpiece.drawing != "shell":
+        return
+    from polishbot.errors import ParameterError
+    from polishbot.sim.job import check_workpiece
+
+    try:
+        check_workpiece(scenario)
+    except ParameterError as exc:
+        source = f"{config_file}: " if config_file is not None else ""
+        raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
+
+
 def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any) -> tuple[Any, Any]:
     """Return the scenario (a target file's path made absolute, as the resolved scenario records
     it) and the ``[coverage] target`` map the file holds (None otherwise), checked against the
