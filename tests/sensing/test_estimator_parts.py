@@ -49,3 +49,29 @@ def test_trapezoid_phase_lengths_in_closed_form(
     assert p.phase_durations[3] == pytest.approx((length - l2 - l6) / vp, rel=1e-12)
     for k in (0, 2, 4, 6):
         assert p.phase_durations[k] == 0.0 and p.phase_lengths[k] == 0.0
+
+
+def test_the_estimators_sigmas_are_calibrated_on_a_flat_wall() -> None:
+    """σ_γ and σ_d against the estimates' own errors over seeds (flat wall, Gaussian noise only):
+    about 68 % of the errors within 1σ and 95 % within 2σ if the σ are right. Measured: 81 % and
+    98 % for γ, 78 % and 97 % for d (the σ are some 20 % conservative: the noise scale's floor is
+    the sensors' σ). A σ forced to zero, halved or doubled leaves this band."""
+    from polishbot.environment import Surface
+    from polishbot.geometry import Line
+    from polishbot.geometry import Path as GPath
+    from polishbot.sensing import ScanConfig, SensorSpec, scan_surface
+
+    flat = Surface.from_path(GPath((Line((0.0, 0.3), (0.4, 0.3)),)))
+    spec = SensorSpec(noise_std=0.001, dropout=0.0, spike=0.0, quantization=0.0)
+    z_g, z_d = [], []
+    for seed in range(8):
+        r = scan_surface(flat, spec, config=ScanConfig(standoff=0.12, speed=0.1, eval_every=10), seed=seed)
+        ok = r.valid & (r.t > 0.5) & (r.t < r.t[-1] - 0.1)  # after the warm-up, before the end
+        assert ok.sum() > 200
+        z_g.append(r.gamma_error[ok] / r.sigma_gamma[ok])
+        z_d.append(r.distance_error[ok] / r.sigma_distance[ok])
+    for z in (np.concatenate(z_g), np.concatenate(z_d)):
+        within1, within2 = np.mean(np.abs(z) <= 1.0), np.mean(np.abs(z) <= 2.0)
+        assert 0.6 <= within1 <= 0.92, within1
+        assert within2 >= 0.9, within2
+        assert 0.6 <= float(np.std(z)) <= 1.25

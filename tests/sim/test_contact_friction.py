@@ -149,3 +149,58 @@ def test_tool_and_contact_values_beyond_the_validated_range_are_refused(
     text = f"[{section}]\n{key} = {value}\n"
     with pytest.raises(ParameterError, match=rf"{section}\.{key}"):
         Scenario.from_toml_text(text, "job.toml")
+
+
+def test_every_output_of_the_contact_against_its_formula_with_every_input_moving() -> None:
+    """The wall moved by its mode (w, ẇ) and by the runout (Δy, its rate), the tool sliding,
+    sinking, turning, spun by a spindle at a tilt, the shell turning: each field of the contact
+    state against the module's formulas, worked out here for the straight wall (n̂ = (0, −1),
+    t̂ = (1, 0))."""
+    k, c, mu, v_eps, r = 5e4, 50.0, 0.3, 1e-3, 0.025
+    params = ContactParams(stiffness=k, damping=c, friction=mu, slip_velocity=v_eps)
+    w, w_dot, dy, vy_wall = 1e-4, 0.01, 2e-4, 0.003
+    cx, cy = 0.9, 0.313 + dy - r + 3e-4
+    vx, vy, rate, angle, ws, shell = 0.04, 0.002, 1.5, math.pi / 2 + 0.2, 200.0, 0.3
+    st = contact_force(
+        WALL, (cx, cy), (vx, vy), r, params, wall_offset=w, wall_velocity=w_dot, tool_rate=rate,
+        tool_angle=angle, spindle=ws, shell_rate=shell, wall_shift=(dy, vy_wall),
+    )  # fmt: skip
+    d = (0.313 + dy - cy) - w  # the centre's distance from the moved wall
+    delta = r - d
+    delta_dot = (vy - vy_wall) + w_dot
+    fn = k * delta + c * delta_dot
+    vt = vx - r * rate
+    cross = -math.cos(angle)  # (â × n̂)·ẑ with n̂ = (0, −1)
+    p_y = cy + r  # the contact point's y
+    vz = -ws * r * cross - shell * p_y
+    root = math.sqrt(vt * vt + vz * vz + v_eps * v_eps)
+    ft, fz = -mu * fn * vt / root, -mu * fn * vz / root
+    assert st.in_contact and fn > 0
+    assert st.penetration == pytest.approx(delta, rel=1e-12)
+    assert st.normal_force == pytest.approx(fn, rel=1e-12)
+    assert st.normal == pytest.approx((0.0, -1.0)) and st.tangent == pytest.approx((1.0, 0.0))
+    assert st.force == pytest.approx((ft, -fn), rel=1e-12)
+    assert st.slip == pytest.approx(vt, rel=1e-12)
+    assert st.slip_z == pytest.approx(vz, rel=1e-12)
+    assert st.spindle_speed == pytest.approx(ws * r * abs(cross), rel=1e-12)
+    assert st.moment == pytest.approx(-r * ft, rel=1e-12)
+    assert st.force_z == pytest.approx(fz, rel=1e-12)
+    assert st.shell_torque == pytest.approx(-p_y * fz, rel=1e-12)
+
+
+def test_off_the_wall_and_pulling_away_the_contact_gives_no_force() -> None:
+    """Clear of the wall: no force, the (negative) penetration reported, not in contact. Just
+    touching but leaving faster than the spring pushes (k·δ + c·δ̇ < 0): in contact, no force
+    (the pad never pulls), no friction."""
+    params = ContactParams(stiffness=5e4, damping=50.0)
+    r = 0.025
+    clear = contact_force(WALL, (0.9, 0.313 - r - 1e-3), (0.01, 0.0), r, params)
+    assert not clear.in_contact and clear.normal_force == 0.0 and clear.force == (0.0, 0.0)
+    assert clear.penetration == pytest.approx(-1e-3, rel=1e-9)
+    leaving = contact_force(WALL, (0.9, 0.313 - r + 1e-5), (0.01, -0.5), r, params)
+    assert leaving.in_contact and leaving.penetration == pytest.approx(1e-5, rel=1e-6)
+    assert leaving.normal_force == 0.0 and leaving.force == (0.0, 0.0) and leaving.moment == 0.0
+    # Without a spindle angle the spindle adds nothing, whatever its speed.
+    plain = contact_force(WALL, (0.9, 0.313 - r + 3e-4), (0.02, 0.0), r, params)
+    spun = contact_force(WALL, (0.9, 0.313 - r + 3e-4), (0.02, 0.0), r, params, spindle=500.0)
+    assert spun == plain and plain.spindle_speed == 0.0 and plain.slip_z == 0.0

@@ -60,6 +60,8 @@ class ScanResult:
     valid: npt.NDArray[np.bool_]
     stale: npt.NDArray[np.bool_]
     sigma_gamma: Array
+    #: The estimates' own σ_d [m] (along the query ray).
+    sigma_distance: Array
     faults: dict[str, int] = field(default_factory=dict)
 
     @property
@@ -113,7 +115,9 @@ def scan_surface(
     if cfg.lag >= s1 - s0:
         raise ParameterError("lag", cfg.lag, f"must be shorter than the wall scanned ({s1 - s0:.4g} m)")
     n_steps = int((s1 - s0) / (cfg.speed * cfg.dt))
-    rows: dict[str, list[float]] = {k: [] for k in ("t", "s", "tx", "ty", "ex", "ey", "tg", "eg", "de", "sg")}
+    rows: dict[str, list[float]] = {
+        k: [] for k in ("t", "s", "tx", "ty", "ex", "ey", "tg", "eg", "de", "sg", "sd")
+    }
     valid: list[bool] = []
     stale: list[bool] = []
     for k in range(n_steps + 1):
@@ -156,6 +160,7 @@ def scan_surface(
         rows["eg"].append(e.gamma if e.valid else math.nan)
         rows["de"].append(e.distance - truth.distance if e.valid else math.nan)
         rows["sg"].append(e.sigma_gamma)
+        rows["sd"].append(e.sigma_distance)
     a = {k: np.asarray(v, dtype=np.float64) for k, v in rows.items()}
     return ScanResult(
         t=a["t"],
@@ -168,5 +173,6 @@ def scan_surface(
         valid=np.asarray(valid, dtype=bool),
         stale=np.asarray(stale, dtype=bool),
         sigma_gamma=a["sg"],
+        sigma_distance=a["sd"],
         faults=dict(est.faults),
     )
