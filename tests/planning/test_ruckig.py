@@ -122,3 +122,55 @@ def test_infeasible_requests_are_infeasible_for_ruckig() -> None:
         assert ref is None, f"Ruckig planned a case we call infeasible: {(L, v0, vf, vmax, amax, jmax)}"
         checked += 1
     assert checked > 200
+
+
+@pytest.mark.parametrize(
+    "which", ["high ramp at its knee", "low ramp at its knee", "both trapezoidal", "at vmax"]
+)
+@pytest.mark.parametrize("eps", [-1e-4, 0.0, 1e-4])
+def test_the_peak_speed_branches_at_their_boundaries_against_ruckig(which: str, eps: float) -> None:
+    """The peak speed vp solved where the ramps change shape: the ramp vh ↔ vp or vl ↔ vp exactly
+    at (and just either side of) the knee vp − v = a²/j where it turns from triangular to
+    trapezoidal, both ramps trapezoidal, and vp = vmax (no cruise). The section's length is built
+    from the designed vp; the planner must find that vp and Ruckig's duration."""
+    amax, jmax = 1.0, 20.0
+    knee = amax * amax / jmax
+    vh, vl = 0.03, 0.01
+    vp = {
+        "high ramp at its knee": vh + knee * (1 + eps),
+        "low ramp at its knee": vl + knee * (1 + eps),
+        "both trapezoidal": vh + 3 * knee * (1 + eps),
+        "at vmax": vh + 2 * knee,
+    }[which]
+    if which == "low ramp at its knee":
+        vh = min(vh, vp - 0.2 * knee)  # the high ramp stays triangular
+    vmax = vp if which == "at vmax" else 1.0
+    length = min_ramp_distance(vh, vp, amax, jmax) + min_ramp_distance(vp, vl, amax, jmax)
+    if which == "at vmax":
+        length *= 1 + eps if eps > 0 else 1.0  # a cruise of the extra length, or none
+    prof = plan_scurve(length, vh, vl, vmax, amax, jmax)
+    if which != "at vmax" or eps <= 0:
+        assert prof.peak_velocity == pytest.approx(vp, rel=1e-9)
+    else:
+        assert prof.peak_velocity == pytest.approx(vmax, rel=1e-12) and prof.phase_durations[3] > 0
+
+    # The time in closed form: each ramp 2·sqrt(dv/j) below the knee, dv/a + a/j above it.
+    def ramp(dv: float) -> float:
+        return 2.0 * (dv / jmax) ** 0.5 if dv < knee else dv / amax + amax / jmax
+
+    top = prof.peak_velocity
+    cruise = (length - min_ramp_distance(vh, top, amax, jmax) - min_ramp_distance(top, vl, amax, jmax)) / top
+    assert prof.duration == pytest.approx(ramp(top - vh) + ramp(top - vl) + cruise, rel=1e-9)
+    expected = ruckig_duration(length, vh, vl, vmax, amax, jmax)
+    assert expected is not None
+    if eps == 0.0 and which == "high ramp at its knee":
+        # Exactly at the knee Ruckig (0.19) returns a profile of 0.545 s where this one of
+        # 0.22 s is feasible (checked below): never slower than it.
+        assert prof.duration <= expected + TOL_S
+    else:
+        assert abs(prof.duration - expected) <= TOL_S
+    assert prof.peak_acceleration <= amax * (1 + 1e-12) and prof.peak_deceleration <= amax * (1 + 1e-12)
+    assert max(abs(j) for j in prof.phase_jerks) <= jmax * (1 + 1e-12)
+    # The same from the other side (vf the higher speed): the ramps swap, the time does not.
+    back = plan_scurve(length, vl, vh, vmax, amax, jmax)
+    assert back.duration == pytest.approx(prof.duration, rel=1e-12)
