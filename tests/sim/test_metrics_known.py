@@ -16,7 +16,8 @@ from polishbot.environment import Surface
 from polishbot.geometry import Line, Path
 from polishbot.planning import PathLimits, plan_path
 from polishbot.sim.closed_loop import LoopLog
-from polishbot.sim.job import JobResult, _metrics
+from polishbot.sim.job import JobResult
+from polishbot.sim.metrics import job_metrics as _metrics
 from polishbot.sim.scenario import Scenario, default_scenario_text
 
 SC = Scenario.from_toml_text(default_scenario_text())
@@ -30,7 +31,14 @@ N = len(TRAJ.t)
 PRE = 100
 
 
-def build(force: np.ndarray, wall_mode: np.ndarray | None = None, **extra: object) -> JobResult:
+def build(
+    force: np.ndarray,
+    wall_mode: np.ndarray | None = None,
+    junctions: tuple[float, ...] | None = None,
+    scenario: Scenario = SC,
+    extra_result: dict[str, object] | None = None,
+    **extra: object,
+) -> JobResult:
     """Return a JobResult whose log has ``force`` over the feed's rows (after PRE approach rows of
     zero force), the tool exactly on the planned points, γ commanded = the wall's."""
     n = PRE + N
@@ -59,8 +67,9 @@ def build(force: np.ndarray, wall_mode: np.ndarray | None = None, **extra: objec
     }
     kw.update(extra)
     log = LoopLog(**kw)  # type: ignore[arg-type]
-    junctions = (float(TRAJ.t[N // 2]),)  # a junction in the middle of the feed
-    res = JobResult(SC, TRAJ, log, junctions, real_wall=WALL)
+    if junctions is None:
+        junctions = (float(TRAJ.t[N // 2]),)  # a junction in the middle of the feed
+    res = JobResult(scenario, TRAJ, log, junctions, real_wall=WALL, **(extra_result or {}))  # type: ignore[arg-type]
     object.__setattr__(res, "metrics", _metrics(res, PLAN.cycle_time))
     return res
 
@@ -176,3 +185,192 @@ def test_a_job_stopped_in_the_approach_reports_nothing_polished() -> None:
     assert m["polished_fraction"] == 0.0 and m["contact_fraction"] == 0.0
     assert m["force_error_rms_N"] is None and m["path_error_rms_mm"] is None
     assert m["tool_angle_error_rms_deg"] is None
+
+
+#: Every key of the summary (docs/simulation.md), and no other.
+KEYS = {
+    "status", "abort_reason", "cycle_time_s", "scan_time_s", "profile_error_rms_mm", "profile_error_max_mm",
+    "polish_time_s", "polished_fraction", "force_peak_N", "first_touch_peak_N", "path_error_rms_mm",
+    "path_error_max_mm", "force_error_rms_N", "force_error_max_N", "contact_fraction",
+    "gamma_estimation_rms_deg", "tool_angle_error_rms_deg", "jerk_rms_m_s3", "jerk_peak_m_s3",
+    "residual_vibration_mm", "peak_actuator_ratio", "saturation_time_s", "substeps_used", "feeds_used_m_s",
+    "removal_uniformity", "faults", "seed", "version",
+}  # fmt: skip
+
+
+def test_the_summary_holds_exactly_its_keys_and_the_runs_identity() -> None:
+    from types import SimpleNamespace
+
+    from polishbot import __version__
+
+    steps = SimpleNamespace(substeps=3)
+    m = build(np.full(N, FD), extra_result={"steps": steps, "plan": PLAN}).metrics
+    assert set(m) == KEYS
+    assert m["seed"] == SC.seed and m["version"] == __version__
+    assert m["substeps_used"] == 3
+    assert m["feeds_used_m_s"] == [pytest.approx(0.05)]
+    bare = build(np.full(N, FD)).metrics
+    assert bare["substeps_used"] is None and bare["feeds_used_m_s"] is None
+    other = build(np.full(N, FD), scenario=SC.model_copy(update={"seed": 77})).metrics
+    assert other["seed"] == 77
+
+
+def test_small_forces_count_as_contact_and_the_path_error_is_the_logs() -> None:
+    """A force of 0.5 N is contact; zero is not. The path error's RMS and max over the feed only
+    (the approach's rows, 9 mm off, are not counted)."""
+    force = np.full(N, FD)
+    force[:100] = 0.5
+    force[100:150] = 0.0
+    path_error = np.concatenate([np.full(PRE, 9e-3), np.linspace(0.0, 2e-4, N)])
+    m = build(force, path_error=path_error).metrics
+    assert m["contact_fraction"] == pytest.approx((N - 50) / N)
+    feed = path_error[PRE:]
+    assert m["path_error_rms_mm"] == pytest.approx(1e3 * math.sqrt(float(np.mean(feed**2))), rel=1e-12)
+    assert m["path_error_max_mm"] == pytest.approx(0.2, rel=1e-12)
+
+
+def test_the_force_error_is_taken_against_the_set_point_of_each_row() -> None:
+    """With a dwell plan's set point per row (force_ref), the error is F_n − F_ref, not F_n − F_d."""
+    ref = np.concatenate([np.full(PRE, FD), FD + np.linspace(-5.0, 5.0, N)])
+    force = ref[PRE:] + 0.25
+    m = build(force, force_ref=ref).metrics
+    assert m["force_error_rms_N"] == pytest.approx(0.25, rel=1e-9)
+    assert m["force_error_max_N"] == pytest.approx(0.25, rel=1e-9)
+    # Excursions count against the row's set point too: none here.
+    assert m["faults"]["force_excursion"] == 0
+
+
+def test_the_vibration_window_is_the_two_tenths_after_the_junction_only() -> None:
+    """A larger wiggle 0.3 s after the junction is outside its window; a junction after the feed
+    (no rows in its window) reports 0."""
+    force = np.full(N, FD)
+    ks = SC.wall_mode.stiffness
+    w = np.concatenate([np.zeros(PRE), -force / ks])
+    j0 = PRE + N // 2
+    w[j0 + 50] += 2e-6  # within 0.2 s: counted
+    w[j0 + 300] += 9e-6  # 0.3 s after: not
+    w[j0 - 30] += 9e-6  # before the junction: not
+    late = float(TRAJ.t[-1]) + 1.0
+    m = build(force, wall_mode=w, junctions=(float(TRAJ.t[N // 2]), late)).metrics
+    assert m["residual_vibration_mm"][0] == pytest.approx(2e-3, rel=1e-9)
+    assert m["residual_vibration_mm"][1] == 0.0
+
+
+def test_uniformity_counts_the_covered_bins_only_and_is_zero_without_any() -> None:
+    """A 30 mm stretch without contact leaves bins with no removal: the uniformity is taken over
+    the bins that were polished (those within the stretch would make it 0). No contact at all: 0."""
+    force = np.full(N, FD)
+    gap = (TRAJ.s > 0.04) & (TRAJ.s < 0.07)
+    force[gap] = 0.0
+    force[TRAJ.s < 0.02] = 1.5 * FD
+    res = build(force)
+    depth = res.removal[1]
+    assert (depth == 0).any()
+    covered = depth[depth > 0]
+    assert res.metrics["removal_uniformity"] == pytest.approx(covered.min() / covered.max(), rel=1e-12)
+    assert build(np.zeros(N)).metrics["removal_uniformity"] == 0.0
+
+
+def test_the_first_touch_window_and_a_touch_without_force() -> None:
+    """The first-touch peak spans the approach and the feed's first 0.2 s: a spike at 0.15 s
+    counts, one at 0.5 s does not; without any force it is 0."""
+    force = np.full(N, FD)
+    force[150] = 31.0
+    force[500] = 45.0
+    m = build(force).metrics
+    assert m["first_touch_peak_N"] == pytest.approx(31.0)
+    assert m["force_peak_N"] == pytest.approx(45.0)
+    assert build(np.zeros(N)).metrics["first_touch_peak_N"] == 0.0
+
+
+def test_fault_episodes_at_their_exact_thresholds() -> None:
+    """Settled means within 10 % of F_d, an excursion beyond 50 % (strictly), counted after the
+    first touch: a force exactly F_d ± F_d/2 is no excursion; a loss before the first touch is no
+    contact loss; a spell that starts on the first row counts."""
+    force = np.full(N, FD)
+    force[:40] = 0.0  # the feed starts before the touch: not a loss
+    force[40:60] = 0.5 * FD  # touched, not settled yet
+    force[100:110] = 1.5 * FD  # exactly F_d/2 off: not an excursion
+    force[200:210] = 1.5 * FD + 1e-9  # beyond: one
+    force[300:305] = 0.0  # a loss after the touch: one, and an excursion too (F_d off)
+    saturated = np.zeros(PRE + N, dtype=bool)
+    saturated[0:3] = True  # a saturation spell from the very first row
+    m = build(force, saturated=saturated).metrics
+    assert m["faults"]["force_excursion"] == 2
+    assert m["faults"]["contact_lost"] == 1
+    assert m["faults"]["saturation"] == 1
+    # Settling starts only within 10 % of F_d: a first touch at 1.09 F_d settles at once, so an
+    # excursion right after counts; at 1.1 F_d exactly it has not settled.
+    f2 = np.full(N, 1.1 * FD)
+    f2[10:20] = 2.0 * FD
+    assert build(f2).metrics["faults"]["force_excursion"] == 0
+    f3 = np.full(N, 1.09 * FD)
+    f3[10:20] = 2.0 * FD
+    assert build(f3).metrics["faults"]["force_excursion"] == 1
+
+
+def test_the_estimators_gamma_error_over_the_estimates_used_in_the_feed() -> None:
+    """γ RMS over the valid estimates of the feed's rows against the real wall's γ (0 here) at the
+    plan's point: an estimate off by 1° where valid; invalid ones and those of the approach, off by
+    30°, are not counted."""
+    rows = np.arange(0, PRE + N, 10)
+    valid = np.ones(len(rows), dtype=bool)
+    gamma = np.full(len(rows), math.radians(1.0))
+    gamma[rows < PRE] = math.radians(30.0)
+    valid[5 + PRE // 10 :: 7] = False
+    gamma[5 + PRE // 10 :: 7] = math.radians(30.0)
+    m = build(
+        np.full(N, FD), est_index=rows, est_valid=valid, est_gamma=gamma, est_point=np.zeros((len(rows), 2))
+    ).metrics
+    assert m["gamma_estimation_rms_deg"] == pytest.approx(1.0, rel=1e-9)
+    none_valid = build(
+        np.full(N, FD), est_index=rows, est_valid=np.zeros(len(rows), dtype=bool), est_gamma=gamma
+    )
+    assert none_valid.metrics["gamma_estimation_rms_deg"] is None
+    assert build(np.full(N, FD)).metrics["gamma_estimation_rms_deg"] is None
+
+
+def test_a_scanned_jobs_scan_time_and_profile_error() -> None:
+    """After a scan: its time is the record's duration plus the probes' time, added to the cycle;
+    the profile error is the scanned profile's distance to the real wall (points 0.1 and 0.3 mm off
+    the straight wall: RMS √((0.1² + 0.3²)/2), max 0.3 mm)."""
+    from types import SimpleNamespace
+
+    pts = np.array([[0.8, 0.313 - 1e-4], [0.9, 0.313 + 3e-4]])
+    scan = SimpleNamespace(
+        record=SimpleNamespace(duration=12.5), probes=2, profile=SimpleNamespace(points=pts)
+    )
+    m = build(np.full(N, FD), extra_result={"scan": scan}).metrics
+    probe = SC.scan.probe_time_s
+    assert m["scan_time_s"] == pytest.approx(12.5 + 2 * probe)
+    assert m["cycle_time_s"] == pytest.approx((PRE + N) * DT + 12.5 + 2 * probe)
+    assert m["profile_error_rms_mm"] == pytest.approx(math.sqrt((0.1**2 + 0.3**2) / 2), rel=1e-6)
+    assert m["profile_error_max_mm"] == pytest.approx(0.3, rel=1e-6)
+
+
+def test_a_spindle_adds_its_surface_speed_to_the_removal() -> None:
+    """With the tool tilted by φ from the normal and a spindle of ω_s, the sliding speed is
+    √(v² + (ω_s·r·sin φ)²): each bin's removal grows by that factor."""
+    phi, rpm = math.radians(12.0), 600.0
+    spun = SC.model_copy(update={"tool": SC.tool.replace(spindle_rpm=rpm)})
+    gamma_cmd = np.full(PRE + N, phi)
+    base = build(np.full(N, FD), gamma_cmd=gamma_cmd).removal[1]
+    res = build(np.full(N, FD), gamma_cmd=gamma_cmd, scenario=spun)
+    ws = rpm * 2 * math.pi / 60
+    v = TRAJ.v
+    factor = np.sqrt(v**2 + (ws * SC.robot.r * math.sin(phi)) ** 2) / np.where(v > 0, v, np.inf)
+    edges = np.arange(0.0, TRAJ.s[-1] + 0.005, 0.005)
+    expected = np.zeros(len(edges) - 1)
+    cell = np.clip(np.searchsorted(edges, TRAJ.s, side="right") - 1, 0, len(expected) - 1)
+    np.add.at(expected, cell, FD * np.sqrt(v**2 + (ws * SC.robot.r * math.sin(phi)) ** 2) * DT)
+    np.testing.assert_allclose(res.removal[1], expected, rtol=1e-12)
+    assert (res.removal[1] > base).all() and factor.max() > 1.0
+
+
+@pytest.mark.parametrize(
+    ("angle", "wrapped"), [(0.5, 0.5), (3 * math.pi / 2, -math.pi / 2), (-3.5, 2 * math.pi - 3.5)]
+)
+def test_angles_wrap_to_minus_pi_pi(angle: float, wrapped: float) -> None:
+    from polishbot.sim.metrics import _wrap
+
+    assert float(_wrap(np.array(angle))) == pytest.approx(wrapped, abs=1e-12)
