@@ -11,7 +11,7 @@ import pytest
 
 from polishbot.environment import Surface
 from polishbot.errors import ParameterError
-from polishbot.geometry import Line, Path
+from polishbot.geometry import CircularArc, Line, Path
 from polishbot.robot import RobotParams, inverse_kinematics, jacobian
 from polishbot.sim.contact import ContactParams, contact_force
 from polishbot.sim.plant import ArmPlant
@@ -151,41 +151,60 @@ def test_tool_and_contact_values_beyond_the_validated_range_are_refused(
         Scenario.from_toml_text(text, "job.toml")
 
 
-def test_every_output_of_the_contact_against_its_formula_with_every_input_moving() -> None:
+#: A curved wall: the inner side of a circle of 0.4 m about (1.0, 0.0), its top (the tool inside).
+ARC_WALL = Surface.from_path(
+    Path((CircularArc((1.0, 0.0), 0.4, math.radians(160.0), math.radians(-140.0)),)), spacing=1e-4
+)
+
+
+@pytest.mark.parametrize("wall", [WALL, ARC_WALL], ids=["straight", "curved"])
+def test_every_output_of_the_contact_against_its_formula_with_every_input_moving(wall: Surface) -> None:
     """The wall moved by its mode (w, ẇ) and by the runout (Δy, its rate), the tool sliding,
     sinking, turning, spun by a spindle at a tilt, the shell turning: each field of the contact
-    state against the module's formulas, worked out here for the straight wall (n̂ = (0, −1),
-    t̂ = (1, 0))."""
+    state against the module's formulas, worked out here from the wall's nearest point and normal
+    to the centre less the runout (on the curved wall both depend on where the centre is)."""
     k, c, mu, v_eps, r = 5e4, 50.0, 0.3, 1e-3, 0.025
     params = ContactParams(stiffness=k, damping=c, friction=mu, slip_velocity=v_eps)
-    w, w_dot, dy, vy_wall = 1e-4, 0.01, 2e-4, 0.003
-    cx, cy = 0.9, 0.313 + dy - r + 3e-4
+    w, w_dot, dy, vy_wall = 1e-4, 0.01, 2e-3, 0.003
+    s0 = 0.45 * wall.length
+    p0, n0 = wall.point(s0), wall.normal(s0)
+    cx, cy = p0 + (r - 3e-4) * n0 + np.array([0.0, dy])  # 0.3 mm into the shifted wall
     vx, vy, rate, angle, ws, shell = 0.04, 0.002, 1.5, math.pi / 2 + 0.2, 200.0, 0.3
     st = contact_force(
-        WALL, (cx, cy), (vx, vy), r, params, wall_offset=w, wall_velocity=w_dot, tool_rate=rate,
+        wall, (cx, cy), (vx, vy), r, params, wall_offset=w, wall_velocity=w_dot, tool_rate=rate,
         tool_angle=angle, spindle=ws, shell_rate=shell, wall_shift=(dy, vy_wall),
     )  # fmt: skip
-    d = (0.313 + dy - cy) - w  # the centre's distance from the moved wall
+    s, q, _ = wall.closest(np.array([cx, cy - dy]))  # the wall found in its own frame
+    nx, ny = wall.normal(s)
+    tx, ty = -ny, nx
+    qx, qy = q[0], q[1] + dy
+    d = (cx - qx) * nx + (cy - qy) * ny - w  # the centre's distance from the moved wall
     delta = r - d
-    delta_dot = (vy - vy_wall) + w_dot
+    delta_dot = -(vx * nx + (vy - vy_wall) * ny - w_dot)
     fn = k * delta + c * delta_dot
-    vt = vx - r * rate
-    cross = -math.cos(angle)  # (â × n̂)·ẑ with n̂ = (0, −1)
-    p_y = cy + r  # the contact point's y
+    vt = vx * tx + (vy - vy_wall) * ty - r * rate
+    cross = math.cos(angle) * ny - math.sin(angle) * nx  # (â × n̂)·ẑ
+    p_y = cy - r * ny  # the contact point's y
     vz = -ws * r * cross - shell * p_y
     root = math.sqrt(vt * vt + vz * vz + v_eps * v_eps)
     ft, fz = -mu * fn * vt / root, -mu * fn * vz / root
     assert st.in_contact and fn > 0
-    assert st.penetration == pytest.approx(delta, rel=1e-12)
-    assert st.normal_force == pytest.approx(fn, rel=1e-12)
-    assert st.normal == pytest.approx((0.0, -1.0)) and st.tangent == pytest.approx((1.0, 0.0))
-    assert st.force == pytest.approx((ft, -fn), rel=1e-12)
-    assert st.slip == pytest.approx(vt, rel=1e-12)
-    assert st.slip_z == pytest.approx(vz, rel=1e-12)
-    assert st.spindle_speed == pytest.approx(ws * r * abs(cross), rel=1e-12)
-    assert st.moment == pytest.approx(-r * ft, rel=1e-12)
-    assert st.force_z == pytest.approx(fz, rel=1e-12)
-    assert st.shell_torque == pytest.approx(-p_y * fz, rel=1e-12)
+    assert st.penetration == pytest.approx(delta, rel=1e-9)
+    assert st.normal_force == pytest.approx(fn, rel=1e-9)
+    assert st.normal == pytest.approx((nx, ny), abs=1e-12) and st.tangent == pytest.approx(
+        (tx, ty), abs=1e-12
+    )
+    assert st.force == pytest.approx((fn * nx + ft * tx, fn * ny + ft * ty), rel=1e-9)
+    assert st.slip == pytest.approx(vt, rel=1e-9)
+    assert st.slip_z == pytest.approx(vz, rel=1e-9)
+    assert st.spindle_speed == pytest.approx(ws * r * abs(cross), rel=1e-9)
+    assert st.moment == pytest.approx(-r * ft, rel=1e-9)
+    assert st.force_z == pytest.approx(fz, rel=1e-9)
+    assert st.shell_torque == pytest.approx(-p_y * fz, rel=1e-9)
+    # Found without the runout's shift, the nearest point (and on the curve, its normal) differ.
+    if wall is ARC_WALL:
+        s_wrong, _, _ = wall.closest(np.array([cx, cy + dy]))
+        assert abs(s_wrong - s) > 1e-4
 
 
 def test_off_the_wall_and_pulling_away_the_contact_gives_no_force() -> None:
@@ -200,6 +219,17 @@ def test_off_the_wall_and_pulling_away_the_contact_gives_no_force() -> None:
     leaving = contact_force(WALL, (0.9, 0.313 - r + 1e-5), (0.01, -0.5), r, params)
     assert leaving.in_contact and leaving.penetration == pytest.approx(1e-5, rel=1e-6)
     assert leaving.normal_force == 0.0 and leaving.force == (0.0, 0.0) and leaving.moment == 0.0
+    # Exactly touching (δ = 0, in exact binary fractions) while approaching: not yet in contact.
+    flat = Surface.from_path(Path((Line((0.0, 0.5), (1.0, 0.5)),)))
+    touching = contact_force(flat, (0.5, 0.25), (0.0, 0.1), 0.25, params)
+    assert touching.penetration == 0.0 and not touching.in_contact and touching.normal_force == 0.0
+    assert clear.normal == pytest.approx((0.0, -1.0)) and clear.tangent == pytest.approx((1.0, 0.0))
+    assert clear.slip == 0.0 and clear.moment == 0.0
+    # A tilted tool with no spindle has no spin; a slow spindle (0.5 rad/s) has its share.
+    tilted = contact_force(WALL, (0.9, 0.313 - r + 3e-4), (0.02, 0.0), r, params, tool_angle=2.0)
+    assert tilted.slip_z == 0.0 and tilted.spindle_speed == 0.0
+    slow = contact_force(WALL, (0.9, 0.313 - r + 3e-4), (0.02, 0.0), r, params, tool_angle=2.0, spindle=0.5)
+    assert slow.spindle_speed == pytest.approx(0.5 * r * abs(math.cos(2.0)), rel=1e-12)
     # Without a spindle angle the spindle adds nothing, whatever its speed.
     plain = contact_force(WALL, (0.9, 0.313 - r + 3e-4), (0.02, 0.0), r, params)
     spun = contact_force(WALL, (0.9, 0.313 - r + 3e-4), (0.02, 0.0), r, params, spindle=500.0)

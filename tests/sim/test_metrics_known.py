@@ -231,7 +231,7 @@ def test_small_forces_count_as_contact_and_the_path_error_is_the_logs() -> None:
 
 def test_the_force_error_is_taken_against_the_set_point_of_each_row() -> None:
     """With a dwell plan's set point per row (force_ref), the error is F_n − F_ref, not F_n − F_d."""
-    ref = np.concatenate([np.full(PRE, FD), FD + np.linspace(-5.0, 5.0, N)])
+    ref = np.concatenate([np.full(PRE, FD), FD + np.linspace(-5.0, 15.0, N)])
     force = ref[PRE:] + 0.25
     m = build(force, force_ref=ref).metrics
     assert m["force_error_rms_N"] == pytest.approx(0.25, rel=1e-9)
@@ -276,6 +276,7 @@ def test_the_first_touch_window_and_a_touch_without_force() -> None:
     counts, one at 0.5 s does not; without any force it is 0."""
     force = np.full(N, FD)
     force[150] = 31.0
+    force[round(0.2 / DT)] = 38.0  # the first row past the window
     force[500] = 45.0
     m = build(force).metrics
     assert m["first_touch_peak_N"] == pytest.approx(31.0)
@@ -294,7 +295,7 @@ def test_fault_episodes_at_their_exact_thresholds() -> None:
     force[200:210] = 1.5 * FD + 1e-9  # beyond: one
     force[300:305] = 0.0  # a loss after the touch: one, and an excursion too (F_d off)
     saturated = np.zeros(PRE + N, dtype=bool)
-    saturated[0:3] = True  # a saturation spell from the very first row
+    saturated[0] = True  # a one-row saturation spell on the very first row
     m = build(force, saturated=saturated).metrics
     assert m["faults"]["force_excursion"] == 2
     assert m["faults"]["contact_lost"] == 1
@@ -374,3 +375,63 @@ def test_angles_wrap_to_minus_pi_pi(angle: float, wrapped: float) -> None:
     from polishbot.sim.metrics import _wrap
 
     assert float(_wrap(np.array(angle))) == pytest.approx(wrapped, abs=1e-12)
+
+
+def test_the_touch_and_settling_start_at_their_first_rows() -> None:
+    """The first touch may be a fraction of a newton: a loss right after it counts. A loss one row
+    after the first touch counts; an excursion one row after settling counts; a dip to 0.5 N is
+    no loss of contact."""
+    f = np.full(N, FD)
+    f[:10], f[10:20] = 0.5, 0.0  # touched at 0.5 N, then lost
+    assert build(f).metrics["faults"]["contact_lost"] == 1
+    f = np.full(N, FD)
+    f[1:5] = 0.0  # touched on row 0 only, then lost
+    assert build(f).metrics["faults"]["contact_lost"] == 1
+    f = np.full(N, FD)
+    f[1:3] = 2.0 * FD  # settled on row 0, off by F_d on rows 1-2
+    assert build(f).metrics["faults"]["force_excursion"] == 1
+    f = np.full(N, FD)
+    f[100:120] = 0.5  # a light touch, never lost
+    assert build(f).metrics["faults"]["contact_lost"] == 0
+
+
+#: A wall tilted by 0.2 rad, and the same plan along it.
+TILT = 0.2
+_T0, _T1 = np.array([0.7, 0.3]), np.array([0.7, 0.3]) + 0.1 * np.array([math.cos(TILT), math.sin(TILT)])
+TILTED_WALL = Surface.from_path(Path((Line(tuple(_T0 - 0.1 * (_T1 - _T0) / 0.1), tuple(_T1 + (_T1 - _T0))),)))
+TILTED_TRAJ = plan_path(
+    Path((Line(tuple(_T0), tuple(_T1)),)), [0.05], PathLimits(amax=1.0, jmax=20.0)
+).sample(DT)
+
+
+def test_angle_errors_are_taken_against_a_tilted_walls_gamma() -> None:
+    """On a wall at γ = 0.2 rad: a tool commanded at γ + 0.5° has an error of 0.5°, an estimate of
+    γ + 1° an error of 1°; a spindle's tilt is the commanded angle less the wall's."""
+    assert len(TILTED_TRAJ.t) == N
+    n = PRE + N
+    plan_index = np.concatenate([np.zeros(PRE, dtype=np.int64), np.arange(N)])
+    touch = TILTED_TRAJ.point[plan_index].copy()
+    rows = np.arange(PRE, n, 10)
+    log = LoopLog(
+        t=np.arange(n) * DT, q=np.zeros((n, 3)), q_ref=np.zeros((n, 3)), u=np.zeros((n, 3)),
+        normal_force=np.concatenate([np.zeros(PRE), np.full(N, FD)]), bite=np.zeros(n),
+        path_error=np.zeros(n), wall_mode=np.zeros(n), saturated=np.zeros(n, dtype=bool),
+        sensed=np.zeros(n, dtype=bool), gamma_cmd=np.full(n, TILT + math.radians(0.5)),
+        correction=np.zeros(n), touch=touch, est_index=rows, est_valid=np.ones(len(rows), dtype=bool),
+        est_gamma=np.full(len(rows), TILT + math.radians(1.0)), est_point=np.zeros((len(rows), 2)),
+        phase=np.concatenate([np.zeros(PRE, dtype=np.int8), np.full(N, 2, dtype=np.int8)]),
+        plan_index=plan_index, tool_centre=touch.copy(), force_peak=FD,
+    )  # fmt: skip
+    spun = SC.model_copy(update={"tool": SC.tool.replace(spindle_rpm=5.0)})
+    res = JobResult(spun, TILTED_TRAJ, log, (), real_wall=TILTED_WALL)
+    m = _metrics(res, 1.0)
+    assert m["tool_angle_error_rms_deg"] == pytest.approx(0.5, rel=1e-6)
+    assert m["gamma_estimation_rms_deg"] == pytest.approx(1.0, rel=1e-6)
+    # The spindle (5 rpm, below 1 rad/s) at the 0.5° tilt: v_rel = √(v² + (ω_s r sin 0.5°)²).
+    ws = 5.0 * 2 * math.pi / 60
+    v = TILTED_TRAJ.v
+    edges = np.arange(0.0, TILTED_TRAJ.s[-1] + 0.005, 0.005)
+    expected = np.zeros(len(edges) - 1)
+    cell = np.clip(np.searchsorted(edges, TILTED_TRAJ.s, side="right") - 1, 0, len(expected) - 1)
+    np.add.at(expected, cell, FD * np.hypot(v, ws * SC.robot.r * math.sin(math.radians(0.5))) * DT)
+    np.testing.assert_allclose(res.removal[1], expected, rtol=1e-9)
