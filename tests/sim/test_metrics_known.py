@@ -127,9 +127,12 @@ def test_removal_profile_bins_and_uniformity() -> None:
         expected[b] += force[k] * TRAJ.v[k] * DT
     np.testing.assert_allclose(depth, expected, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(centres, edges[:-1] + 0.0025)
-    covered = expected[expected > 0]
-    assert res.metrics["removal_uniformity"] == pytest.approx(covered.min() / covered.max(), rel=1e-12)
-    assert 0.0 < res.metrics["removal_uniformity"] < 1.0
+    # The plan ends exactly on a bin's edge: its last sample, at rest but for round-off, falls
+    # alone into a last bin and is not counted as polished.
+    assert 0.0 < expected[-1] < 1e-12 * expected.max()
+    covered = expected[:-1]
+    assert res.metrics["removal_uniformity"] == pytest.approx(covered.min() / covered.max(), rel=1e-12, abs=0)
+    assert res.metrics["removal_uniformity"] == pytest.approx(0.5, rel=0.05)  # doubled over 20 mm
 
 
 def test_fault_episodes_saturation_and_actuator_ratio() -> None:
@@ -266,8 +269,10 @@ def test_uniformity_counts_the_covered_bins_only_and_is_zero_without_any() -> No
     res = build(force)
     depth = res.removal[1]
     assert (depth == 0).any()
-    covered = depth[depth > 0]
-    assert res.metrics["removal_uniformity"] == pytest.approx(covered.min() / covered.max(), rel=1e-12)
+    covered = depth[depth > 1e-6 * depth.max()]
+    assert len(covered) < len(depth) - 5
+    assert res.metrics["removal_uniformity"] == pytest.approx(covered.min() / covered.max(), rel=1e-12, abs=0)
+    assert res.metrics["removal_uniformity"] > 0.3
     assert build(np.zeros(N)).metrics["removal_uniformity"] == 0.0
 
 
@@ -435,3 +440,13 @@ def test_angle_errors_are_taken_against_a_tilted_walls_gamma() -> None:
     cell = np.clip(np.searchsorted(edges, TILTED_TRAJ.s, side="right") - 1, 0, len(expected) - 1)
     np.add.at(expected, cell, FD * np.hypot(v, ws * SC.robot.r * math.sin(math.radians(0.5))) * DT)
     np.testing.assert_allclose(res.removal[1], expected, rtol=1e-9)
+
+
+@pytest.mark.parametrize("scale", [1e-8, 1e3])
+def test_uniformity_does_not_depend_on_the_scale_of_the_removal(scale: float) -> None:
+    """Min/max is a ratio: the same force profile scaled by any factor gives the same uniformity
+    (the threshold of a polished bin is relative to the most removed, not absolute)."""
+    force = np.full(N, FD)
+    force[TRAJ.s < 0.02] = 2 * FD
+    base = build(force).metrics["removal_uniformity"]
+    assert build(scale * force).metrics["removal_uniformity"] == pytest.approx(base, rel=1e-9)

@@ -66,7 +66,9 @@ def job_metrics(res: JobResult, polish_time: float) -> dict[str, Any]:
             v_rel = np.hypot(v_rel, spindle * sc.robot.r * np.abs(np.sin(tilt)))
         cell = np.clip(np.searchsorted(bins, traj.s[idx], side="right") - 1, 0, len(depth) - 1)
         np.add.at(depth, cell, fn * v_rel * dt)
-    covered = depth > 0
+    # A bin is polished if it holds more than a millionth of the most: the path's last sample, at
+    # rest but for round-off (v ~ 1e-19 m/s), can fall alone into a bin of its own.
+    covered = depth > 1e-6 * depth.max(initial=0.0)
     uniformity = float(depth[covered].min() / depth[covered].max()) if covered.any() else 0.0
     object.__setattr__(res, "removal", (bins[:-1] + 0.0025, depth))
     gamma_rms, tool_rms = _gamma_errors(res)
