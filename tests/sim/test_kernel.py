@@ -91,6 +91,8 @@ def test_a_closed_loop_job_is_the_same_bit_for_bit_on_either_plant() -> None:
         ([0.0] * 9, (0.0, 0.0, 0.0), 1e-3, 3),
         ([0.0] * 8, (0.0, 0.0), 1e-3, 3),
         ([0.0] * 8, (0.0, 0.0, 0.0), float("nan"), 3),
+        ([0.0] * 8, (0.0, 0.0, 0.0), 0.0, 3),
+        ([0.0] * 8, (0.0, 0.0, 0.0), -1e-3, 3),
         ([0.0] * 8, (0.0, 0.0, 0.0), 1e-3, 0),
     ],
 )
@@ -98,11 +100,46 @@ def test_wrong_shapes_are_refused_before_the_kernel(
     y: list[float], u: tuple[float, ...], dt: float, substeps: int
 ) -> None:
     _, fast = _pair()
-    with pytest.raises(ValueError):
+    words = (
+        "state has 8" if len(y) != 8 else ("motor forces are 3" if len(u) != 3 else "must be finite and > 0")
+    )
+    with pytest.raises(ValueError, match=words):
         fast.step(y, u, dt, substeps)  # type: ignore[arg-type]
     if len(y) != 8:
-        with pytest.raises(ValueError):
+        with pytest.raises(ValueError, match="state has 8"):
             fast.observe(y)
+
+
+def test_the_default_spindle_is_none_on_either_plant() -> None:
+    """Left out, the spindle is 0: the same step as with spindle = 0, in contact and tilted."""
+    y = _states(1, seed=5)[0]
+    for cls in (FastRHS, CompiledRHS):
+        bare = cls(ROBOT, WALL, ContactParams(), WallModeParams())
+        zero = cls(ROBOT, WALL, ContactParams(), WallModeParams(), 0.0)
+        assert bare.step(list(y), (1.0, 2.0, 0.5), 1e-3, 2) == zero.step(list(y), (1.0, 2.0, 0.5), 1e-3, 2)
+        assert bare.observe(y) == zero.observe(y)
+
+
+def test_the_runouts_shift_is_the_periods_start_value_when_observed() -> None:
+    """Observed before a step and after one, the wall stands at the runout's Δy of the period's
+    start: its rate moves it only within a step, so the observation does not depend on it."""
+    y = _states(1, seed=7)[0]
+    ref = FastRHS(ROBOT, WALL, ContactParams(), WallModeParams())
+    ref.wall_shift = (4e-4, 0.05)
+    before = ref.observe(y)
+    ref.step(list(y), (0.0, 0.0, 0.0), 1e-3, 2)
+    after = ref.observe(y)
+    assert before == after
+    # The wall's position is the period's start: the penetration is that of a wall at rest there
+    # (its rate enters the damping through δ̇ only).
+    still = FastRHS(ROBOT, WALL, ContactParams(), WallModeParams())
+    still.wall_shift = (4e-4, 0.0)
+    still.observe(y)
+    ref.observe(y)
+    assert ref.last[1] == still.last[1]
+    plain = FastRHS(ROBOT, WALL, ContactParams(), WallModeParams())
+    plain.observe(y)
+    assert plain.last[1] != ref.last[1]  # the shift matters here
 
 
 @pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])
