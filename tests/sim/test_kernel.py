@@ -42,7 +42,7 @@ def _states(n: int, seed: int) -> list[list[float]]:
     return out
 
 
-@pytest.mark.parametrize("spindle", [0.0, 200.0])
+@pytest.mark.parametrize("spindle", [0.0, 0.5, 200.0])
 def test_the_compiled_step_equals_the_reference_to_1e_12(spindle: float) -> None:
     """200 seeded states, the shell turning and the wall moving as in the spiral: each step (RK4,
     3 substeps) and each observation agree to 1e-12 relative (the same statements in machine
@@ -59,6 +59,7 @@ def test_the_compiled_step_equals_the_reference_to_1e_12(spindle: float) -> None
         np.testing.assert_allclose(fast.last, ref.last, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(fast.force, ref.force, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(fast.out_of_plane, ref.out_of_plane, rtol=1e-12, atol=1e-12)
+        assert fast.moment == pytest.approx(ref.moment, rel=1e-12, abs=1e-12)
         touched += o_ref[0] > 0.0
         u = (20.0 * math.cos(i), 5.0, -1.0)
         np.testing.assert_allclose(fast.step(y, u, 1e-3, 3), ref.step(y, u, 1e-3, 3), rtol=1e-12, atol=1e-15)
