@@ -75,3 +75,27 @@ def test_the_estimators_sigmas_are_calibrated_on_a_flat_wall() -> None:
         assert 0.6 <= within1 <= 0.92, within1
         assert within2 >= 0.9, within2
         assert 0.6 <= float(np.std(z)) <= 1.25
+
+
+def test_the_robust_noise_scale_follows_noise_larger_than_assumed() -> None:
+    """The sensors 3 mm noisy where the estimator assumes 1 mm: its robust scale (1.4826 times the
+    residuals' median, never below the assumption) takes the larger noise, so its σ_γ still covers
+    the errors (within 1σ about as often as on the right assumption); a scale held at the
+    assumption would claim a third of the spread."""
+    from polishbot.environment import Surface
+    from polishbot.geometry import Line
+    from polishbot.geometry import Path as GPath
+    from polishbot.sensing import EstimatorConfig, ScanConfig, SensorSpec, scan_surface
+
+    flat = Surface.from_path(GPath((Line((0.0, 0.3), (0.4, 0.3)),)))
+    spec = SensorSpec(noise_std=0.003, dropout=0.0, spike=0.0, quantization=0.0)
+    z = []
+    for seed in range(6):
+        r = scan_surface(
+            flat, spec, config=ScanConfig(standoff=0.12, speed=0.1, eval_every=10),
+            estimator=EstimatorConfig(noise_std=0.001), seed=seed,
+        )  # fmt: skip
+        ok = r.valid & (r.t > 0.5) & (r.t < r.t[-1] - 0.1)
+        z.append(r.gamma_error[ok] / r.sigma_gamma[ok])
+    within1 = float(np.mean(np.abs(np.concatenate(z)) <= 1.0))
+    assert 0.55 <= within1 <= 0.95, within1
