@@ -161,13 +161,13 @@ def simulate(
     spiral = scenario.coverage.strategy == "spiral"
     scenario, target = load_and_check_target(scenario, config_file, drawing)
     if scenario.workpiece.drawing != "unknown":
-        # Plan before any work: the plan's own checks (the feeds per section, the pass's size)
-        # name the scenario's file.
+        # Plan and check the walls' reach before any work: the plan's own checks (the feeds per
+        # section, the pass's size) name the scenario's file, the reach the wall's source.
         from polishbot.errors import ParameterError
         from polishbot.sim.job import check_workpiece
 
         try:
-            check_workpiece(scenario, drawing, actual, str(actual_file))
+            check_workpiece(scenario, drawing, actual, str(actual_file or "--actual-surface"))
         except ParameterError as exc:
             given = exc.field.startswith(str(actual_file)) if actual_file is not None else False
             if exc.field == "workpiece.drawing" and drawing_opt is not None:
