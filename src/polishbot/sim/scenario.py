@@ -3,7 +3,6 @@ key names or comments). ``default_scenario.toml`` in this package is the embedde
 
 from __future__ import annotations
 
-import itertools
 import math
 import tomllib
 from collections.abc import Sequence
@@ -13,6 +12,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from polishbot._model import FrozenModel
+from polishbot.control.hsic import check_thresholds
 from polishbot.environment import Deviations
 from polishbot.errors import ParameterError
 from polishbot.robot import RobotParams
@@ -128,9 +128,9 @@ STRAIGHT_CURVATURE = 0.2
 
 
 def _strictly_decreasing(cls: type, value: tuple[float, ...]) -> tuple[float, ...]:
-    """A field validator: HSIC's thresholds fall from the outermost to the innermost band."""
-    if not all(a > b for a, b in itertools.pairwise(value)):
-        raise ValueError("must be strictly decreasing (1 > 2 > 3 > 4 > 0)")
+    """A field validator: HSIC's own rule for its thresholds (:func:`check_thresholds`); the
+    error names the scenario's key."""
+    check_thresholds("", value)
     return value
 
 
