@@ -166,15 +166,18 @@ def sense(
 
         surface = load_profile_csv(surface_file)
     if waviness_mm > 0:
-        if waviness_mm > 0.25 * wavelength_mm:
-            raise ParameterError(
-                "--waviness-mm", waviness_mm, f"must be at most --wavelength-mm / 4 = {wavelength_mm / 4:g}"
+        try:
+            waves = Deviations(
+                waviness_amplitude=units.mm_to_m(waviness_mm),
+                waviness_wavelength=units.mm_to_m(wavelength_mm),
+                seed=seed,
             )
-        surface = Deviations(
-            waviness_amplitude=units.mm_to_m(waviness_mm),
-            waviness_wavelength=units.mm_to_m(wavelength_mm),
-            seed=seed,
-        ).apply(surface)
+        except ParameterError as exc:  # the model's rule, said in the options' terms
+            if exc.field != "waviness_amplitude":
+                raise
+            rule = f"must be at most --wavelength-mm / 4 = {wavelength_mm / 4:g}"
+            raise ParameterError("--waviness-mm", waviness_mm, rule) from None
+        surface = waves.apply(surface)
     duration = units.m_to_mm(surface.length) / speed_mm_s
     if duration > MAX_SCAN_S:
         raise ParameterError(
