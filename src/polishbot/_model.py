@@ -32,13 +32,13 @@ def parameter_error_from(exc: ValidationError, prefix: str = "") -> ParameterErr
     field = f"{prefix}{loc}" if loc else (prefix.rstrip(".") or exc.title)
     if kind == "extra_forbidden":
         return ParameterError(field, err.get("input"), "unknown key")
-    if kind == "missing" and isinstance(err.get("loc", ())[-1:][0] if err.get("loc") else None, int):
-        # A fixed-length tuple given too few values: name the tuple, not its missing element.
-        whole = ".".join(str(p) for p in err["loc"][:-1])
-        return ParameterError(
-            f"{prefix}{whole}", None, f"has too few values (one at index {err['loc'][-1]} is missing)"
-        )
     if kind == "missing":
+        path = err.get("loc", ())
+        if path and isinstance(path[-1], int):
+            # A fixed-length tuple given too few values: name the tuple, not its missing element.
+            whole = ".".join(str(p) for p in path[:-1])
+            rule = f"has too few values (one at index {path[-1]} is missing)"
+            return ParameterError(f"{prefix}{whole}", None, rule)
         return ParameterError(field, None, "is required")
     msg = str(err.get("msg", "invalid"))
     msg = msg.removeprefix("Value error, ")
