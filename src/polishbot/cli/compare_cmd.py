@@ -8,7 +8,7 @@ from typing import Any
 
 import click
 
-from polishbot.cli.simulate_cmd import check_shell_in_reach, load_scenario, progress_bar, scenario_source
+from polishbot.cli.simulate_cmd import check_walls_in_reach, load_scenario, progress_bar, scenario_source
 
 HEADERS = {
     "cycle_time_s": "cycle [s]",
@@ -91,7 +91,7 @@ def compare(
         if twice:
             raise click.UsageError(f"{name}: {', '.join(twice)} given twice; name each once")
     scenario = load_scenario(config_file, embedded)
-    check_shell_in_reach(scenario, config_file)
+    check_walls_in_reach(scenario, config_file)
     if scenario.coverage.is_full:
         scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
         click.echo("compare runs the single pass of the scenario (coverage.passes = 1)", err=True)

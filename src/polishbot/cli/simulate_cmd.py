@@ -161,19 +161,7 @@ def simulate(
     spiral = scenario.coverage.strategy == "spiral"
     scenario, target = load_and_check_target(scenario, config_file, drawing)
     if scenario.workpiece.drawing != "unknown":
-        # Plan and check the walls' reach before any work: the plan's own checks (the feeds per
-        # section, the pass's size) name the scenario's file, the reach the wall's source.
-        from polishbot.errors import ParameterError
-        from polishbot.sim.job import check_workpiece
-
-        try:
-            check_workpiece(scenario, drawing, actual, str(actual_file or "--actual-surface"))
-        except ParameterError as exc:
-            given = exc.field.startswith(str(actual_file)) if actual_file is not None else False
-            if exc.field == "workpiece.drawing" and drawing_opt is not None:
-                raise ParameterError(f"--drawing {drawing_opt}", exc.value, exc.rule) from None
-            source = f"{config_file}: " if config_file is not None and not given else ""
-            raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
+        check_walls_in_reach(scenario, config_file, drawing, actual, actual_file, drawing_opt)
     what = (
         "full coverage, a spiral"
         if spiral
@@ -304,18 +292,32 @@ def load_scenario(config_file: Path | None, embedded: str | None) -> Any:
     return Scenario.from_toml_text(embedded_scenario_text(name), f"{name} scenario")
 
 
-def check_shell_in_reach(scenario: Any, config_file: Path | None) -> None:
-    """Refuse, before any work, a ``[shell]`` drawing or its ``[deviations]`` out of the arm's
-    reach, or a pass too long (:func:`polishbot.sim.job.check_workpiece`), naming the scenario's
-    file; drawing files and "unknown" are checked where they are loaded."""
-    if scenario.workpiece.drawing != "shell":
+def check_walls_in_reach(
+    scenario: Any,
+    config_file: Path | None,
+    drawing: Any = None,
+    actual: Any = None,
+    actual_file: Path | None = None,
+    drawing_opt: str | None = None,
+) -> None:
+    """Plan and check the walls' reach before any work (:func:`polishbot.sim.job.check_workpiece`):
+    the drawing (``drawing``, the path loaded from a file; None: the ``[shell]``) and the real wall
+    (``actual`` from ``actual_file``, or the drawing with ``[deviations]``). The error names the
+    wall's source: the real wall's file, ``--drawing``, or the scenario's file and key. Without a
+    loaded drawing, only a ``[shell]`` drawing is checked (files and "unknown" are checked where
+    they are loaded)."""
+    if drawing is None and scenario.workpiece.drawing != "shell":
         return
     from polishbot.errors import ParameterError
     from polishbot.sim.job import check_workpiece
 
     try:
-        check_workpiece(scenario)
+        check_workpiece(scenario, drawing, actual, str(actual_file or "--actual-surface"))
     except ParameterError as exc:
+        if actual_file is not None and exc.field.startswith(str(actual_file)):
+            raise
+        if exc.field == "workpiece.drawing" and drawing_opt is not None:
+            raise ParameterError(f"--drawing {drawing_opt}", exc.value, exc.rule) from None
         source = f"{config_file}: " if config_file is not None else ""
         raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
 

@@ -10,7 +10,7 @@ from typing import Any
 
 import click
 
-from polishbot.cli.simulate_cmd import check_shell_in_reach, load_scenario, scenario_source
+from polishbot.cli.simulate_cmd import check_walls_in_reach, load_scenario, scenario_source
 
 
 @click.command("tune-force")
@@ -56,7 +56,7 @@ def tune_force(
 
         check_output_location(out_file, "--out")
     scenario = load_scenario(config_file, embedded)
-    check_shell_in_reach(scenario, config_file)
+    check_walls_in_reach(scenario, config_file)
     if scenario.coverage.is_full:
         scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
     base: dict[str, Any] = json.loads(scenario.model_dump_json(exclude_none=True))
