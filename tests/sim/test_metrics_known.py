@@ -74,6 +74,18 @@ def build(
     return res
 
 
+def _binned(s: np.ndarray, removal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return the 5 mm bins' edges along the plan and each bin's summed ``removal`` (one value
+    per planned sample at arc length ``s``): bin b holds edges[b] <= s < edges[b + 1], the last
+    one also the plan's end."""
+    edges = np.arange(0.0, s[-1] + 0.005, 0.005)
+    out = np.zeros(len(edges) - 1)
+    for k in range(len(s)):
+        b = next((i for i in range(len(out)) if edges[i] <= s[k] < edges[i + 1]), len(out) - 1)
+        out[b] += removal[k]
+    return edges, out
+
+
 def test_contact_fraction_counts_positive_forces_of_the_feed_only() -> None:
     force = np.full(N, FD)
     force[10:30] = 0.0  # a 20-sample loss of contact
@@ -120,11 +132,7 @@ def test_removal_profile_bins_and_uniformity() -> None:
     force[first] = 2 * FD
     res = build(force)
     centres, depth = res.removal
-    edges = np.arange(0.0, TRAJ.s[-1] + 0.005, 0.005)
-    expected = np.zeros(len(edges) - 1)
-    for k in range(N):  # bin b holds edges[b] <= s < edges[b + 1] (the last one also its end)
-        b = next((i for i in range(len(expected)) if edges[i] <= TRAJ.s[k] < edges[i + 1]), len(expected) - 1)
-        expected[b] += force[k] * TRAJ.v[k] * DT
+    edges, expected = _binned(TRAJ.s, force * TRAJ.v * DT)
     np.testing.assert_allclose(depth, expected, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(centres, edges[:-1] + 0.0025)
     # The plan ends exactly on a bin's edge: its last sample, at rest but for round-off, falls
@@ -365,10 +373,7 @@ def test_a_spindle_adds_its_surface_speed_to_the_removal() -> None:
     ws = rpm * 2 * math.pi / 60
     v = TRAJ.v
     factor = np.sqrt(v**2 + (ws * SC.robot.r * math.sin(phi)) ** 2) / np.where(v > 0, v, np.inf)
-    edges = np.arange(0.0, TRAJ.s[-1] + 0.005, 0.005)
-    expected = np.zeros(len(edges) - 1)
-    cell = np.clip(np.searchsorted(edges, TRAJ.s, side="right") - 1, 0, len(expected) - 1)
-    np.add.at(expected, cell, FD * np.sqrt(v**2 + (ws * SC.robot.r * math.sin(phi)) ** 2) * DT)
+    _, expected = _binned(TRAJ.s, FD * np.sqrt(v**2 + (ws * SC.robot.r * math.sin(phi)) ** 2) * DT)
     np.testing.assert_allclose(res.removal[1], expected, rtol=1e-12)
     assert (res.removal[1] > base).all() and factor.max() > 1.0
 
@@ -435,10 +440,7 @@ def test_angle_errors_are_taken_against_a_tilted_walls_gamma() -> None:
     # The spindle (5 rpm, below 1 rad/s) at the 0.5° tilt: v_rel = √(v² + (ω_s r sin 0.5°)²).
     ws = 5.0 * 2 * math.pi / 60
     v = TILTED_TRAJ.v
-    edges = np.arange(0.0, TILTED_TRAJ.s[-1] + 0.005, 0.005)
-    expected = np.zeros(len(edges) - 1)
-    cell = np.clip(np.searchsorted(edges, TILTED_TRAJ.s, side="right") - 1, 0, len(expected) - 1)
-    np.add.at(expected, cell, FD * np.hypot(v, ws * SC.robot.r * math.sin(math.radians(0.5))) * DT)
+    _, expected = _binned(TILTED_TRAJ.s, FD * np.hypot(v, ws * SC.robot.r * math.sin(math.radians(0.5))) * DT)
     np.testing.assert_allclose(res.removal[1], expected, rtol=1e-9)
 
 
