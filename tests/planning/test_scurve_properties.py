@@ -8,6 +8,7 @@ across phase boundaries 1e-9 relative to the scale of each quantity.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -47,15 +48,22 @@ def feasible_case(draw: st.DrawFn) -> tuple[float, ...]:
     return distance, v0, vf, vmax, amax, jmax
 
 
-@settings(
-    max_examples=10_000,
-    deadline=None,
-    derandomize=True,
-    database=None,
-    suppress_health_check=list(HealthCheck),
-)
-@given(feasible_case())
-def test_profile_invariants(case: tuple[float, ...]) -> None:
+def test_profile_invariants() -> None:
+    """10^4 seeded feasible cases. Under mutation testing (mutmut names the mutant in
+    ``MUTANT_UNDER_TEST``) 10^3, a fifteenth of the time: the score measured is then a lower
+    bound of this test's."""
+    n = 1_000 if os.environ.get("MUTANT_UNDER_TEST") else 10_000
+    check = given(feasible_case())(_profile_invariants)
+    settings(
+        max_examples=n,
+        deadline=None,
+        derandomize=True,
+        database=None,
+        suppress_health_check=list(HealthCheck),
+    )(check)()
+
+
+def _profile_invariants(case: tuple[float, ...]) -> None:
     distance, v0, vf, vmax, amax, jmax = case
     try:
         p = plan_scurve(distance, v0, vf, vmax, amax, jmax)

@@ -5,6 +5,7 @@ spindle), a closed-loop job the same bit for bit, and bad input refused before t
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -70,6 +71,11 @@ def test_the_compiled_step_equals_the_reference_to_1e_12(spindle: float) -> None
 def test_a_closed_loop_job_is_the_same_bit_for_bit_on_either_plant() -> None:
     """The default job at a fast feed on the compiled plant and on the reference: every logged
     force and joint the same, bit for bit (the kernel's arithmetic is the reference's)."""
+    mutant = os.environ.get("MUTANT_UNDER_TEST", "")
+    if mutant.startswith("polishbot.") and not mutant.startswith("polishbot.sim.fast."):
+        # Under mutation testing: a mutant outside the reference plant changes both jobs alike,
+        # so this comparison cannot catch it; it would only cost 5 s per mutant.
+        pytest.skip("compares the two plants only")
     from polishbot.sim.job import plan_job, run_pass
     from polishbot.sim.scenario import Scenario
 

@@ -1,0 +1,484 @@
+"""The wall estimator's parts against independent answers: the beam model's range and its
+Jacobian against a dense brute force and finite differences, the root finders against the roots
+they were built from, the change of frame, the ray's hit against a bracketing root finder, the
+estimate's σ against the covariance's quadratic forms, and the window's bookkeeping (faults,
+stale spells, the refit rule, the restart, the buffer's growth)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from polishbot.sensing import EstimatorConfig, WallEstimator
+from polishbot.sensing.array import Reading
+from polishbot.sensing.estimator import (
+    _LocalFit,
+    _positive_root,
+    _quadratic_roots,
+    _Readings,
+    _smallest_positive_root,
+)
+
+ALPHA = math.radians(8.0)
+# Walls v(u) = c0 + c1 u + c2 u² + c3 u³ of the local frame: a line, parabolas, a cubic.
+WALLS = [
+    (0.01, 0.2, 0.0, 0.0),
+    (0.0, -0.1, 1.5, 0.0),
+    (-0.02, 0.15, -2.0, 0.0),
+    (0.005, 0.05, 0.8, 6.0),
+]
+
+
+def _fit(coef: tuple[float, ...], origin: tuple[float, float] = (0.0, 0.0), angle: float = 0.0) -> _LocalFit:
+    return _LocalFit(np.array(origin), angle, np.array(coef, dtype=float), np.zeros((4, 4)), 1e-3, 10)
+
+
+def _height(coef: tuple[float, ...], u: np.ndarray) -> np.ndarray:
+    return np.polynomial.polynomial.polyval(u, coef)  # type: ignore[no-any-return]
+
+
+def _beams(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Faces below the walls (v in −150..−50 mm), axes within ±25° of +v."""
+    faces = np.column_stack([rng.uniform(-0.05, 0.05, n), rng.uniform(-0.15, -0.05, n)])
+    ang = math.pi / 2 + rng.uniform(-math.radians(25.0), math.radians(25.0), n)
+    return faces, np.column_stack([np.cos(ang), np.sin(ang)])
+
+
+def _brute_range(coef: tuple[float, ...], face: np.ndarray, axis: np.ndarray) -> tuple[float, float, bool]:
+    """(range, u, inside): the nearest wall point inside the beam on a grid of u (25 µm, then
+    2.5 nm around the nearest), and whether it lies strictly inside the cone (a perpendicular
+    foot) rather than on its edge."""
+
+    def nearest(u: np.ndarray) -> tuple[float, float, np.ndarray] | None:
+        w = np.column_stack([u - face[0], _height(coef, u) - face[1]])
+        d = np.hypot(w[:, 0], w[:, 1])
+        inside = w @ axis >= math.cos(ALPHA) * d
+        if not inside.any():
+            return None
+        k = int(np.argmin(np.where(inside, d, np.inf)))
+        return float(d[k]), float(u[k]), w[k]
+
+    coarse = nearest(np.linspace(face[0] - 0.25, face[0] + 0.25, 20_001))
+    if coarse is None:
+        return math.nan, math.nan, False
+    fine = nearest(np.linspace(coarse[1] - 5e-5, coarse[1] + 5e-5, 40_001))
+    assert fine is not None
+    d, u, w = fine
+    off_axis = math.acos(min(1.0, float(w @ axis) / d))
+    return d, u, off_axis < ALPHA - math.radians(0.5)
+
+
+@pytest.mark.parametrize("coef", WALLS)
+def test_the_predicted_range_is_the_nearest_wall_point_in_the_beam(coef: tuple[float, ...]) -> None:
+    """Both branches (the perpendicular foot inside the cone, the hit of an edge ray) against a
+    dense brute force of the nearest wall point inside the beam."""
+    rng = np.random.default_rng(7)
+    faces, axes = _beams(rng, 24)
+    rng_, u_, _ = _fit(coef)._predict_local(faces, axes, ALPHA)
+    kinds = set()
+    for i in range(len(faces)):
+        ref, ref_u, foot = _brute_range(coef, faces[i], axes[i])
+        kinds.add(foot)
+        assert rng_[i] == pytest.approx(ref, abs=1e-8)
+        assert u_[i] == pytest.approx(ref_u, abs=1e-8)
+    assert kinds == {True, False}  # both branches were taken
+    r2, u2, empty = _fit(coef)._predict_local(faces, axes, ALPHA, jacobian=False)
+    assert np.array_equal(r2, rng_) and np.array_equal(u2, u_) and empty.shape == (0, 4)
+
+
+def test_a_beam_that_misses_the_wall_has_no_range() -> None:
+    faces = np.array([[0.0, -0.1], [0.0, -0.1]])
+    axes = np.array([[0.0, -1.0], [math.cos(0.2), -math.sin(0.2)]])  # away from it, nearly along it
+    r, _, jac = _fit((0.0, 0.0, 0.0, 0.0))._predict_local(faces, axes, ALPHA)
+    assert np.isnan(r).all()
+    assert np.isfinite(jac).all()
+
+
+@pytest.mark.parametrize("coef", WALLS)
+def test_the_range_jacobian_is_its_derivative_in_the_coefficients(coef: tuple[float, ...]) -> None:
+    """Each column against central differences of the predicted range (both branches)."""
+    rng = np.random.default_rng(3)
+    faces, axes = _beams(rng, 24)
+    _, _, jac = _fit(coef)._predict_local(faces, axes, ALPHA)
+    h = 1e-7
+    for k in range(4):
+        up, down = list(coef), list(coef)
+        up[k] += h
+        down[k] -= h
+        r_up = _fit(tuple(up))._predict_local(faces, axes, ALPHA)[0]
+        r_down = _fit(tuple(down))._predict_local(faces, axes, ALPHA)[0]
+        fd = (r_up - r_down) / (2 * h)
+        np.testing.assert_allclose(jac[:, k], fd, rtol=1e-5, atol=1e-8)
+
+
+def test_the_smallest_positive_root_of_quadratics_built_from_their_roots() -> None:
+    """a (t − r1)(t − r2): the smallest root above 1e-9, inf if none; complex roots give inf; as
+    a → 0 the line's root −c/b."""
+    cases = [  # (r1, r2, a)
+        (0.3, 0.7, 2.0), (-0.3, 0.7, -1.5), (-0.3, -0.7, 1.0), (0.5, 0.5, 3.0),
+        (2.0, 0.05, -0.2), (0.0, 0.4, 1.0), (1e-12, -1.0, 1.0),
+    ]  # fmt: skip
+    a = np.array([c[2] for c in cases])
+    b = np.array([-c[2] * (c[0] + c[1]) for c in cases])
+    c = np.array([c[2] * c[0] * c[1] for c in cases])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        got = _smallest_positive_root(a, b, c)
+    expected = [min((r for r in cs[:2] if r > 1e-9), default=math.inf) for cs in cases]
+    np.testing.assert_allclose(got, expected, rtol=1e-12)
+    # complex pair; a line (a = 0 exactly, and tiny); a line's root behind; nothing at all
+    a = np.array([1.0, 0.0, 1e-15, 0.0, 0.0])
+    b = np.array([0.0, 2.0, -4.0, 2.0, 0.0])
+    c = np.array([1.0, -1.0, 2.0, 1.0, 1.0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        got = _smallest_positive_root(a, b, c)
+    np.testing.assert_allclose(got, [math.inf, 0.5, 0.5, math.inf, math.inf], rtol=1e-9)
+
+
+def test_the_lines_positive_root() -> None:
+    b = np.array([2.0, 2.0, 0.0, -4.0, 1.0])
+    c = np.array([-1.0, 1.0, 1.0, 1.0, 0.0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        got = _positive_root(b, c)
+    np.testing.assert_array_equal(got, [0.5, math.inf, math.inf, 0.25, math.inf])
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "c", "roots"),
+    [
+        (1.0, -3.0, 2.0, [1.0, 2.0]),
+        (-2.0, 2.0, 4.0, [-1.0, 2.0]),
+        (1.0, 0.0, -4.0, [-2.0, 2.0]),
+        (1.0, 2.0, 5.0, []),  # complex
+        (1.0, 2.0, 1.0, [-1.0]),  # double
+        (2.0, -4.0, 0.0, [0.0, 2.0]),
+        (0.0, 2.0, -1.0, [0.5]),  # a line
+        (1e-20, 2.0, -1.0, [0.5]),  # a line, numerically
+        (0.0, 0.0, 1.0, []),
+        (1.0, 0.0, 0.0, [0.0]),
+    ],
+)
+def test_quadratic_roots(a: float, b: float, c: float, roots: list[float]) -> None:
+    got = sorted(set(_quadratic_roots(a, b, c)))
+    assert got == pytest.approx(roots, rel=1e-12, abs=1e-15)
+
+
+def test_a_walls_coefficients_in_a_shifted_frame_are_its_taylor_shift() -> None:
+    """The same angle, the origin moved by (du, dv) in the frame: v'(u) = v(u + du) − dv, the
+    cubic's exact shift (a cubic through four of its points is itself)."""
+    coef = (0.01, 0.2, 1.5, -4.0)
+    angle, du, dv = 0.4, 0.013, -0.004
+    a = _fit(coef, (0.2, 0.3), angle)
+    ca, sa = math.cos(angle), math.sin(angle)
+    b = _fit((0.0, 0.0, 0.0, 0.0), (0.2 + ca * du - sa * dv, 0.3 + sa * du + ca * dv), angle)
+    shifted = np.polynomial.Polynomial(coef)(np.polynomial.Polynomial((du, 1.0))) - dv
+    np.testing.assert_allclose(a.coefficients_in(b, 0.06), shifted.coef, rtol=1e-9, atol=1e-12)
+
+
+def test_a_walls_coefficients_in_a_turned_frame_follow_the_wall() -> None:
+    """A parabola seen from a frame turned by 3° and moved: the cubic returned passes within a
+    micrometre of the wall's points over the reach."""
+    coef = (0.0, 0.1, 2.0, 0.0)
+    a = _fit(coef, (0.5, 0.2), 1.0)
+    b = _fit((0.0, 0.0, 0.0, 0.0), (0.505, 0.21), 1.0 + math.radians(3.0))
+    poly = a.coefficients_in(b, 0.06)
+    u = np.linspace(-0.04, 0.04, 41)
+    world = a.world(np.column_stack([u, _height(coef, u)]))
+    local = b.local(world)
+    near = np.abs(local[:, 0]) < 0.03
+    assert near.sum() > 20
+    np.testing.assert_allclose(_height(tuple(poly), local[near, 0]), local[near, 1], atol=1e-6)
+
+
+def test_the_frame_round_trip_and_gamma_clipped_to_the_reach() -> None:
+    fit = _fit((0.01, 0.3, 1.0, 2.0), (0.4, 0.1), 0.7)
+    p = np.array([[0.45, 0.2], [0.3, -0.1]])
+    np.testing.assert_allclose(fit.world(fit.local(p)), p, atol=1e-15)
+    uv = fit.local(p)
+    c, s = math.cos(0.7), math.sin(0.7)
+    np.testing.assert_allclose(uv[:, 0], (p[:, 0] - 0.4) * c + (p[:, 1] - 0.1) * s, atol=1e-15)
+    np.testing.assert_allclose(uv[:, 1], -(p[:, 0] - 0.4) * s + (p[:, 1] - 0.1) * c, atol=1e-15)
+    d = np.array([[1.0, 0.0]])
+    np.testing.assert_allclose(fit._rot(d), [[c, -s]], atol=1e-15)
+    u = uv[:, 0]
+    slope = 0.3 + 2.0 * u + 6.0 * u**2
+    np.testing.assert_allclose(fit.gamma_at(p), 0.7 + np.arctan(slope), atol=1e-14)
+    # beyond the reach, γ is the reach's
+    reach = 0.02
+    clipped = np.clip(u, -reach, reach)
+    np.testing.assert_allclose(
+        fit.gamma_at(p, reach), 0.7 + np.arctan(0.3 + 2.0 * clipped + 6.0 * clipped**2), atol=1e-14
+    )
+    np.testing.assert_allclose(fit.height(u), _height((0.01, 0.3, 1.0, 2.0), u), atol=1e-15)
+
+
+@pytest.mark.parametrize("coef", WALLS)
+def test_the_rays_hit_is_its_first_crossing_of_the_wall(coef: tuple[float, ...]) -> None:
+    """Against a bracketing root finder on v(u(t)) − v_ray(t): the first sign change along the
+    ray, in a turned and moved frame."""
+    origin, angle = (0.3, 0.2), 0.5
+    fit = _fit(coef, origin, angle)
+    fit.freeze()
+    rng = np.random.default_rng(11)
+    faces, axes = _beams(rng, 16)
+    hits = 0
+    for f, a in zip(faces, axes, strict=True):
+        o = fit.world(f)
+        d = a @ np.array([[math.cos(angle), math.sin(angle)], [-math.sin(angle), math.cos(angle)]])
+        ray = (float(o[0]), float(o[1]), float(d[0]), float(d[1]))
+        u_hit, t_hit = fit._ray(ray)
+        ts = np.linspace(0.0, 0.6, 60_001)
+        g = _height(coef, f[0] + ts * a[0]) - (f[1] + ts * a[1])
+        sign = np.flatnonzero(np.sign(g[1:]) != np.sign(g[:-1]))
+        if len(sign) == 0:
+            assert math.isnan(t_hit)
+            continue
+        k = int(sign[0])
+        gap = lambda t, f=f, a=a: float(_height(coef, f[0] + t * a[0]) - (f[1] + t * a[1]))  # noqa: E731
+        t_ref = brentq(gap, ts[k], ts[k + 1], xtol=1e-15)
+        assert t_hit == pytest.approx(t_ref, abs=1e-11)
+        assert u_hit == pytest.approx(f[0] + t_ref * a[0], abs=1e-11)
+        hit = fit.hit(ray)
+        assert hit is not None
+        np.testing.assert_allclose(hit, o + t_ref * d, atol=1e-11)
+        hits += 1
+    assert hits >= 12
+
+
+def test_a_ray_that_misses_the_wall() -> None:
+    fit = _fit((0.0, 0.0, 0.0, 0.0))
+    fit.freeze()
+    u, t = fit._ray((0.0, -0.1, 0.0, -1.0))  # pointing away
+    assert math.isnan(t) and u == 0.0
+    assert fit.hit((0.0, -0.1, 0.0, -1.0)) is None
+    assert math.isnan(fit._ray((0.0, -0.1, 1.0, 0.0))[1])  # parallel
+
+
+def _estimator(**kw: float) -> WallEstimator:
+    est = WallEstimator(EstimatorConfig(**kw))
+    est.now, est.last_accept = 2.0, 2.0
+    return est
+
+
+@pytest.mark.parametrize("coef", WALLS)
+def test_the_estimate_from_a_fit_by_the_covariances_quadratic_forms(coef: tuple[float, ...]) -> None:
+    """γ, κ and the point at the ray's hit; σ_γ² = gᵀCg with g = ∂γ/∂c = (0, 1, 2u, 3u²)/(1 + v'²)
+    and σ_d² = hᵀCh with h = ∂v/∂c = (1, u, u², u³); the confidence 1/(1 + (σ_γ/γ_ref)²); the
+    extrapolation beyond the echoes' span and validity within max_extrapolation."""
+    rng = np.random.default_rng(5)
+    m = rng.normal(size=(4, 4)) * 1e-3
+    cov = m @ m.T
+    angle = 2.0
+    fit = _LocalFit(np.array((0.3, 0.2)), angle, np.array(coef), cov, 1e-3, 40)
+    fit.u_lo, fit.u_hi = -0.03, 0.005
+    est = _estimator(max_extrapolation=0.01)
+    for u0 in (-0.02, 0.0, 0.012, 0.02):
+        o = fit.world(np.array([u0, -0.1]))
+        d = np.array([-math.sin(angle), math.cos(angle)])  # the frame's +v
+        ray = (float(o[0]), float(o[1]), float(d[0]), float(d[1]))
+        e = fit.estimate(ray, est, False, {"outlier": 2})
+        u = float(fit.local(np.array(e.point))[0])
+        assert u == pytest.approx(u0, abs=1e-12)
+        v = _height(coef, np.array(u))
+        assert e.distance == pytest.approx(float(v) + 0.1, abs=1e-12)
+        slope = coef[1] + 2 * coef[2] * u + 3 * coef[3] * u * u
+        assert e.gamma == pytest.approx(math.remainder(angle + math.atan(slope), math.tau), abs=1e-12)
+        kappa = (2 * coef[2] + 6 * coef[3] * u) / (1 + slope**2) ** 1.5
+        assert e.curvature == pytest.approx(kappa, rel=1e-12)
+        g = np.array([0.0, 1.0, 2 * u, 3 * u * u]) / (1 + slope**2)
+        h = np.array([1.0, u, u * u, u**3])
+        assert e.sigma_gamma == pytest.approx(math.sqrt(g @ cov @ g), rel=1e-10)
+        assert e.sigma_distance == pytest.approx(math.sqrt(h @ cov @ h), rel=1e-10)
+        assert e.confidence == pytest.approx(1 / (1 + (e.sigma_gamma / est.config.gamma_ref) ** 2), rel=1e-12)
+        extrap = max(-0.03 - u, u - 0.005, 0.0)
+        assert e.extrapolation == pytest.approx(extrap, abs=1e-12)
+        assert e.valid == (extrap <= 0.01)
+        assert not e.stale and e.faults == {"outlier": 2}
+        # stale for a further 0.5 s: the σ grow by their rates times that age
+        est.now = est.last_accept + est.config.stale_after + 0.5
+        s = fit.estimate(ray, est, True, {})
+        cfg = est.config
+        assert s.sigma_gamma == pytest.approx(e.sigma_gamma + 0.5 * cfg.gamma_growth, rel=1e-12)
+        assert s.sigma_distance == pytest.approx(e.sigma_distance + 0.5 * cfg.distance_growth, rel=1e-12)
+        assert s.stale
+        est.now = est.last_accept
+
+
+def _reading(t: float, rng: float | None, status: str = "ok", x: float = 0.1) -> Reading:
+    return Reading(0, t, (x, 0.0), (0.0, 1.0), rng, status)  # type: ignore[arg-type]
+
+
+def _flat_readings(t: float, n: int = 3, noise: np.random.Generator | None = None) -> list[Reading]:
+    """Three readings of the wall y = 0.3 from faces at y = 0.1, at x spread around 0.2 + 0.1 t."""
+    out = []
+    for i in range(n):
+        x = 0.2 + 0.1 * t + 0.01 * (i - 1)
+        r = 0.2 + (noise.normal(0.0, 1e-4) if noise is not None else 0.0)
+        out.append(Reading(i, t, (x, 0.1), (0.0, 1.0), r, "ok"))
+    return out
+
+
+def test_faults_are_counted_by_kind_and_a_stale_spell_once() -> None:
+    est = WallEstimator(EstimatorConfig(stale_after=0.1))
+    est.update([_reading(0.0, None, "dropout"), _reading(0.0, None, "out_of_range")], 0.0)
+    est.update([_reading(0.01, math.nan), _reading(0.01, math.inf), _reading(0.01, None, "dropout")], 0.01)
+    assert est.faults["dropout"] == 2 and est.faults["out_of_range"] == 3
+    assert len(est.ranges) == 0
+    assert est.faults["stale"] == 1  # no echo yet: stale from the start
+    est.update([_reading(0.02, 0.2)], 0.02)
+    assert len(est.ranges) == 1
+    for k in range(1, 30):  # 0.29 s without echoes: one stale spell
+        est.update([], 0.02 + 0.01 * k)
+        assert est.faults["stale"] == (1 if 0.01 * k <= 0.1 else 2)
+    est.update([_reading(0.4, 0.2)], 0.4)
+    for k in range(1, 30):  # echoes, then another spell
+        est.update([], 0.4 + 0.01 * k)
+    assert est.faults["stale"] == 3
+    assert est.faults["outlier"] == est.faults["restart"] == 0
+
+
+def test_no_fit_before_min_points_then_a_valid_line_on_a_flat_wall() -> None:
+    """Without readings enough the estimate is invalid and empty; once fitted, the flat wall's
+    distance and angle, a line (no curvature), and σ within the noise."""
+    est = WallEstimator(EstimatorConfig(min_points=10, noise_std=1e-4), initial_gamma=0.0)
+    est.update(_flat_readings(0.0), 0.0)
+    e = est.estimate((0.2, 0.1), (0.0, 1.0))
+    assert not e.valid and math.isnan(e.gamma) and e.sigma_gamma == math.inf and e.confidence == 0.0
+    assert e.n_points == 3
+    noise = np.random.default_rng(0)
+    for k in range(1, 40):
+        t = 0.025 * k
+        est.update(_flat_readings(t, noise=noise), t)
+    e = est.estimate((0.25, 0.1), (0.0, 1.0))
+    assert e.valid and not e.stale
+    assert e.distance == pytest.approx(0.2, abs=2e-4)
+    assert abs(e.gamma) < math.radians(0.5) or abs(abs(e.gamma) - math.pi) < math.radians(0.5)
+    assert e.curvature == 0.0
+    assert est.model is not None and est.model.coef[2] == est.model.coef[3] == 0.0
+    assert 0.0 < e.sigma_distance < 1e-3 and 0.0 < e.sigma_gamma < math.radians(1.0)
+    assert e.point == pytest.approx((0.25, 0.3), abs=3e-4)
+
+
+def test_a_stale_estimate_holds_the_last_and_grows_its_sigma_at_the_rates() -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4, stale_after=0.1), initial_gamma=0.0)
+    noise = np.random.default_rng(1)
+    t = 0.0
+    for k in range(40):
+        t = 0.025 * k
+        est.update(_flat_readings(t, noise=noise), t)
+        last = est.estimate((0.2 + 0.1 * t, 0.1), (0.0, 1.0))
+    assert last.valid
+    est.update([], t + 0.1 + 0.3)
+    held = est.estimate((0.5, 0.1), (0.0, 1.0))
+    assert held.stale and held.valid
+    assert (held.point, held.gamma, held.distance) == (last.point, last.gamma, last.distance)
+    cfg = est.config
+    assert held.sigma_gamma == pytest.approx(last.sigma_gamma + 0.3 * cfg.gamma_growth, rel=1e-9)
+    assert held.sigma_distance == pytest.approx(last.sigma_distance + 0.3 * cfg.distance_growth, rel=1e-9)
+    assert held.confidence == pytest.approx(1 / (1 + (held.sigma_gamma / cfg.gamma_ref) ** 2), rel=1e-12)
+
+
+def test_spikes_are_flagged_as_outliers_and_do_not_move_the_wall() -> None:
+    """Multipath spikes 30 mm too long on one reading in five: counted, flagged, and the flat wall
+    still found to 0.2 mm."""
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+    noise = np.random.default_rng(2)
+    spikes = 0
+    for k in range(60):
+        t = 0.025 * k
+        rs = _flat_readings(t, noise=noise)
+        if k % 5 == 2:
+            r = rs[1]
+            rs[1] = Reading(r.sensor, r.t, r.face, r.axis, (r.range or 0.0) + 0.03, "ok")
+            spikes += 1
+        est.update(rs, t)
+        e = est.estimate((0.2 + 0.1 * t, 0.1), (0.0, 1.0))
+    assert e.valid and e.distance == pytest.approx(0.2, abs=2e-4)
+    assert 0.5 * spikes <= est.faults["outlier"] <= spikes
+    assert est.flagged.sum() >= 1
+    assert np.all(est.ranges[est.flagged] > 0.22)  # only spikes are flagged
+
+
+def test_refits_follow_the_refit_rule() -> None:
+    """A refit after ``refit_every`` new readings, or a quarter of those kept if fewer; the fit
+    is the same object in between."""
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4, refit_every=9, max_points=600), initial_gamma=0.0)
+    noise = np.random.default_rng(3)
+    t = 0.0
+    for k in range(30):  # 90 readings kept: a quarter (22) is more than refit_every
+        t = 0.01 * k
+        est.update(_flat_readings(t, noise=noise), t)
+        est.estimate((0.2 + 0.1 * t, 0.1), (0.0, 1.0))
+    fits = []
+    for k in range(30, 42):
+        t = 0.01 * k
+        est.update(_flat_readings(t, noise=noise), t)
+        est.estimate((0.2 + 0.1 * t, 0.1), (0.0, 1.0))
+        fits.append(est.model)
+    changed = [fits[i] is not fits[i - 1] for i in range(1, len(fits))]
+    # 3 readings per update: a refit every third update (9 readings)
+    assert sum(changed) == 4 and changed.index(True) <= 2
+    assert all(changed[i] == changed[i - 3] for i in range(3, len(changed)))
+
+
+def test_three_failed_refits_restart_from_the_raw_echoes() -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+    noise = np.random.default_rng(4)
+    for k in range(40):
+        t = 0.025 * k
+        est.update(_flat_readings(t, noise=noise), t)
+        est.estimate((0.2 + 0.1 * t, 0.1), (0.0, 1.0))
+    assert est.model is not None
+    est.flagged[:3] = True
+    est.points[:] += 0.01  # echoes moved by the fit
+    est._failed()
+    est._failed()
+    assert est.model is not None and est.faults["restart"] == 0
+    est._failed()
+    assert est.model is None and est.gamma_hint is None and est.faults["restart"] == 1
+    np.testing.assert_array_equal(est.points, est.faces + est.ranges[:, None] * est.axes)
+    assert not est.flagged.any()
+    e = est.estimate((0.25, 0.1), (0.0, 1.0))  # fits again from the raw echoes
+    assert est.model is not None and e.valid
+
+
+def test_the_focus_is_the_mean_of_the_points_nearest_the_ray_ahead() -> None:
+    est = WallEstimator(EstimatorConfig(min_points=3))
+    xs = [0.0, 0.1, 0.2, 0.3, 0.4]
+    est.update([Reading(0, 0.0, (x, 0.1), (0.0, 1.0), 0.2, "ok") for x in xs], 0.0)
+    f = est._focus(np.array([0.21, 0.0]), np.array([0.0, 1.0]))
+    assert f is not None
+    np.testing.assert_allclose(f, [(0.1 + 0.2 + 0.3) / 3, 0.3], atol=1e-15)
+    assert est._focus(np.array([0.2, 0.5]), np.array([0.0, 1.0])) is None  # every point behind
+    est.flagged[1:4] = True  # the flagged are left out while others remain
+    f = est._focus(np.array([0.21, 0.0]), np.array([0.0, 1.0]))
+    assert f is not None
+    np.testing.assert_allclose(f, [(0.0 + 0.4) / 2, 0.3], atol=1e-15)
+
+
+def test_the_reading_buffer_grows_and_compacts_keeping_its_rows() -> None:
+    buf = _Readings(4)
+    rows: list[tuple[float, float]] = []
+
+    def add(ts: list[float]) -> None:
+        buf.append([Reading(0, t, (t, 0.0), (0.0, 1.0), 1.0 + t, "ok") for t in ts])
+        rows.extend((t, 1.0 + t) for t in ts)
+
+    def live() -> list[tuple[float, float]]:
+        return list(zip(buf.view(buf.times).tolist(), buf.view(buf.ranges).tolist(), strict=True))
+
+    add([0.0, 1.0, 2.0])
+    buf.trim(1.0, 10)
+    del rows[0]
+    assert live() == rows and buf.lo == 1
+    add([3.0, 4.0])  # past the end: compacted and grown
+    assert live() == rows and len(buf.ranges) >= 4
+    add([5.0, 6.0, 7.0, 8.0, 9.0, 10.0])  # more than the capacity at once
+    assert live() == rows
+    times = buf.view(buf.times)
+    np.testing.assert_array_equal(buf.view(buf.points), np.column_stack([times, 1.0 + times]))
+    buf.trim(0.0, 3)  # the newest three
+    assert live() == rows[-3:]
+    assert not buf.view(buf.flagged).any()
