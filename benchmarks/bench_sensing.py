@@ -2,11 +2,13 @@
 
 Measures (1) one sensor reading (the nearest wall point in the beam, ``cone_range``) beside a
 dense numpy brute force of the same query, (2) one estimator query with a refit, beside
-``numpy.linalg.lstsq`` fitting a line to the same number of points (the floor of any fit),
-(3) the cost per 1 kHz control sample of the whole chain in a scan (three sensors at 50 Hz,
+``numpy.linalg.lstsq`` fitting a line to the same number of points (the floor of any fit) and
+beside the same query refitted by the numpy reference, and the refit alone, compiled and
+reference, (3) the cost per 1 kHz control sample of the whole chain in a scan (three sensors at 50 Hz,
 estimates every sample), and the scan's real-time factor.
 
-Target (issue 5): measurement plus estimation <= 50 µs per sample.
+Targets: measurement plus estimation <= 50 µs per sample (issue 5); one estimate with a refit
+<= 100 µs (issue 13).
 
 Run:  python benchmarks/bench_sensing.py
 """
@@ -36,6 +38,7 @@ from polishbot.sensing import (
     scan_surface,
     sensor_poses,
 )
+from polishbot.sensing.estimator import _LocalFit
 
 
 def main() -> None:
@@ -67,6 +70,19 @@ def main() -> None:
         est.estimate(origin, look)
 
     t_query = per_call(query, repeat=3)
+    est.compiled = False  # the same query refitted by the numpy reference
+
+    t_query_ref = per_call(query, repeat=3)
+    est.compiled = True
+    # The refit alone (the kernel's share of a query), compiled and reference, on the same window.
+    focus = est._focus(origin, look)
+    assert focus is not None and est.model is not None
+    cfg_e = est.config
+    around = np.flatnonzero(np.hypot(*(est.points - focus).T) < 2.0 * cfg_e.bandwidth)
+    window = (est.faces[around], est.axes[around], est.ranges[around], est.points[around], focus, cfg_e)
+    start = float(est.model.gamma_at(focus[None], cfg_e.bandwidth)[0])
+    t_refit = per_call(lambda: _LocalFit.fit_ranges_compiled(*window, start, est.half_angle, est.model))
+    t_refit_ref = per_call(lambda: _LocalFit.fit_ranges(*window, start, est.half_angle, est.model))
     pts = est.points[-len(est.points) :]
     a = np.column_stack([np.ones(len(pts)), pts[:, 0]])
     t_lstsq = per_call(lambda: np.linalg.lstsq(a, pts[:, 1], rcond=None))
@@ -117,6 +133,8 @@ def main() -> None:
     rows = [
         ("one reading (cone_range)", t_meas, t_brute, "dense numpy brute force"),
         ("one estimate with refit", t_query, t_lstsq, "numpy lstsq line fit, same points"),
+        ("one estimate with refit", t_query, t_query_ref, "the same with the numpy refit"),
+        ("one refit (compiled)", t_refit, t_refit_ref, "its numpy reference"),
     ]
     for name, ours, ref, ref_name in rows:
         print(f"{name:<32}{fmt(ours):>12}   vs {ref_name}: {fmt(ref)} ({ours / ref:.1f}x)")
@@ -124,7 +142,9 @@ def main() -> None:
     print(f"per 1 kHz sample: readings + update + one estimate, near head: {fmt(per_head)}")
     print(f"scan with ground truth every sample, real-time factor: {sim_time / wall:.2f}")
     print(f"readings in the estimator's window: {len(est.ranges)}")
-    print("target: measurement plus estimation <= 50 µs per sample")
+    print(f"readings the refit weighs: {len(around)}")
+    print("targets: measurement plus estimation <= 50 µs per sample (issue 5);")
+    print("         one estimate with refit <= 100 µs (issue 13)")
 
 
 if __name__ == "__main__":

@@ -189,7 +189,8 @@ def test_a_walls_coefficients_in_a_turned_frame_follow_the_wall() -> None:
     local = b.local(world)
     near = np.abs(local[:, 0]) < 0.03
     assert near.sum() > 20
-    np.testing.assert_allclose(_height(tuple(poly), local[near, 0]), local[near, 1], atol=1e-6)
+    # a cubic through four points spread over the reach: within 20 nm (measured 17 nm)
+    np.testing.assert_allclose(_height(tuple(poly), local[near, 0]), local[near, 1], atol=2e-8)
 
 
 def test_the_frame_round_trip_and_gamma_clipped_to_the_reach() -> None:
@@ -482,3 +483,272 @@ def test_the_reading_buffer_grows_and_compacts_keeping_its_rows() -> None:
     buf.trim(0.0, 3)  # the newest three
     assert live() == rows[-3:]
     assert not buf.view(buf.flagged).any()
+
+
+def _flat_scan(est: WallEstimator, t_end: float, query_x: float | None = None, seed: int = 0) -> None:
+    """Feed ``est`` the flat wall's readings up to t_end, querying at the readings' middle."""
+    noise = np.random.default_rng(seed)
+    t = 0.0
+    k = 0
+    while t <= t_end:
+        est.update(_flat_readings(t, noise=noise), t)
+        x = 0.2 + 0.1 * t if query_x is None else query_x
+        est.estimate((x, 0.1), (0.0, 1.0))
+        k += 1
+        t = 0.025 * k
+
+
+def test_an_estimate_before_any_fit_says_so_in_every_field() -> None:
+    est = WallEstimator(EstimatorConfig(min_points=10))
+    est.update(_flat_readings(0.0), 0.0)
+    e = est.estimate((0.2, 0.1), (0.0, 1.0))
+    assert e.valid is False and e.stale is False
+    assert math.isnan(e.point[0]) and math.isnan(e.point[1]) and len(e.point) == 2
+    assert math.isnan(e.distance) and math.isnan(e.gamma)
+    assert e.curvature == 0.0 and e.sigma_gamma == math.inf and e.sigma_distance == math.inf
+    assert e.confidence == 0.0 and e.n_points == 3 and e.extrapolation == 0.0
+    assert e.faults == est.faults and e.faults is not est.faults  # a copy
+
+
+def test_a_held_estimate_keeps_every_field_of_the_last_valid_one() -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4, stale_after=0.1), initial_gamma=0.0)
+    _flat_scan(est, 1.0)
+    last = est.estimate((0.3, 0.1), (0.0, 1.0))
+    assert last.valid
+    est.update([_reading(1.2, None, "dropout")], 1.2)
+    est.update([], 1.4)
+    held = est.estimate((0.5, 0.1), (0.0, 1.0))
+    assert held.valid is True and held.stale is True
+    assert (held.point, held.distance, held.gamma, held.curvature) == (
+        last.point, last.distance, last.gamma, last.curvature
+    )  # fmt: skip
+    assert held.n_points == len(est.ranges) and held.faults == est.faults
+    assert held.faults["dropout"] == 1
+
+
+def test_stale_without_a_held_estimate_grows_the_fits_sigma() -> None:
+    """Echoes stop before any query was answered: the fit's own estimate, marked stale, with
+    its σ grown at the rates for the time beyond ``stale_after``."""
+    cfg = EstimatorConfig(noise_std=1e-4, stale_after=0.1, max_extrapolation=0.0)
+    est = WallEstimator(cfg, initial_gamma=0.0)
+    noise = np.random.default_rng(5)
+    for k in range(40):
+        est.update(_flat_readings(0.025 * k, noise=noise), 0.025 * k)
+    far = est.estimate((2.0, 0.1), (0.0, 1.0))  # fits, but the answer lies beyond the echoes
+    assert est.model is not None and not far.valid and est.last is None
+    fresh = est.estimate((0.25, 0.1), (0.0, 1.0))
+    assert fresh.valid  # answered now, so this one is held; forget it to see the fit's own
+    est.last = None
+    t = est.now + cfg.stale_after + 0.4
+    est.update([], t)
+    s = est.estimate((0.25, 0.1), (0.0, 1.0))
+    assert s.stale
+    assert s.sigma_gamma == pytest.approx(fresh.sigma_gamma + 0.4 * cfg.gamma_growth, rel=1e-9)
+    assert s.sigma_distance == pytest.approx(fresh.sigma_distance + 0.4 * cfg.distance_growth, rel=1e-9)
+    assert s.faults == est.faults
+
+
+def test_an_estimate_too_uncertain_is_not_valid() -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4, max_sigma_gamma=1e-9), initial_gamma=0.0)
+    _flat_scan(est, 1.0)
+    e = est.estimate((0.3, 0.1), (0.0, 1.0))
+    assert e.valid is False and e.sigma_gamma > 1e-9 and math.isfinite(e.gamma)
+
+
+def test_the_query_direction_is_normalized() -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+    _flat_scan(est, 1.0)
+    unit = est.estimate((0.3, 0.1), (0.0, 1.0))
+    long = est.estimate((0.3, 0.1), (0.0, 7.5))
+    slanted = est.estimate((0.3, 0.1), (0.3, 3.0))
+    assert (long.point, long.distance) == (unit.point, unit.distance)
+    # the slanted ray meets the flat wall 0.2 m up at 0.2·(0.1, 1) from its origin
+    assert slanted.distance == pytest.approx(0.2 * math.hypot(0.1, 1.0), abs=3e-4)
+
+
+def test_a_query_away_from_every_echo_is_answered_without_a_refit() -> None:
+    """A ray pointing away from the wall (no echo ahead: no focus, so no refit) or along it (no
+    hit): the estimate is the wall point nearest the ray's origin."""
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+    _flat_scan(est, 1.0)
+    model = est.model
+    est._dirty = True
+    e = est.estimate((0.3, 0.1), (0.0, -1.0))
+    assert est.model is model and est._dirty
+    assert e.point == pytest.approx((0.3, 0.3), abs=3e-4)
+    assert e.distance == pytest.approx(0.2, abs=3e-4)
+    along = est.estimate((0.3, 0.1), (1.0, 0.0))  # echoes ahead, but no hit on the fitted wall
+    assert along.point == pytest.approx((0.3, 0.3), abs=3e-4)
+
+
+def test_unanswered_queries_without_a_refit_do_not_count_toward_a_restart() -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+    _flat_scan(est, 1.0)
+    model = est.model
+    for _ in range(10):  # no new readings: no refit, only answers beyond the echoes
+        assert not est.estimate((3.0, 0.1), (0.0, 1.0)).valid
+    assert est.model is model and est.faults["restart"] == 0
+
+
+def test_a_fit_starts_once_min_points_readings_are_kept() -> None:
+    cfg = EstimatorConfig(noise_std=1e-4, min_points=9)
+    est = WallEstimator(cfg, initial_gamma=0.0)
+    xs = [0.19, 0.195, 0.2, 0.205, 0.21, 0.215, 0.22, 0.225]
+    est.update([Reading(0, 0.0, (x, 0.1), (0.0, 1.0), 0.2, "ok") for x in xs], 0.0)
+    est.estimate((0.2, 0.1), (0.0, 1.0))
+    assert est.model is None  # eight
+    est.update([Reading(0, 0.01, (0.23, 0.1), (0.0, 1.0), 0.2, "ok")], 0.01)
+    e = est.estimate((0.2, 0.1), (0.0, 1.0))
+    assert est.model is not None and e.valid and e.distance == pytest.approx(0.2, abs=1e-9)
+
+
+def test_a_warm_refit_is_framed_on_the_last_fits_tangent_at_the_focus() -> None:
+    """The new fit's frame is the last fit's tangent where the readings' focus is (turned by π
+    if needed to keep the sensors on its right), its origin that focus; the first fit's frame
+    is the initial angle given."""
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.2)
+    noise = np.random.default_rng(6)
+    for k in range(12):
+        est.update(_flat_readings(0.025 * k, noise=noise), 0.025 * k)
+    est.estimate((0.2, 0.1), (0.0, 1.0))
+    assert est.model is not None
+    assert math.remainder(est.model.angle - 0.2, math.pi) == pytest.approx(0.0, abs=1e-15)
+    for k in range(12, 40):
+        est.update(_flat_readings(0.025 * k, noise=noise), 0.025 * k)
+        prev = est.model
+        o, d = np.array([0.21 + 0.1 * 0.025 * k, 0.1]), np.array([0.0, 1.0])
+        focus = est._focus(o, d)
+        due = est._dirty
+        est.estimate(o, d)
+        if due and est.model is not prev and prev is not None and focus is not None:
+            expected = float(prev.gamma_at(focus[None])[0])
+            if math.dist(est.model.origin, focus) < 1e-12:  # no second refit around the hit
+                assert math.remainder(est.model.angle - expected, math.pi) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_the_first_fit_without_a_hint_is_framed_along_the_echoes() -> None:
+    """No previous fit, no initial angle: the frame is the echoes' principal direction; on a
+    wall tilted by 0.3 rad, within a degree of it."""
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4))
+    tilt = 0.3
+    noise = np.random.default_rng(7)
+    for k in range(12):
+        t = 0.025 * k
+        rs = []
+        for i in range(3):
+            x = 0.2 + 0.1 * t + 0.01 * (i - 1)
+            wall_y = 0.3 + math.tan(tilt) * (x - 0.2)
+            rs.append(Reading(i, t, (x, 0.1), (0.0, 1.0), wall_y - 0.1 + noise.normal(0.0, 1e-4), "ok"))
+        est.update(rs, t)
+    e = est.estimate((0.21, 0.1), (0.0, 1.0))
+    assert est.model is not None
+    assert abs(math.remainder(est.model.angle - tilt, math.pi)) < math.radians(1.0)
+    assert e.valid and abs(math.remainder(e.gamma - tilt, math.tau)) < math.radians(1.0)
+
+
+@pytest.mark.parametrize("hint", [math.pi, 3.0, -3.0])
+def test_a_frame_with_the_sensors_on_its_left_is_turned_round(hint: float) -> None:
+    """γ is the tangent with the sensors on its right: 0 for the wall above them, whichever way
+    the first frame pointed."""
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=hint)
+    _flat_scan(est, 1.0)
+    e = est.estimate((0.3, 0.1), (0.0, 1.0))
+    assert e.valid and abs(math.remainder(e.gamma, math.tau)) < math.radians(0.5)
+    assert e.distance == pytest.approx(0.2, abs=2e-4)
+
+
+def test_the_refit_moves_only_the_echoes_near_its_focus() -> None:
+    """Readings whose echoes lie farther than twice the bandwidth from the focus keep their
+    points; the others are placed on the fitted wall."""
+    cfg = EstimatorConfig(noise_std=1e-4, bandwidth=0.03, window_time=10.0, max_points=2000)
+    est = WallEstimator(cfg, initial_gamma=0.0)
+    _flat_scan(est, 2.0, query_x=0.3)
+    est.points[:] = est.faces + est.ranges[:, None] * est.axes + 1e-4  # moved off the wall
+    before = est.points.copy()
+    o, d = np.array([0.3, 0.1]), np.array([0.0, 1.0])
+    focus = est._focus(o, d)
+    assert focus is not None
+    est._dirty = True
+    est.estimate(o, d)
+    far = np.hypot(*(before - focus).T) >= 2.0 * cfg.bandwidth
+    assert far.sum() > 20 and (~far).sum() > 20
+    np.testing.assert_array_equal(est.points[far], before[far])
+    assert np.all(np.abs(est.points[~far, 1] - 0.3) < 5e-4)
+
+
+def test_the_gate_flags_residuals_beyond_five_sigma() -> None:
+    """Noiseless echoes of a flat wall (σ at its floor, the noise assumed) and two long ones:
+    4.5σ is kept, 5.5σ flagged."""
+    sigma = 1e-3
+    est = WallEstimator(EstimatorConfig(noise_std=sigma, gate=1e-5), initial_gamma=0.0)
+    xs = np.linspace(0.17, 0.23, 31)
+    rs = [Reading(0, 0.0, (float(x), 0.1), (0.0, 1.0), 0.2, "ok") for x in xs]
+    rs[10] = Reading(0, 0.0, (float(xs[10]), 0.1), (0.0, 1.0), 0.2 + 4.5 * sigma, "ok")
+    rs[20] = Reading(0, 0.0, (float(xs[20]), 0.1), (0.0, 1.0), 0.2 + 5.5 * sigma, "ok")
+    est.update(rs, 0.0)
+    est.estimate((0.2, 0.1), (0.0, 1.0))
+    assert est.flagged.tolist() == [i == 20 for i in range(31)]
+    assert est.faults["outlier"] == 1
+
+
+def test_restarts_are_counted_and_each_needs_three_failures() -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+    _flat_scan(est, 1.0)
+    for _ in range(3):
+        est._failed()
+    assert est.faults["restart"] == 1
+    _flat_scan(est, 1.0)  # fitted again
+    est._failed()
+    est._failed()
+    assert est.faults["restart"] == 1 and est.model is not None
+    est._failed()
+    assert est.faults["restart"] == 2 and est.model is None
+
+
+@pytest.mark.parametrize(
+    ("quadratic", "cubic", "terms"), [(True, False, 1), (False, False, 0), (False, True, 0)]
+)
+def test_the_orders_allowed_are_the_ones_fitted(quadratic: bool, cubic: bool, terms: int) -> None:
+    """On an arc of 0.3 m radius (curvature significant): a parabola where allowed, never a
+    cubic term unless both are; a line where the curvature is not allowed, over a long warm
+    scan."""
+    from polishbot.environment import Surface
+    from polishbot.geometry import CircularArc
+    from polishbot.geometry import Path as GPath
+    from polishbot.sensing import ArrayPose, RangefinderArray, SensorSpec
+
+    arc = Surface.from_path(GPath((CircularArc((0.2, 0.0), 0.3, math.pi * 0.7, -0.4 * math.pi),)))
+    array = RangefinderArray(arc, sensors=SensorSpec(noise_std=2e-4), seed=1)
+    est = WallEstimator(EstimatorConfig(noise_std=2e-4, quadratic=quadratic, cubic=cubic), initial_gamma=0.0)
+    seen = set()
+    for k in range(2500):
+        t = k * 1e-3
+        est.update(array.step(t, ArrayPose(joint_x=-0.05 + 0.04 * t)), t)
+        e = est.estimate((0.095 + 0.04 * t, 0.0), (0.0, 1.0))
+        if est.model is not None:
+            seen.add(int(np.count_nonzero(est.model.coef[2:])))
+    assert max(seen) == terms
+    assert e.valid and est.model is not None and np.isfinite(est.model.coef).all()
+
+
+@pytest.mark.parametrize(("query_x", "second"), [(0.2, False), (0.235, True)])
+def test_a_refit_whose_hit_is_far_from_the_focus_is_redone_around_the_hit(
+    query_x: float, second: bool
+) -> None:
+    """The focus is the mean of the echoes nearest the ray; where the fit's hit lies more than a
+    quarter bandwidth from it (a query near the end of the echoes), the fit is done again
+    around the hit, so the model's origin is the hit; otherwise it stays the focus."""
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4, min_points=10), initial_gamma=0.0)
+    xs = np.linspace(0.17, 0.23, 25)
+    est.update([Reading(0, 0.0, (float(x), 0.1), (0.0, 1.0), 0.2, "ok") for x in xs], 0.0)
+    o, d = np.array([query_x, 0.1]), np.array([0.0, 1.0])
+    focus = est._focus(o, d)
+    assert focus is not None
+    est.estimate(o, d)
+    assert est.model is not None
+    origin = est.model.origin
+    if second:
+        assert math.dist(focus, (query_x, 0.3)) > 0.25 * est.config.bandwidth
+        assert origin == pytest.approx((query_x, 0.3), abs=1e-9)
+    else:
+        assert origin.tolist() == focus.tolist()

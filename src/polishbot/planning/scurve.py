@@ -96,7 +96,12 @@ def min_ramp_distance(v_start: float, v_end: float, amax: float, jmax: float) ->
 
 
 def _cubic_root(p: float, q: float) -> float:
-    """Return the real root of u³ + p u − q = 0 for p >= 0, q >= 0 (Cardano; one real root)."""
+    """Return the real root of u³ + p u − q = 0 for p >= 0, q >= 0 (Cardano; one real root).
+
+    Cardano's u = B − C, with B³ = q/2 + √(q²/4 + p³/27) and C = p/(3B), cancels where p
+    dominates (it went negative for p = 1e-200, q = 1e-320); written as q / (B² + BC + C²),
+    from B³ − C³ = q and BC = p/3, it has no difference to lose digits in.
+    """
     if q <= 0.0:
         return 0.0
     if p == 0.0:
@@ -105,7 +110,8 @@ def _cubic_root(p: float, q: float) -> float:
     big: float = (0.5 * q + disc) ** (1.0 / 3.0)
     if big == 0.0:  # q and p so small that the sum underflows: the root is ~0
         return 0.0
-    return big - p / (3.0 * big)
+    small = p / (3.0 * big)
+    return q / (big * big + p / 3.0 + small * small)
 
 
 def _peak_newton_start(length: float, vh: float, vl: float, amax: float, jmax: float) -> float:
@@ -119,9 +125,9 @@ def _peak_newton_start(length: float, vh: float, vl: float, amax: float, jmax: f
         if not math.isinf(jmax)
         else math.inf
     )
-    w = (amax * length - 0.5 * (vh * vh - vl * vl)) / (
-        vh + math.sqrt(0.5 * (vh * vh + vl * vl) + amax * length)
-    )
+    den = vh + math.sqrt(0.5 * (vh * vh + vl * vl) + amax * length)
+    # den is 0 only at rest with a length whose product with amax underflows (5e-324 m)
+    w = (amax * length - 0.5 * (vh * vh - vl * vl)) / den if den > 0.0 else 0.0
     return min(u_cubic, math.sqrt(max(w, 0.0)) * (1.0 + 1e-12))
 
 
@@ -198,7 +204,8 @@ def reachable_speed(v_start: float, length: float, amax: float, jmax: float, acc
 def _solve_u_single(length: float, v: float, amax: float, jmax: float) -> float:
     knee = amax * amax / jmax
     u_cubic = _cubic_root(2.0 * v, length * math.sqrt(jmax)) if not math.isinf(jmax) else math.inf
-    w = 2.0 * amax * length / (v + math.sqrt(v * v + 2.0 * amax * length))
+    den = v + math.sqrt(v * v + 2.0 * amax * length)
+    w = 2.0 * amax * length / den if den > 0.0 else 0.0  # 0: at rest, amax·length underflowing
     u = min(u_cubic, math.sqrt(w) * (1.0 + 1e-12))
     rsj = 1.0 / math.sqrt(jmax)
     for _ in range(60):

@@ -183,10 +183,14 @@ class WallEstimator:
         config: EstimatorConfig | None = None,
         initial_gamma: float | None = None,
         half_angle: float = math.radians(8.0),
+        compiled: bool = True,
     ) -> None:
         self.config = config or EstimatorConfig()
         self.initial_gamma = initial_gamma
         self.half_angle = half_angle
+        #: Refit with the compiled kernel (:meth:`_LocalFit.fit_ranges_compiled`), or with
+        #: ``compiled=False`` with its numpy reference (:meth:`_LocalFit.fit_ranges`).
+        self.compiled = compiled
         self.reset()
 
     def reset(self) -> None:
@@ -239,11 +243,19 @@ class WallEstimator:
     def update(self, readings: list[Reading], t: float, half_angle: float | None = None) -> None:
         """Take the readings delivered at time t [s]; ``half_angle`` is the beams' α [rad]."""
         if half_angle is not None:
+            if not 0.0 < half_angle < 0.5 * math.pi:
+                raise ParameterError("half_angle", half_angle, "must be in (0, π/2) rad")
             self.half_angle = half_angle
+        if not math.isfinite(t):
+            raise ParameterError("t", t, "must be finite")
         self.now = t
         new = []
         for r in readings:
             if r.status == "ok" and r.range is not None and math.isfinite(r.range):
+                if not math.isfinite(r.face[0] + r.face[1] + r.axis[0] + r.axis[1] + r.t):
+                    raise ParameterError(
+                        "reading", r, "an echo's face, axis and time must be finite (a fault of the array)"
+                    )
                 new.append(r)
             else:
                 self.faults["dropout" if r.status == "dropout" else "out_of_range"] += 1
@@ -276,11 +288,19 @@ class WallEstimator:
             angle = self.gamma_hint
         else:
             angle = None
+        if self.compiled:
+            fit, outliers = _LocalFit.refit_window_compiled(
+                self.faces, self.axes, self.ranges, self.points, self.flagged, focus, cfg, angle,
+                self.half_angle, self.model,
+            )  # fmt: skip
+            self.faults["outlier"] += outliers
+            return fit
         # The fit sees the readings whose echoes lie within 2h of the focus (it weighs those
         # within 1.5h) and returns the echoes of all of them from the fitted wall: only these
         # readings' echo points are updated (the others keep theirs).
         around = np.flatnonzero(np.hypot(*(self.points - focus).T) < 2.0 * cfg.bandwidth)
-        fit = _LocalFit.fit_ranges(
+        fit_ranges = _LocalFit.fit_ranges_compiled if self.compiled else _LocalFit.fit_ranges
+        fit = fit_ranges(
             self.faces[around], self.axes[around], self.ranges[around], self.points[around], focus,
             cfg, angle, self.half_angle, self.model,
         )  # fmt: skip
@@ -301,6 +321,13 @@ class WallEstimator:
     def _focus(self, origin: Array, direction: Array) -> Array | None:
         """Return the wall points' own guess of where the query ray meets the wall: the mean of
         the points nearest to the ray (not the last fit's hit, which may be far off)."""
+        if self.compiled:
+            from polishbot.sensing._fit_kernel import focus_kernel
+
+            k = max(3, self.config.min_points)
+            ox, oy, dx, dy = float(origin[0]), float(origin[1]), float(direction[0]), float(direction[1])
+            ahead, fx, fy = focus_kernel(self.points, self.flagged, ox, oy, dx, dy, k)
+            return np.array((fx, fy)) if ahead else None
         p = self.points[~self.flagged] if (~self.flagged).any() else self.points
         if len(p) == 0:
             return None
@@ -311,7 +338,7 @@ class WallEstimator:
         if not ok.any():
             return None
         score = np.where(ok, perp, np.inf)
-        near = np.argsort(score)[: max(3, self.config.min_points)]
+        near = np.argsort(score, kind="stable")[: max(3, self.config.min_points)]
         return p[near].mean(axis=0)  # type: ignore[no-any-return]
 
     # -- queries ---------------------------------------------------------------------------
@@ -320,6 +347,9 @@ class WallEstimator:
         ox, oy = float(origin[0]), float(origin[1])
         dx, dy = float(direction[0]), float(direction[1])
         norm = math.hypot(dx, dy)
+        if not (math.isfinite(ox + oy) and 0.0 < norm < math.inf):
+            bad = ("origin", origin) if not math.isfinite(ox + oy) else ("direction", direction)
+            raise ParameterError(bad[0], bad[1], "must be finite, and the direction not zero")
         dx, dy = dx / norm, dy / norm
         ray = (ox, oy, dx, dy)
         stale = self.now - self.last_accept > self.config.stale_after
@@ -617,9 +647,8 @@ class _LocalFit:
             return None
         r_w = ranges[near]
         if angle is None:
-            p_w = points[near]
-            _, _, vt = np.linalg.svd(p_w - p_w.mean(axis=0), full_matrices=False)
-            angle = math.atan2(vt[0, 1], vt[0, 0])
+            angle = _principal_angle(points, focus, cfg)
+            assert angle is not None  # the readings near the focus are enough, as just checked
         model = cls(focus.copy(), float(angle), np.zeros(4), np.zeros((4, 4)), cfg.noise_std, int(near.sum()))
         all_f, all_a = model.local(faces), model._rot(axes)
         # Start: the line through the focus along the frame (c = 0); orient the frame so that the
@@ -628,7 +657,7 @@ class _LocalFit:
             model.angle += math.pi
             all_f, all_a = -all_f, -all_a
         loc_f, loc_a = all_f[near], all_a[near]
-        top = 3 if cfg.cubic and cfg.quadratic else (2 if cfg.quadratic else 1)
+        top = _top_order(cfg)
         if init is not None:
             model.coef = init.coefficients_in(model, h)
             model.coef[top + 1 :] = 0.0
@@ -707,6 +736,71 @@ class _LocalFit:
         model.echoes = (pred_all, model.world(np.stack([u_all, model.height(u_all)], axis=-1)))
         model.freeze()
         return model
+
+    @classmethod
+    def fit_ranges_compiled(
+        cls,
+        faces: Array,
+        axes: Array,
+        ranges: Array,
+        points: Array,
+        focus: Array,
+        cfg: EstimatorConfig,
+        angle: float | None,
+        half_angle: float,
+        init: _LocalFit | None = None,
+    ) -> _LocalFit | None:
+        """:meth:`fit_ranges` compiled (:mod:`polishbot.sensing._fit_kernel`): the same fit to
+        round-off, several times faster; that method is its reference."""
+        from polishbot.sensing._fit_kernel import fit_ranges_kernel
+
+        if angle is None and (angle := _principal_angle(points, focus, cfg)) is None:
+            return None
+        n = len(ranges)
+        coef, cov, pred, echoes = np.empty(4), np.empty((4, 4)), np.empty(n), np.empty((n, 2))
+        fitted, angle, sigma, n_w, u_lo, u_hi = fit_ranges_kernel(
+            faces, axes, ranges, points, float(focus[0]), float(focus[1]), angle, float(half_angle),
+            *_kernel_settings(cfg, init), coef, cov, pred, echoes,
+        )  # fmt: skip
+        if not fitted:
+            return None
+        model = cls(focus.copy(), angle, coef, cov, sigma, n_w)
+        model.u_lo, model.u_hi = u_lo, u_hi
+        model.echoes = (pred, echoes)
+        return model
+
+    @classmethod
+    def refit_window_compiled(
+        cls,
+        faces: Array,
+        axes: Array,
+        ranges: Array,
+        points: Array,
+        flagged: npt.NDArray[np.bool_],
+        focus: Array,
+        cfg: EstimatorConfig,
+        angle: float | None,
+        half_angle: float,
+        init: _LocalFit | None = None,
+    ) -> tuple[_LocalFit | None, int]:
+        """Return (the fit, the readings newly flagged) of :meth:`WallEstimator._fit` over the
+        whole window, compiled: the echo points of the readings near the focus are moved onto
+        the fitted wall and the outliers among them flagged, in place. (The fit's ``echoes``
+        are not kept: the window's points hold them.)"""
+        from polishbot.sensing._fit_kernel import refit_window_kernel
+
+        if angle is None and (angle := _principal_angle(points, focus, cfg)) is None:
+            return None, 0
+        coef, cov = np.empty(4), np.empty((4, 4))
+        fitted, angle, sigma, n_w, u_lo, u_hi, outliers = refit_window_kernel(
+            faces, axes, ranges, points, flagged, float(focus[0]), float(focus[1]), angle,
+            float(half_angle), *_kernel_settings(cfg, init), coef, cov,
+        )  # fmt: skip
+        if not fitted:
+            return None, 0
+        model = cls(focus.copy(), angle, coef, cov, sigma, n_w)
+        model.u_lo, model.u_hi = u_lo, u_hi
+        return model, outliers
 
     def coefficients_in(self, other: _LocalFit, reach: float) -> Array:
         """Return this wall's coefficients in ``other``'s frame, through four of its points
@@ -841,6 +935,40 @@ class _LocalFit:
             extrap <= cfg.max_extrapolation, (px, py), dist, gamma, curvature, sig_g, sig_d, conf, stale,
             len(est._buf), faults, extrap,
         )  # fmt: skip
+
+
+def _principal_angle(points: Array, focus: Array, cfg: EstimatorConfig) -> float | None:
+    """Return the direction of the echoes within 1.5h of the focus (their principal axis) [rad],
+    the fit's frame without a previous fit or a hint; None if they are too few to fit."""
+    near = np.hypot(points[:, 0] - focus[0], points[:, 1] - focus[1]) < 1.5 * cfg.bandwidth
+    if near.sum() < cfg.min_points:
+        return None
+    p_w = points[near]
+    _, _, vt = np.linalg.svd(p_w - p_w.mean(axis=0), full_matrices=False)
+    return math.atan2(vt[0, 1], vt[0, 0])
+
+
+def _kernel_settings(
+    cfg: EstimatorConfig, init: _LocalFit | None
+) -> tuple[bool, Array, Array, Array, int, int, int]:
+    """Return the compiled fit's arguments from the settings and the previous fit: (has_init,
+    its frame (x, y, angle), its coefficients, the float settings, min_points, the iterations,
+    the highest order)."""
+    if init is not None:
+        frame, init_coef = np.array((*init.origin.tolist(), init.angle)), init.coef
+    else:
+        frame, init_coef = np.zeros(3), np.zeros(4)
+    settings = np.array(
+        (cfg.noise_std, cfg.bandwidth, cfg.huber, cfg.gate, cfg.curvature_significance,
+         cfg.cubic_significance, cfg.cubic_reach)
+    )  # fmt: skip
+    iterations = cfg.iterations + (0 if init is not None else COLD_START_EXTRA)
+    return init is not None, frame, init_coef, settings, cfg.min_points, iterations, _top_order(cfg)
+
+
+def _top_order(cfg: EstimatorConfig) -> int:
+    """Return the highest order of the wall's polynomial the settings allow."""
+    return 3 if cfg.cubic and cfg.quadratic else (2 if cfg.quadratic else 1)
 
 
 def _smallest_positive_root(a: Array, b: Array, c: Array) -> Array:

@@ -94,13 +94,15 @@ def scan_surface(
     seed: int = 0,
     blackout: tuple[float, float] | None = None,
     past_poles: float = 0.15,
+    compiled: bool = True,
 ) -> ScanResult:
     """Return the scan of ``surface`` (see the module docstring).
 
     ``blackout`` = (t_start, t_end) [s] silences every sensor in that interval (a test of the
     estimator's stale handling). The sensors see the wall continued ``past_poles`` [m] beyond
     any end that is a pole (:meth:`~polishbot.environment.Surface.past_poles`), as on a real
-    shell; the scan itself runs along ``surface``.
+    shell; the scan itself runs along ``surface``. ``compiled=False`` refits the wall with the
+    estimator's numpy reference instead of its compiled kernel.
     """
     cfg = config or ScanConfig()
     geo = geometry or ArrayGeometry()
@@ -110,6 +112,7 @@ def scan_surface(
         estimator or EstimatorConfig(noise_std=max(spec.noise_std, 1e-4)),
         initial_gamma=float(surface.gamma(cfg.margin)),
         half_angle=spec.beam_half_angle,
+        compiled=compiled,
     )
     s0, s1 = cfg.margin, surface.length - cfg.margin
     if cfg.lag >= s1 - s0:

@@ -107,7 +107,12 @@ def _sensing(scenario: Scenario, real: Surface, initial_gamma: float) -> Sensing
     # real part; the tool works on the meridian itself.
     seen = real.past_poles()
     array = RangefinderArray(seen, cfg.geometry, cfg.sensor, scenario.seed + cfg.seed_offset, cfg.blackouts_s)
-    estimator = WallEstimator(cfg.estimator, initial_gamma, cfg.sensor.beam_half_angle)
+    estimator = WallEstimator(
+        cfg.estimator,
+        initial_gamma,
+        cfg.sensor.beam_half_angle,
+        compiled=scenario.simulation.estimator == "compiled",
+    )
     distance = TrackParams(
         initial_sigma=0.05,
         initial_slope_sigma=0.5,

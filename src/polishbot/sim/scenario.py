@@ -332,6 +332,9 @@ class SimulationConfig(FrozenModel):
     #: The plant's step: "compiled" (numba) or "reference", the plain-Python one it is tested
     #: against; both give the same numbers, bit for bit (tests/sim/test_kernel.py).
     plant: Literal["compiled", "reference"] = "compiled"
+    #: The wall estimator's refit: "compiled" (numba) or "reference", the numpy one it is tested
+    #: against; the same fit to round-off, not bit for bit (tests/sensing/test_fit_kernel.py).
+    estimator: Literal["compiled", "reference"] = "compiled"
 
 
 class CoverageConfig(FrozenModel):
