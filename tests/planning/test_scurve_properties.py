@@ -11,6 +11,7 @@ import math
 import os
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -48,6 +49,7 @@ def feasible_case(draw: st.DrawFn) -> tuple[float, ...]:
     return distance, v0, vf, vmax, amax, jmax
 
 
+@pytest.mark.slow
 def test_profile_invariants() -> None:
     """10^4 seeded feasible cases. Under mutation testing (mutmut names the mutant in
     ``MUTANT_UNDER_TEST``) 10^3, a fifteenth of the time: the score measured is then a lower

@@ -42,6 +42,7 @@ def brute_force(surface: Surface, face: np.ndarray, axis: np.ndarray, alpha: flo
     return float(d[inside].min()) if inside.any() else None
 
 
+@pytest.mark.slow
 def test_cone_range_is_the_nearest_wall_point_in_the_beam() -> None:
     """Against a dense brute force (4 µm spacing): agreement to 1e-5 m on random poses."""
     rng = np.random.default_rng(0)
@@ -127,6 +128,7 @@ def test_same_seed_same_scan() -> None:
     assert a == b
 
 
+@pytest.mark.slow
 def test_cli_sense_json_and_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from polishbot.io import write_profile_csv
 

@@ -51,6 +51,7 @@ def test_trapezoid_phase_lengths_in_closed_form(
         assert p.phase_durations[k] == 0.0 and p.phase_lengths[k] == 0.0
 
 
+@pytest.mark.slow
 def test_the_estimators_sigmas_are_calibrated_on_a_flat_wall() -> None:
     """σ_γ and σ_d against the estimates' own errors over seeds (flat wall, Gaussian noise only):
     about 68 % of the errors within 1σ and 95 % within 2σ if the σ are right. Measured: 81 % and
@@ -77,6 +78,7 @@ def test_the_estimators_sigmas_are_calibrated_on_a_flat_wall() -> None:
         assert 0.6 <= float(np.std(z)) <= 1.25
 
 
+@pytest.mark.slow
 def test_the_robust_noise_scale_follows_noise_larger_than_assumed() -> None:
     """The sensors 3 mm noisy where the estimator assumes 1 mm: its robust scale (1.4826 times the
     residuals' median, never below the assumption) takes the larger noise, so its σ_γ still covers

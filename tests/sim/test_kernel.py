@@ -68,6 +68,7 @@ def test_the_compiled_step_equals_the_reference_to_1e_12(spindle: float) -> None
     assert 50 < touched < 200  # both sides of the contact were exercised
 
 
+@pytest.mark.slow
 def test_a_closed_loop_job_is_the_same_bit_for_bit_on_either_plant() -> None:
     """The default job at a fast feed on the compiled plant and on the reference: every logged
     force and joint the same, bit for bit (the kernel's arithmetic is the reference's)."""
