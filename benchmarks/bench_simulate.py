@@ -4,7 +4,8 @@ plant alone both ways, the kernel's cold and warm start, and where the time goes
 In one run, on this machine:
 
 - the default job (the embedded scenario), best of three, with ``[simulation] plant =
-  "compiled"`` (numba) and once with ``"reference"`` (plain Python, the same bits);
+  "compiled"`` and ``estimator = "compiled"`` (numba), once with the estimator's numpy reference,
+  and once with both references (plain Python; the plant's the same bits);
 - the plant alone over the same number of control samples (a step and an observation each),
   compiled and reference: the floor of any loop built on it;
 - the kernel's start in a fresh process: cold (an empty numba cache: compiling) and warm (the
@@ -78,10 +79,15 @@ def _plant_alone(scenario: Scenario, n: int, substeps: int, compiled: bool) -> f
 
 def main() -> None:
     scenario = Scenario.from_toml_text(default_scenario_text(), "default")
-    reference = scenario.model_copy(update={"simulation": scenario.simulation.replace(plant="reference")})
-    run_job(scenario)  # the kernel loaded (or compiled) once
+    sim = scenario.simulation
+    reference = scenario.model_copy(
+        update={"simulation": sim.replace(plant="reference", estimator="reference")}
+    )
+    ref_estimator = scenario.model_copy(update={"simulation": sim.replace(estimator="reference")})
+    run_job(scenario)  # the kernels loaded (or compiled) once
     wall, result = _best(scenario, 3)
     wall_ref, _ = _best(reference, 1)
+    wall_est, _ = _best(ref_estimator, 1)
     assert result is not None
     log = result.log  # type: ignore[attr-defined]
     sim_time, n = float(log.t[-1]), len(log.t)
@@ -92,11 +98,14 @@ def main() -> None:
         cold = _start(cache)
         warm = _start(cache)
     print(f"default job, {sim_time:.2f} s simulated ({n} control samples, {substeps} RK4 substeps each):")
-    print(f"  compiled plant:  {wall:6.2f} s wall (best of 3), real-time factor {sim_time / wall:6.1f}")
-    print(
-        f"  reference plant: {wall_ref:6.2f} s wall,             real-time factor {sim_time / wall_ref:6.1f}"
+    rows = (
+        ("compiled plant and estimator", wall, "best of 3"),
+        ("the estimator's reference", wall_est, "once"),
+        ("both references", wall_ref, "once"),
     )
-    print(f"  ratio: the compiled job takes {wall / wall_ref:.2f}x the reference's time")
+    for name, seconds, how in rows:
+        print(f"  {name:<29} {seconds:6.2f} s wall ({how}), real-time factor {sim_time / seconds:6.1f}")
+    print(f"  ratio: the compiled job takes {wall / wall_ref:.2f}x the references' time")
     print("plant alone (a step and an observation per sample, same samples):")
     print(f"  compiled:  {plant_c:6.2f} s ({plant_c / n * 1e6:5.1f} µs per sample)")
     print(

@@ -43,6 +43,7 @@ def test_cardanos_root_where_p_dominates_stays_positive() -> None:
     assert _cubic_root(1e6, 1e-9) == pytest.approx(1e-15, rel=1e-12)
     assert _cubic_root(2.0, -1.0) == 0.0  # q <= 0: no positive root
     assert _cubic_root(1e-300, 1e-320) >= 0.0
+    assert 0.0 <= _cubic_root(1e-300, 5e-324) <= 1e-20  # q/2 + √(…) underflows to 0
 
 
 def _two_ramps(vh: float, vl: float, amax: float, jmax: float, u: float) -> float:
@@ -66,15 +67,16 @@ def test_the_peak_speeds_newton_start_lies_above_its_root(
     assert u0 <= 3.0 * root  # and a close one (a tight bound where one of the ramp shapes binds)
 
 
-@pytest.mark.parametrize("jmax", [20.0, 1e5, math.inf])
+@pytest.mark.parametrize(
+    ("amax", "jmax"), [(1.0, 20.0), (0.5, 0.2), (3.0, 1e5), (1.0, math.inf), (0.5, math.inf)]
+)
 @pytest.mark.parametrize(("v_start", "length"), [(0.0, 1e-4), (0.02, 0.003), (0.05, 0.4), (0.01, 5.0)])
 def test_the_reachable_speed_is_the_one_the_ramp_reaches_in_the_length(
-    v_start: float, length: float, jmax: float
+    v_start: float, length: float, amax: float, jmax: float
 ) -> None:
     """Accelerating: the end speed v whose time-optimal ramp from v_start covers exactly the
     length; decelerating: the one whose ramp down covers it, or 0 if the length is enough to
     stop. With jmax = inf, v² = v_start² ± 2 a L in closed form."""
-    amax = 1.0
     up = reachable_speed(v_start, length, amax, jmax, accelerate=True)
     assert up > v_start
     assert min_ramp_distance(v_start, up, amax, jmax) == pytest.approx(length, rel=1e-12)
@@ -236,3 +238,57 @@ def test_an_unreachable_end_speed_names_the_nearest_reachable_one(
         f"vf_not_reachable: {word} from v0 = {v0:.9g} to vf = {vf:.9g} m/s needs {d_min:.9g} m, "
         f"the section is {length:.9g} m; nearest feasible vf = {err.nearest_vf:.9g} m/s"
     )
+
+
+@pytest.mark.parametrize(("v0", "vf"), [(0.08, 0.0), (0.0, 0.08), (0.08, 0.08)])
+def test_a_trapezoid_without_a_ramp_has_no_acceleration_there(v0: float, vf: float) -> None:
+    """Starting or ending at vmax: no ramp up (or down), so no peak acceleration (deceleration)."""
+    p = plan_trapezoid(0.5, v0, vf, 0.08, 0.5)
+    assert p.peak_acceleration == (0.0 if v0 == 0.08 else 0.5)
+    assert p.peak_deceleration == (0.0 if vf == 0.08 else 0.5)
+
+
+def test_the_jerk_at_a_phase_boundary_is_the_next_phases() -> None:
+    p = plan_scurve(0.3, 0.0, 0.0, 0.05, 1.0, 20.0)
+    k = p.knots()
+    starts = [k[i, 0] for i in range(7) if p.phase_durations[i] > 0.0]
+    _, _, _, j = p.sample(np.array(starts))
+    expected = [k[i, 4] for i in range(7) if p.phase_durations[i] > 0.0]
+    np.testing.assert_array_equal(j, expected)
+
+
+@pytest.mark.parametrize("length", [0.0, 1.0, 0.0025])
+def test_every_branch_keeps_the_limits_it_was_planned_under(length: float) -> None:
+    """No length, exactly 1 m (a cruise at vmax), and the ramp's own length (v0 → vf, no
+    cruise): the profile records its limits and ends on the length at vf."""
+    v0, vf = (0.0, 0.0) if length != 0.0025 else (0.0, 0.05)
+    if length == 0.0025:
+        length = min_ramp_distance(v0, vf, 1.0, 20.0)
+    p = plan_scurve(length, v0, vf, 0.05, 1.0, 20.0)
+    assert (p.vmax, p.amax, p.jmax) == (0.05, 1.0, 20.0)
+    assert sum(p.phase_lengths) == pytest.approx(length, rel=1e-12, abs=1e-15)
+    if length == 1.0:
+        assert p.peak_velocity == 0.05 and p.phase_durations[3] > 0.0
+        assert p.duration == pytest.approx(1.0 / 0.05 + 0.05 / 1.0 + 1.0 / 20.0, rel=1e-12)
+
+
+@pytest.mark.parametrize(("amax", "jmax"), [(1.0, 20.0), (0.5, 0.2), (3.0, 1e4), (0.5, math.inf)])
+@pytest.mark.parametrize(
+    ("length", "v0", "vf"), [(0.002, 0.0, 0.0), (0.02, 0.01, 0.03), (0.3, 0.2, 0.0), (1e-5, 0.05, 0.05)]
+)
+def test_the_peak_speed_below_vmax_spends_the_length_on_the_two_ramps(
+    length: float, v0: float, vf: float, amax: float, jmax: float
+) -> None:
+    """Too short to cruise at vmax: no cruise, and the ramps v0 → vp → vf cover the length
+    exactly (the peak speed's Newton solve, against the ramp distance of its definition)."""
+    vmax = 10.0
+    p = (
+        plan_scurve(length, v0, vf, vmax, amax, jmax)
+        if not math.isinf(jmax)
+        else plan_trapezoid(length, v0, vf, vmax, amax)
+    )
+    vp = p.peak_velocity
+    assert max(v0, vf) < vp < vmax
+    ramps = min_ramp_distance(v0, vp, amax, jmax) + min_ramp_distance(vf, vp, amax, jmax)
+    assert ramps == pytest.approx(length, rel=1e-12)
+    assert p.phase_durations[3] == pytest.approx(0.0, abs=1e-12 * p.duration)

@@ -32,6 +32,12 @@ WALLS = [
 ]
 
 
+@pytest.fixture(params=[True, False], ids=["compiled", "reference"])
+def compiled(request: pytest.FixtureRequest) -> bool:
+    """Each estimator test on the compiled refit and on its numpy reference."""
+    return bool(request.param)
+
+
 def _fit(coef: tuple[float, ...], origin: tuple[float, float] = (0.0, 0.0), angle: float = 0.0) -> _LocalFit:
     return _LocalFit(np.array(origin), angle, np.array(coef, dtype=float), np.zeros((4, 4)), 1e-3, 10)
 
@@ -321,8 +327,8 @@ def _flat_readings(t: float, n: int = 3, noise: np.random.Generator | None = Non
     return out
 
 
-def test_faults_are_counted_by_kind_and_a_stale_spell_once() -> None:
-    est = WallEstimator(EstimatorConfig(stale_after=0.1))
+def test_faults_are_counted_by_kind_and_a_stale_spell_once(compiled: bool) -> None:
+    est = WallEstimator(EstimatorConfig(stale_after=0.1), compiled=compiled)
     est.update([_reading(0.0, None, "dropout"), _reading(0.0, None, "out_of_range")], 0.0)
     est.update([_reading(0.01, math.nan), _reading(0.01, math.inf), _reading(0.01, None, "dropout")], 0.01)
     assert est.faults["dropout"] == 2 and est.faults["out_of_range"] == 3
@@ -340,10 +346,10 @@ def test_faults_are_counted_by_kind_and_a_stale_spell_once() -> None:
     assert est.faults["outlier"] == est.faults["restart"] == 0
 
 
-def test_no_fit_before_min_points_then_a_valid_line_on_a_flat_wall() -> None:
+def test_no_fit_before_min_points_then_a_valid_line_on_a_flat_wall(compiled: bool) -> None:
     """Without readings enough the estimate is invalid and empty; once fitted, the flat wall's
     distance and angle, a line (no curvature), and σ within the noise."""
-    est = WallEstimator(EstimatorConfig(min_points=10, noise_std=1e-4), initial_gamma=0.0)
+    est = WallEstimator(EstimatorConfig(min_points=10, noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
     est.update(_flat_readings(0.0), 0.0)
     e = est.estimate((0.2, 0.1), (0.0, 1.0))
     assert not e.valid and math.isnan(e.gamma) and e.sigma_gamma == math.inf and e.confidence == 0.0
@@ -362,8 +368,10 @@ def test_no_fit_before_min_points_then_a_valid_line_on_a_flat_wall() -> None:
     assert e.point == pytest.approx((0.25, 0.3), abs=3e-4)
 
 
-def test_a_stale_estimate_holds_the_last_and_grows_its_sigma_at_the_rates() -> None:
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4, stale_after=0.1), initial_gamma=0.0)
+def test_a_stale_estimate_holds_the_last_and_grows_its_sigma_at_the_rates(compiled: bool) -> None:
+    est = WallEstimator(
+        EstimatorConfig(noise_std=1e-4, stale_after=0.1), initial_gamma=0.0, compiled=compiled
+    )
     noise = np.random.default_rng(1)
     t = 0.0
     for k in range(40):
@@ -381,10 +389,10 @@ def test_a_stale_estimate_holds_the_last_and_grows_its_sigma_at_the_rates() -> N
     assert held.confidence == pytest.approx(1 / (1 + (held.sigma_gamma / cfg.gamma_ref) ** 2), rel=1e-12)
 
 
-def test_spikes_are_flagged_as_outliers_and_do_not_move_the_wall() -> None:
+def test_spikes_are_flagged_as_outliers_and_do_not_move_the_wall(compiled: bool) -> None:
     """Multipath spikes 30 mm too long on one reading in five: counted, flagged, and the flat wall
     still found to 0.2 mm."""
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
     noise = np.random.default_rng(2)
     spikes = 0
     for k in range(60):
@@ -402,10 +410,12 @@ def test_spikes_are_flagged_as_outliers_and_do_not_move_the_wall() -> None:
     assert np.all(est.ranges[est.flagged] > 0.22)  # only spikes are flagged
 
 
-def test_refits_follow_the_refit_rule() -> None:
+def test_refits_follow_the_refit_rule(compiled: bool) -> None:
     """A refit after ``refit_every`` new readings, or a quarter of those kept if fewer; the fit
     is the same object in between."""
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4, refit_every=9, max_points=600), initial_gamma=0.0)
+    est = WallEstimator(
+        EstimatorConfig(noise_std=1e-4, refit_every=9, max_points=600), initial_gamma=0.0, compiled=compiled
+    )
     noise = np.random.default_rng(3)
     t = 0.0
     for k in range(30):  # 90 readings kept: a quarter (22) is more than refit_every
@@ -424,8 +434,8 @@ def test_refits_follow_the_refit_rule() -> None:
     assert all(changed[i] == changed[i - 3] for i in range(3, len(changed)))
 
 
-def test_three_failed_refits_restart_from_the_raw_echoes() -> None:
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+def test_three_failed_refits_restart_from_the_raw_echoes(compiled: bool) -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
     noise = np.random.default_rng(4)
     for k in range(40):
         t = 0.025 * k
@@ -445,8 +455,8 @@ def test_three_failed_refits_restart_from_the_raw_echoes() -> None:
     assert est.model is not None and e.valid
 
 
-def test_the_focus_is_the_mean_of_the_points_nearest_the_ray_ahead() -> None:
-    est = WallEstimator(EstimatorConfig(min_points=3))
+def test_the_focus_is_the_mean_of_the_points_nearest_the_ray_ahead(compiled: bool) -> None:
+    est = WallEstimator(EstimatorConfig(min_points=3), compiled=compiled)
     xs = [0.0, 0.1, 0.2, 0.3, 0.4]
     est.update([Reading(0, 0.0, (x, 0.1), (0.0, 1.0), 0.2, "ok") for x in xs], 0.0)
     f = est._focus(np.array([0.21, 0.0]), np.array([0.0, 1.0]))
@@ -498,8 +508,8 @@ def _flat_scan(est: WallEstimator, t_end: float, query_x: float | None = None, s
         t = 0.025 * k
 
 
-def test_an_estimate_before_any_fit_says_so_in_every_field() -> None:
-    est = WallEstimator(EstimatorConfig(min_points=10))
+def test_an_estimate_before_any_fit_says_so_in_every_field(compiled: bool) -> None:
+    est = WallEstimator(EstimatorConfig(min_points=10), compiled=compiled)
     est.update(_flat_readings(0.0), 0.0)
     e = est.estimate((0.2, 0.1), (0.0, 1.0))
     assert e.valid is False and e.stale is False
@@ -510,8 +520,10 @@ def test_an_estimate_before_any_fit_says_so_in_every_field() -> None:
     assert e.faults == est.faults and e.faults is not est.faults  # a copy
 
 
-def test_a_held_estimate_keeps_every_field_of_the_last_valid_one() -> None:
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4, stale_after=0.1), initial_gamma=0.0)
+def test_a_held_estimate_keeps_every_field_of_the_last_valid_one(compiled: bool) -> None:
+    est = WallEstimator(
+        EstimatorConfig(noise_std=1e-4, stale_after=0.1), initial_gamma=0.0, compiled=compiled
+    )
     _flat_scan(est, 1.0)
     last = est.estimate((0.3, 0.1), (0.0, 1.0))
     assert last.valid
@@ -526,11 +538,11 @@ def test_a_held_estimate_keeps_every_field_of_the_last_valid_one() -> None:
     assert held.faults["dropout"] == 1
 
 
-def test_stale_without_a_held_estimate_grows_the_fits_sigma() -> None:
+def test_stale_without_a_held_estimate_grows_the_fits_sigma(compiled: bool) -> None:
     """Echoes stop before any query was answered: the fit's own estimate, marked stale, with
     its σ grown at the rates for the time beyond ``stale_after``."""
     cfg = EstimatorConfig(noise_std=1e-4, stale_after=0.1, max_extrapolation=0.0)
-    est = WallEstimator(cfg, initial_gamma=0.0)
+    est = WallEstimator(cfg, initial_gamma=0.0, compiled=compiled)
     noise = np.random.default_rng(5)
     for k in range(40):
         est.update(_flat_readings(0.025 * k, noise=noise), 0.025 * k)
@@ -548,15 +560,17 @@ def test_stale_without_a_held_estimate_grows_the_fits_sigma() -> None:
     assert s.faults == est.faults
 
 
-def test_an_estimate_too_uncertain_is_not_valid() -> None:
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4, max_sigma_gamma=1e-9), initial_gamma=0.0)
+def test_an_estimate_too_uncertain_is_not_valid(compiled: bool) -> None:
+    est = WallEstimator(
+        EstimatorConfig(noise_std=1e-4, max_sigma_gamma=1e-9), initial_gamma=0.0, compiled=compiled
+    )
     _flat_scan(est, 1.0)
     e = est.estimate((0.3, 0.1), (0.0, 1.0))
     assert e.valid is False and e.sigma_gamma > 1e-9 and math.isfinite(e.gamma)
 
 
-def test_the_query_direction_is_normalized() -> None:
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+def test_the_query_direction_is_normalized(compiled: bool) -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
     _flat_scan(est, 1.0)
     unit = est.estimate((0.3, 0.1), (0.0, 1.0))
     long = est.estimate((0.3, 0.1), (0.0, 7.5))
@@ -566,10 +580,10 @@ def test_the_query_direction_is_normalized() -> None:
     assert slanted.distance == pytest.approx(0.2 * math.hypot(0.1, 1.0), abs=3e-4)
 
 
-def test_a_query_away_from_every_echo_is_answered_without_a_refit() -> None:
+def test_a_query_away_from_every_echo_is_answered_without_a_refit(compiled: bool) -> None:
     """A ray pointing away from the wall (no echo ahead: no focus, so no refit) or along it (no
     hit): the estimate is the wall point nearest the ray's origin."""
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
     _flat_scan(est, 1.0)
     model = est.model
     est._dirty = True
@@ -581,8 +595,8 @@ def test_a_query_away_from_every_echo_is_answered_without_a_refit() -> None:
     assert along.point == pytest.approx((0.3, 0.3), abs=3e-4)
 
 
-def test_unanswered_queries_without_a_refit_do_not_count_toward_a_restart() -> None:
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+def test_unanswered_queries_without_a_refit_do_not_count_toward_a_restart(compiled: bool) -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
     _flat_scan(est, 1.0)
     model = est.model
     for _ in range(10):  # no new readings: no refit, only answers beyond the echoes
@@ -590,9 +604,9 @@ def test_unanswered_queries_without_a_refit_do_not_count_toward_a_restart() -> N
     assert est.model is model and est.faults["restart"] == 0
 
 
-def test_a_fit_starts_once_min_points_readings_are_kept() -> None:
+def test_a_fit_starts_once_min_points_readings_are_kept(compiled: bool) -> None:
     cfg = EstimatorConfig(noise_std=1e-4, min_points=9)
-    est = WallEstimator(cfg, initial_gamma=0.0)
+    est = WallEstimator(cfg, initial_gamma=0.0, compiled=compiled)
     xs = [0.19, 0.195, 0.2, 0.205, 0.21, 0.215, 0.22, 0.225]
     est.update([Reading(0, 0.0, (x, 0.1), (0.0, 1.0), 0.2, "ok") for x in xs], 0.0)
     est.estimate((0.2, 0.1), (0.0, 1.0))
@@ -602,11 +616,11 @@ def test_a_fit_starts_once_min_points_readings_are_kept() -> None:
     assert est.model is not None and e.valid and e.distance == pytest.approx(0.2, abs=1e-9)
 
 
-def test_a_warm_refit_is_framed_on_the_last_fits_tangent_at_the_focus() -> None:
+def test_a_warm_refit_is_framed_on_the_last_fits_tangent_at_the_focus(compiled: bool) -> None:
     """The new fit's frame is the last fit's tangent where the readings' focus is (turned by π
     if needed to keep the sensors on its right), its origin that focus; the first fit's frame
     is the initial angle given."""
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.2)
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.2, compiled=compiled)
     noise = np.random.default_rng(6)
     for k in range(12):
         est.update(_flat_readings(0.025 * k, noise=noise), 0.025 * k)
@@ -626,10 +640,10 @@ def test_a_warm_refit_is_framed_on_the_last_fits_tangent_at_the_focus() -> None:
                 assert math.remainder(est.model.angle - expected, math.pi) == pytest.approx(0.0, abs=1e-12)
 
 
-def test_the_first_fit_without_a_hint_is_framed_along_the_echoes() -> None:
+def test_the_first_fit_without_a_hint_is_framed_along_the_echoes(compiled: bool) -> None:
     """No previous fit, no initial angle: the frame is the echoes' principal direction; on a
     wall tilted by 0.3 rad, within a degree of it."""
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4))
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), compiled=compiled)
     tilt = 0.3
     noise = np.random.default_rng(7)
     for k in range(12):
@@ -647,21 +661,21 @@ def test_the_first_fit_without_a_hint_is_framed_along_the_echoes() -> None:
 
 
 @pytest.mark.parametrize("hint", [math.pi, 3.0, -3.0])
-def test_a_frame_with_the_sensors_on_its_left_is_turned_round(hint: float) -> None:
+def test_a_frame_with_the_sensors_on_its_left_is_turned_round(hint: float, compiled: bool) -> None:
     """γ is the tangent with the sensors on its right: 0 for the wall above them, whichever way
     the first frame pointed."""
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=hint)
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=hint, compiled=compiled)
     _flat_scan(est, 1.0)
     e = est.estimate((0.3, 0.1), (0.0, 1.0))
     assert e.valid and abs(math.remainder(e.gamma, math.tau)) < math.radians(0.5)
     assert e.distance == pytest.approx(0.2, abs=2e-4)
 
 
-def test_the_refit_moves_only_the_echoes_near_its_focus() -> None:
+def test_the_refit_moves_only_the_echoes_near_its_focus(compiled: bool) -> None:
     """Readings whose echoes lie farther than twice the bandwidth from the focus keep their
     points; the others are placed on the fitted wall."""
     cfg = EstimatorConfig(noise_std=1e-4, bandwidth=0.03, window_time=10.0, max_points=2000)
-    est = WallEstimator(cfg, initial_gamma=0.0)
+    est = WallEstimator(cfg, initial_gamma=0.0, compiled=compiled)
     _flat_scan(est, 2.0, query_x=0.3)
     est.points[:] = est.faces + est.ranges[:, None] * est.axes + 1e-4  # moved off the wall
     before = est.points.copy()
@@ -676,11 +690,11 @@ def test_the_refit_moves_only_the_echoes_near_its_focus() -> None:
     assert np.all(np.abs(est.points[~far, 1] - 0.3) < 5e-4)
 
 
-def test_the_gate_flags_residuals_beyond_five_sigma() -> None:
+def test_the_gate_flags_residuals_beyond_five_sigma(compiled: bool) -> None:
     """Noiseless echoes of a flat wall (σ at its floor, the noise assumed) and two long ones:
     4.5σ is kept, 5.5σ flagged."""
     sigma = 1e-3
-    est = WallEstimator(EstimatorConfig(noise_std=sigma, gate=1e-5), initial_gamma=0.0)
+    est = WallEstimator(EstimatorConfig(noise_std=sigma, gate=1e-5), initial_gamma=0.0, compiled=compiled)
     xs = np.linspace(0.17, 0.23, 31)
     rs = [Reading(0, 0.0, (float(x), 0.1), (0.0, 1.0), 0.2, "ok") for x in xs]
     rs[10] = Reading(0, 0.0, (float(xs[10]), 0.1), (0.0, 1.0), 0.2 + 4.5 * sigma, "ok")
@@ -691,8 +705,8 @@ def test_the_gate_flags_residuals_beyond_five_sigma() -> None:
     assert est.faults["outlier"] == 1
 
 
-def test_restarts_are_counted_and_each_needs_three_failures() -> None:
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0)
+def test_restarts_are_counted_and_each_needs_three_failures(compiled: bool) -> None:
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
     _flat_scan(est, 1.0)
     for _ in range(3):
         est._failed()
@@ -703,12 +717,19 @@ def test_restarts_are_counted_and_each_needs_three_failures() -> None:
     assert est.faults["restart"] == 1 and est.model is not None
     est._failed()
     assert est.faults["restart"] == 2 and est.model is None
+    est._failed()  # the count starts again after a restart
+    est._failed()
+    assert est.faults["restart"] == 2
+    est._failed()
+    assert est.faults["restart"] == 3
 
 
 @pytest.mark.parametrize(
     ("quadratic", "cubic", "terms"), [(True, False, 1), (False, False, 0), (False, True, 0)]
 )
-def test_the_orders_allowed_are_the_ones_fitted(quadratic: bool, cubic: bool, terms: int) -> None:
+def test_the_orders_allowed_are_the_ones_fitted(
+    quadratic: bool, cubic: bool, terms: int, compiled: bool
+) -> None:
     """On an arc of 0.3 m radius (curvature significant): a parabola where allowed, never a
     cubic term unless both are; a line where the curvature is not allowed, over a long warm
     scan."""
@@ -719,7 +740,11 @@ def test_the_orders_allowed_are_the_ones_fitted(quadratic: bool, cubic: bool, te
 
     arc = Surface.from_path(GPath((CircularArc((0.2, 0.0), 0.3, math.pi * 0.7, -0.4 * math.pi),)))
     array = RangefinderArray(arc, sensors=SensorSpec(noise_std=2e-4), seed=1)
-    est = WallEstimator(EstimatorConfig(noise_std=2e-4, quadratic=quadratic, cubic=cubic), initial_gamma=0.0)
+    est = WallEstimator(
+        EstimatorConfig(noise_std=2e-4, quadratic=quadratic, cubic=cubic),
+        initial_gamma=0.0,
+        compiled=compiled,
+    )
     seen = set()
     for k in range(2500):
         t = k * 1e-3
@@ -733,12 +758,12 @@ def test_the_orders_allowed_are_the_ones_fitted(quadratic: bool, cubic: bool, te
 
 @pytest.mark.parametrize(("query_x", "second"), [(0.2, False), (0.235, True)])
 def test_a_refit_whose_hit_is_far_from_the_focus_is_redone_around_the_hit(
-    query_x: float, second: bool
+    query_x: float, second: bool, compiled: bool
 ) -> None:
     """The focus is the mean of the echoes nearest the ray; where the fit's hit lies more than a
     quarter bandwidth from it (a query near the end of the echoes), the fit is done again
     around the hit, so the model's origin is the hit; otherwise it stays the focus."""
-    est = WallEstimator(EstimatorConfig(noise_std=1e-4, min_points=10), initial_gamma=0.0)
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4, min_points=10), initial_gamma=0.0, compiled=compiled)
     xs = np.linspace(0.17, 0.23, 25)
     est.update([Reading(0, 0.0, (float(x), 0.1), (0.0, 1.0), 0.2, "ok") for x in xs], 0.0)
     o, d = np.array([query_x, 0.1]), np.array([0.0, 1.0])
@@ -752,3 +777,13 @@ def test_a_refit_whose_hit_is_far_from_the_focus_is_redone_around_the_hit(
         assert origin == pytest.approx((query_x, 0.3), abs=1e-9)
     else:
         assert origin.tolist() == focus.tolist()
+
+
+def test_echoes_too_spread_for_a_first_frame_are_no_fit_and_no_outlier(compiled: bool) -> None:
+    """No hint, and the echoes farther apart than the fit's reach: no frame, so no fit, and no
+    reading is counted as an outlier."""
+    est = WallEstimator(EstimatorConfig(min_points=3), compiled=compiled)
+    est.update([Reading(0, 0.0, (x, 0.1), (0.0, 1.0), 0.2, "ok") for x in (0.0, 0.2, 0.4, 0.6)], 0.0)
+    e = est.estimate((0.2, 0.1), (0.0, 1.0))
+    assert est.model is None and not e.valid
+    assert est.faults["outlier"] == 0 and not est.flagged.any()
