@@ -24,7 +24,18 @@ from polishbot.planning.scurve import _cubic_root, _peak_newton_start
 
 @pytest.mark.parametrize(
     ("p", "q"),
-    [(0.0, 0.0), (0.0, 8.0), (0.0, 1e-9), (1.0, 0.0), (3.0, 2.0), (0.01, 5.0), (50.0, 0.3), (1e-3, 1e-6)],
+    [
+        (0.0, 0.0),
+        (0.0, 8.0),
+        (0.0, 1e-9),
+        (1.0, 0.0),
+        (1.0, 2.0),
+        (3.0, 2.0),
+        (0.01, 5.0),
+        (50.0, 0.3),
+        (1e-3, 1e-6),
+        (1.5, 0.875),  # the last: Cardano's B = 1 exactly, the root 1/2
+    ],
 )
 def test_cardanos_root_is_the_cubics_real_root(p: float, q: float) -> None:
     """u³ + p u − q = 0 with p, q >= 0 has one real root, >= 0: numpy's, to 1e-12."""
