@@ -141,8 +141,11 @@ def test_a_bad_query_is_refused_before_any_fit(
     array = RangefinderArray(FLAT, sensors=SensorSpec(noise_std=5e-4), seed=0)
     for k in range(300):
         est.update(array.step(k * 1e-3, ArrayPose(joint_x=0.1)), k * 1e-3)
-    with pytest.raises(ParameterError, match=key):
+    with pytest.raises(ParameterError) as info:
         est.estimate(origin, direction)
+    err = info.value
+    assert (err.field, err.value) == (key, origin if key == "origin" else direction)
+    assert str(err).endswith("must be finite, and the direction not zero")
     assert est.model is None  # refused before the refit it was due
 
 
@@ -156,12 +159,30 @@ def test_a_bad_query_is_refused_before_any_fit(
         (Reading(0, 0.0, (0.1, 0.1), (0.0, 1.0), 0.2, "ok"), math.nan, None, "t"),
         (Reading(0, 0.0, (0.1, 0.1), (0.0, 1.0), 0.2, "ok"), 0.0, math.nan, "half_angle"),
         (Reading(0, 0.0, (0.1, 0.1), (0.0, 1.0), 0.2, "ok"), 0.0, 2.0, "half_angle"),
+        (Reading(0, 0.0, (0.1, 0.1), (0.0, 1.0), 0.2, "ok"), 0.0, 0.0, "half_angle"),
+        (Reading(0, 0.0, (0.1, 0.1), (0.0, 1.0), 0.2, "ok"), 0.0, 0.5 * math.pi, "half_angle"),
+        (Reading(0, 0.0, (0.1, 0.1), (math.inf, 1.0), 0.2, "ok"), 0.0, None, "reading"),
+        (Reading(0, 0.0, (0.1, math.nan), (0.0, 1.0), 0.2, "ok"), 0.0, None, "reading"),
     ],
 )
 def test_a_bad_reading_is_refused_before_it_enters_the_window(
     compiled: bool, reading: Reading, t: float, half_angle: float | None, key: str
 ) -> None:
     est = WallEstimator(compiled=compiled)
-    with pytest.raises(ParameterError, match=key):
+    with pytest.raises(ParameterError) as info:
         est.update([reading], t, half_angle)
-    assert len(est.ranges) == 0
+    err = info.value
+    rule = {
+        "reading": "an echo's face, axis and time must be finite (a fault of the array)",
+        "t": "must be finite",
+        "half_angle": "must be in (0, π/2) rad",
+    }[key]
+    assert err.field == key and str(err).endswith(rule)
+    assert err.value is {"reading": reading, "t": t, "half_angle": half_angle}[key]
+    assert len(est.ranges) == 0 and est.half_angle == math.radians(8.0)
+
+
+def test_a_half_angle_inside_its_range_is_taken() -> None:
+    est = WallEstimator()
+    est.update([Reading(0, 0.0, (0.1, 0.1), (0.0, 1.0), 0.2, "ok")], 0.0, 1.5)
+    assert est.half_angle == 1.5 and len(est.ranges) == 1
