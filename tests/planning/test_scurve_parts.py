@@ -303,3 +303,12 @@ def test_the_peak_speed_below_vmax_spends_the_length_on_the_two_ramps(
     ramps = min_ramp_distance(v0, vp, amax, jmax) + min_ramp_distance(vf, vp, amax, jmax)
     assert ramps == pytest.approx(length, rel=1e-12)
     assert p.phase_durations[3] == pytest.approx(0.0, abs=1e-12 * p.duration)
+
+
+def test_a_section_as_long_as_its_ramp_keeps_its_limits() -> None:
+    """v0 → vf over exactly the ramp's distance, below vmax (no rise, no cruise): the branch that
+    builds the bare ramp records the limits too."""
+    length = min_ramp_distance(0.0, 0.03, 1.0, 20.0)
+    p = plan_scurve(length, 0.0, 0.03, 0.05, 1.0, 20.0)
+    assert (p.vmax, p.amax, p.jmax) == (0.05, 1.0, 20.0)
+    assert p.peak_velocity == 0.03 and p.phase_durations[3] == 0.0
