@@ -275,13 +275,13 @@ def test_the_estimate_from_a_fit_by_the_covariances_quadratic_forms(coef: tuple[
     and σ_d² = hᵀCh with h = ∂v/∂c = (1, u, u², u³); the confidence 1/(1 + (σ_γ/γ_ref)²); the
     extrapolation beyond the echoes' span and validity within max_extrapolation."""
     rng = np.random.default_rng(5)
-    m = rng.normal(size=(4, 4)) * 1e-3
+    m = rng.normal(size=(4, 4)) * np.array([1e-3, 1e-2, 1e-1, 10.0])[:, None]  # every term counts
     cov = m @ m.T
     angle = 2.0
     fit = _LocalFit(np.array((0.3, 0.2)), angle, np.array(coef), cov, 1e-3, 40)
     fit.u_lo, fit.u_hi = -0.03, 0.005
     est = _estimator(max_extrapolation=0.01)
-    for u0 in (-0.02, 0.0, 0.012, 0.02):
+    for u0 in (-0.045, -0.02, 0.0, 0.012, 0.02, 0.05):
         o = fit.world(np.array([u0, -0.1]))
         d = np.array([-math.sin(angle), math.cos(angle)])  # the frame's +v
         ray = (float(o[0]), float(o[1]), float(d[0]), float(d[1]))
@@ -302,7 +302,7 @@ def test_the_estimate_from_a_fit_by_the_covariances_quadratic_forms(coef: tuple[
         extrap = max(-0.03 - u, u - 0.005, 0.0)
         assert e.extrapolation == pytest.approx(extrap, abs=1e-12)
         assert e.valid == (extrap <= 0.01)
-        assert not e.stale and e.faults == {"outlier": 2}
+        assert not e.stale and e.faults == {"outlier": 2} and e.n_points == len(est.ranges)
         # stale for a further 0.5 s: the σ grow by their rates times that age
         est.now = est.last_accept + est.config.stale_after + 0.5
         s = fit.estimate(ray, est, True, {})
@@ -787,3 +787,37 @@ def test_echoes_too_spread_for_a_first_frame_are_no_fit_and_no_outlier(compiled:
     e = est.estimate((0.2, 0.1), (0.0, 1.0))
     assert est.model is None and not e.valid
     assert est.faults["outlier"] == 0 and not est.flagged.any()
+
+
+def test_an_estimate_whose_ray_misses_the_fit_is_its_nearest_point(compiled: bool) -> None:
+    """A ray pointing away from the fitted line never meets it: the estimate is the wall's point
+    at the ray origin's u, at its distance from the origin."""
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
+    _flat_scan(est, 1.0)
+    assert est.model is not None
+    fit = est.model
+    fit.freeze()
+    ray = (0.27, 0.1, 0.0, -1.0)
+    e = fit.estimate(ray, est, False, {})
+    assert e.distance == pytest.approx(math.dist(e.point, (0.27, 0.1)), rel=1e-12)
+    assert e.distance == pytest.approx(0.2, abs=3e-4)
+
+
+def test_the_window_empties_once_the_echoes_stop_for_its_length(compiled: bool) -> None:
+    """Without new readings the window is still trimmed, every 10 ms: 20 ms after the last
+    reading left the window, none is kept."""
+    cfg = EstimatorConfig(noise_std=1e-4, window_time=0.5)
+    est = WallEstimator(cfg, initial_gamma=0.0, compiled=compiled)
+    _flat_scan(est, 0.3)
+    t_last = float(est.times.max())
+    t = est.now
+    while t < t_last + cfg.window_time + 0.02:
+        t += 1e-3
+        est.update([], t)
+    assert len(est.ranges) == 0
+
+
+def test_a_narrow_beam_is_taken(compiled: bool) -> None:
+    est = WallEstimator(compiled=compiled)
+    est.update([Reading(0, 0.0, (0.1, 0.1), (0.0, 1.0), 0.2, "ok")], 0.0, 0.1)
+    assert est.half_angle == 0.1
