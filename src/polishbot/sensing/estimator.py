@@ -27,6 +27,10 @@ part does not move during a pass) averages the noise; the local kernel keeps the
 on curved walls. A Kalman filter on (distance, γ, κ) would need a model of how the wall
 changes along the path, which is exactly what is unknown here.
 
+Speed: the refit runs compiled (:mod:`polishbot.sensing._fit_kernel`, numba) unless
+``WallEstimator(compiled=False)``; :meth:`_LocalFit.fit_ranges` and :meth:`WallEstimator._focus`
+here are its reference, the same fit to round-off (``tests/sensing/test_fit_kernel.py``).
+
 Faults: readings without an echo count as ``dropout``; readings outside the sensor's range as
 ``out_of_range``; readings rejected by the gate as ``outlier``; when no reading has been
 accepted for ``stale_after`` seconds the estimate is ``stale``: the last estimate is held and
