@@ -21,6 +21,9 @@ from polishbot.planning import (
 )
 from polishbot.planning.scurve import _cubic_root, _peak_newton_start
 
+#: A feasible section's arguments, for the refusals to spoil one at a time.
+SECTION = {"distance": 0.3, "v0": 0.0, "vf": 0.0, "vmax": 0.05, "amax": 1.0, "jmax": 20.0}
+
 
 @pytest.mark.parametrize(
     ("p", "q"),
@@ -184,7 +187,7 @@ def test_a_section_of_no_length_at_rest_takes_no_time() -> None:
 @pytest.mark.parametrize("name", ["distance", "v0", "vf", "vmax", "amax", "jmax"])
 @pytest.mark.parametrize("bad", [math.nan, math.inf, "x"])
 def test_a_non_finite_input_is_refused_by_its_name(name: str, bad: object) -> None:
-    args = {"distance": 0.3, "v0": 0.0, "vf": 0.0, "vmax": 0.05, "amax": 1.0, "jmax": 20.0}
+    args = dict(SECTION)
     args[name] = bad  # type: ignore[assignment]
     with pytest.raises(ParameterError) as info:
         plan_scurve(**args)
@@ -194,7 +197,7 @@ def test_a_non_finite_input_is_refused_by_its_name(name: str, bad: object) -> No
 
 @pytest.mark.parametrize("name", ["distance", "v0", "vf"])
 def test_a_negative_distance_or_speed_is_refused(name: str) -> None:
-    args = {"distance": 0.3, "v0": 0.0, "vf": 0.0, "vmax": 0.05, "amax": 1.0, "jmax": 20.0}
+    args = dict(SECTION)
     args[name] = -0.01
     with pytest.raises(ParameterError) as info:
         plan_scurve(**args)
@@ -205,7 +208,7 @@ def test_a_negative_distance_or_speed_is_refused(name: str) -> None:
 
 @pytest.mark.parametrize("name", ["vmax", "amax", "jmax"])
 def test_a_limit_not_positive_is_infeasible_by_its_name(name: str) -> None:
-    args = {"distance": 0.3, "v0": 0.0, "vf": 0.0, "vmax": 0.05, "amax": 1.0, "jmax": 20.0}
+    args = dict(SECTION)
     args[name] = 0.0
     with pytest.raises(InfeasibleProfileError) as info:
         plan_scurve(**args)
@@ -217,7 +220,7 @@ def test_a_limit_not_positive_is_infeasible_by_its_name(name: str) -> None:
 
 @pytest.mark.parametrize("name", ["v0", "vf"])
 def test_a_speed_above_vmax_is_infeasible_and_one_within_its_tolerance_is_taken(name: str) -> None:
-    args = {"distance": 0.3, "v0": 0.0, "vf": 0.0, "vmax": 0.05, "amax": 1.0, "jmax": 20.0}
+    args = dict(SECTION)
     args[name] = 0.06
     with pytest.raises(InfeasibleProfileError) as info:
         plan_scurve(**args)

@@ -215,6 +215,19 @@ def _coefficients_in(
 
 
 @njit(cache=True, error_model="numpy")
+def _within(points: np.ndarray, fx: float, fy: float, radius: float) -> np.ndarray:
+    """Return the indices of the points closer than ``radius`` to (fx, fy), in order."""
+    n = points.shape[0]
+    idx = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        if math.hypot(points[i, 0] - fx, points[i, 1] - fy) < radius:
+            idx[m] = i
+            m += 1
+    return idx[:m]
+
+
+@njit(cache=True, error_model="numpy")
 def fit_ranges_kernel(
     faces: np.ndarray, axes: np.ndarray, ranges: np.ndarray, points: np.ndarray, fx: float, fy: float,
     angle: float, half_angle: float, has_init: bool, init_frame: np.ndarray, init_coef: np.ndarray,
@@ -232,15 +245,10 @@ def fit_ranges_kernel(
     noise_std, h, huber, gate = settings[0], settings[1], settings[2], settings[3]
     z_curv, z_cubic, cubic_reach = settings[4], settings[5], settings[6]
     n_all = faces.shape[0]
-    idx = np.empty(n_all, dtype=np.int64)
-    m = 0
-    for i in range(n_all):
-        if math.hypot(points[i, 0] - fx, points[i, 1] - fy) < 1.5 * h:
-            idx[m] = i
-            m += 1
+    idx = _within(points, fx, fy, 1.5 * h)
+    m = idx.shape[0]
     if m < min_points:
         return False, angle, 0.0, 0, 0.0, 0.0
-    idx = idx[:m]
     # The frame: the faces' and axes' coordinates turned by the angle (u along, v across).
     c, s = math.cos(angle), math.sin(angle)
     all_fu, all_fv = np.empty(n_all), np.empty(n_all)
@@ -403,14 +411,8 @@ def refit_window_kernel(
     flag, among those within h, the ones whose residual exceeds the gate. Return
     :func:`fit_ranges_kernel`'s tuple and the count of readings newly flagged."""
     h = settings[1]
-    n = faces.shape[0]
-    idx = np.empty(n, dtype=np.int64)
-    m = 0
-    for i in range(n):
-        if math.hypot(points[i, 0] - fx, points[i, 1] - fy) < 2.0 * h:
-            idx[m] = i
-            m += 1
-    idx = idx[:m]
+    idx = _within(points, fx, fy, 2.0 * h)
+    m = idx.shape[0]
     pred, echoes = np.empty(m), np.empty((m, 2))
     fitted, angle, sigma, n_w, u_lo, u_hi = fit_ranges_kernel(
         faces[idx], axes[idx], ranges[idx], points[idx], fx, fy, angle, half_angle, has_init,
