@@ -1,8 +1,10 @@
 """Benchmark: S-curve planning per profile, single call and batched, beside Ruckig.
 
 Ruckig's Python ``calculate`` (offline, state to state, one degree of freedom) plans the same
-seeded random cases in the same run. Targets (issue 3): batched throughput >= 5x Ruckig's
-per-profile rate; a single call <= 20 µs.
+seeded random cases in the same run. Both of ours run the planner's compiled kernel (numba; the
+batch on as many threads as cores, from 2048 rows a thread), loaded before the clock starts.
+Targets (issue 13): a single call (Python floats in, the profile out) no slower than Ruckig's
+``calculate`` with its input filled; batched >= 20x Ruckig's per-profile rate.
 
 Run:  python benchmarks/bench_scurve.py
 """
@@ -44,12 +46,16 @@ def make_cases(n: int, seed: int = 0) -> np.ndarray:
 def main() -> None:
     n = 10_000
     cases = make_cases(n)
+    plan_scurve(*cases[0])  # the kernel loaded (or compiled) before the clock starts
+    plan_scurve_batch(*cases[:2].T)
     t0 = time.perf_counter()
-    for c in cases:
+    for c in cases.tolist():
         plan_scurve(*c)
     single = (time.perf_counter() - t0) / n
     paper = per_call(lambda: plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0))
     batch = per_call(lambda: plan_scurve_batch(*cases.T), repeat=5) / n
+    big = np.tile(cases, (10, 1))
+    batch_big = per_call(lambda: plan_scurve_batch(*big.T), repeat=3) / len(big)
 
     ref = bare = None
     if ruckig is not None:
@@ -78,6 +84,7 @@ def main() -> None:
         ("plan_scurve, single call (random cases)", single),
         ("plan_scurve, single call (Table 2, section 1)", paper),
         ("plan_scurve_batch, N = 1e4", batch),
+        ("plan_scurve_batch, N = 1e5", batch_big),
     ]
     if ref is not None:
         rows.append(("ruckig calculate (input filled per case)", ref))
@@ -86,7 +93,7 @@ def main() -> None:
         ratio = f"{ref / t:10.2f}x" if ref else "       n/a"
         print(f"{name:<46}{fmt(t):>14}{ratio:>12}")
     print("vs Ruckig = Ruckig's time per profile, input filled per case, / ours (higher is faster)")
-    print("targets: batched >= 5x Ruckig's rate; single call <= 20 µs")
+    print("targets (issue 13): single call no slower than Ruckig (>= 1x); batched >= 20x Ruckig's rate")
 
 
 if __name__ == "__main__":

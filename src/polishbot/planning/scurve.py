@@ -25,11 +25,14 @@ Tolerances: final position within 1e-12 m relative to L; limits hold to 1e-12 re
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
+from numba.extending import register_jitable
 
 from polishbot._validate import finite_scalar
 from polishbot.errors import ParameterError, PolishbotError
@@ -78,6 +81,7 @@ class InfeasibleProfileError(PolishbotError, ValueError):
         super().__init__(f"{condition}: {message}{hint}")
 
 
+@register_jitable
 def _ramp_time(dv: float, amax: float, jmax: float) -> float:
     """Return the shortest time to change speed by dv >= 0 from and to zero acceleration [s]."""
     if dv * jmax < amax * amax:
@@ -85,6 +89,7 @@ def _ramp_time(dv: float, amax: float, jmax: float) -> float:
     return dv / amax + amax / jmax
 
 
+@register_jitable
 def min_ramp_distance(v_start: float, v_end: float, amax: float, jmax: float) -> float:
     """Return the distance of the time-optimal ramp from v_start to v_end at a = 0 on both ends [m].
 
@@ -95,6 +100,7 @@ def min_ramp_distance(v_start: float, v_end: float, amax: float, jmax: float) ->
     return 0.5 * (v_start + v_end) * _ramp_time(abs(v_end - v_start), amax, jmax)
 
 
+@register_jitable
 def _cubic_root(p: float, q: float) -> float:
     """Return the real root of u³ + p u − q = 0 for p >= 0, q >= 0 (Cardano; one real root).
 
@@ -114,6 +120,7 @@ def _cubic_root(p: float, q: float) -> float:
     return q / (big * big + p / 3.0 + small * small)
 
 
+@register_jitable
 def _peak_newton_start(length: float, vh: float, vl: float, amax: float, jmax: float) -> float:
     """Return a start u0 >= the root of f(u) = 0 (see :func:`_solve_u`), from two lower bounds of f.
 
@@ -131,6 +138,7 @@ def _peak_newton_start(length: float, vh: float, vl: float, amax: float, jmax: f
     return min(u_cubic, math.sqrt(max(w, 0.0)) * (1.0 + 1e-12))
 
 
+@register_jitable
 def _solve_u(length: float, vh: float, vl: float, u_hi: float, amax: float, jmax: float) -> float:
     """Return u >= 0 with f(u) = D(vh + u²) − length = 0, the peak speed being vp = vh + u².
 
@@ -367,6 +375,7 @@ def _check_inputs(
     return length, min(s0, vm), min(sf, vm), vm, am, jm
 
 
+@register_jitable
 def _ramp_phases(dv: float, amax: float, jmax: float) -> tuple[float, float, float]:
     """Return (T_jerk, T_const, T_jerk) of the time-optimal ramp changing speed by dv >= 0."""
     if dv <= 0.0:
@@ -380,26 +389,18 @@ def _ramp_phases(dv: float, amax: float, jmax: float) -> tuple[float, float, flo
     return t1, max(dv / amax - t1, 0.0), t1
 
 
-def _build(
-    length: float,
-    v0: float,
-    vf: float,
-    vp: float,
-    vmax: float,
-    amax: float,
-    jmax: float,
-    dv_up: float | None = None,
-    dv_dn: float | None = None,
-) -> SCurveProfile:
-    # The speed changes are passed in exactly where they are known (vp − v0 may round away a
-    # change below one ulp of vp, as in very short sections at speed).
-    dv_up = vp - v0 if dv_up is None else dv_up
-    dv_dn = vp - vf if dv_dn is None else dv_dn
+@register_jitable
+def _build_terms(
+    length: float, v0: float, vf: float, vp: float, amax: float, jmax: float, dv_up: float, dv_dn: float
+) -> tuple[float, ...]:
+    """Return the profile's terms: T1..T7 [s], l1..l7 [m], the peak acceleration and deceleration
+    [m/s²]. The speed changes ``dv_up`` = vp − v0 and ``dv_dn`` = vp − vf are passed in exactly
+    where they are known (vp − v0 may round away a change below one ulp of vp, as in very short
+    sections at speed)."""
     t1, t2, t3 = _ramp_phases(dv_up, amax, jmax)
     t5, t6, t7 = _ramp_phases(dv_dn, amax, jmax)
     d_ramps = 0.5 * (v0 + vp) * (t1 + t2 + t3) + 0.5 * (vp + vf) * (t5 + t6 + t7)
     t4 = max(length - d_ramps, 0.0) / vp if vp > 0.0 else 0.0
-    durations = (t1, t2, t3, t4, t5, t6, t7)
     if math.isinf(jmax):
         a_up = amax if t2 > 0.0 else 0.0
         a_dn = amax if t6 > 0.0 else 0.0
@@ -426,61 +427,173 @@ def _build(
     total = l1 + l2 + l3 + l4 + l5 + l6 + l7
     # Close the position exactly on the requested length (the sums' rounding is ~1e-16 L).
     scale = length / total if total > 0.0 else 1.0
-    return SCurveProfile(
-        distance=length,
-        v0=v0,
-        vf=vf,
-        vmax=vmax,
-        amax=amax,
-        jmax=jmax,
-        phase_durations=durations,
-        phase_lengths=(
-            l1 * scale,
-            l2 * scale,
-            l3 * scale,
-            l4 * scale,
-            l5 * scale,
-            l6 * scale,
-            l7 * scale,
-        ),
-        peak_velocity=vp,
-        peak_acceleration=a_up,
-        peak_deceleration=a_dn,
+    return (
+        t1, t2, t3, t4, t5, t6, t7,
+        l1 * scale, l2 * scale, l3 * scale, l4 * scale, l5 * scale, l6 * scale, l7 * scale,
+        a_up, a_dn,
+    )  # fmt: skip
+
+
+@register_jitable
+def _plan_terms(
+    length: float, v0: float, vf: float, vmax: float, amax: float, jmax: float
+) -> tuple[float, ...]:
+    """Return the plan of one checked section as floats: a status (0: planned; 1: vf cannot be
+    reached within the length), the peak speed vp and the speed changes vp − v0 and vp − vf
+    [m/s], then :func:`_build_terms`'s 16 terms (zeros when not planned)."""
+    vlow, vhigh = min(v0, vf), max(v0, vf)
+    d_min = min_ramp_distance(vlow, vhigh, amax, jmax)
+    status = 0.0
+    if length < d_min * (1.0 - 1e-12):
+        status, vp, dv_up, dv_dn = 1.0, 0.0, 0.0, 0.0
+    elif length == 0.0:
+        vp, dv_up, dv_dn = vhigh, vhigh - v0, vhigh - vf
+    elif min_ramp_distance(v0, vmax, amax, jmax) + min_ramp_distance(vmax, vf, amax, jmax) <= length:
+        vp, dv_up, dv_dn = vmax, vmax - v0, vmax - vf
+    elif length <= d_min:
+        vp, dv_up, dv_dn = vhigh, vhigh - v0, vhigh - vf
+    else:
+        u = _solve_u(length, vhigh, vlow, math.sqrt(vmax - vhigh), amax, jmax)
+        rise = min(u * u, vmax - vhigh)
+        vp, dv_up, dv_dn = vhigh + rise, rise + (vhigh - v0), rise + (vhigh - vf)
+    terms = (0.0,) * 16 if status != 0.0 else _build_terms(length, v0, vf, vp, amax, jmax, dv_up, dv_dn)
+    return (status, vp, dv_up, dv_dn) + terms  # noqa: RUF005 (numba builds no starred tuple)
+
+
+_new = object.__new__
+_set = object.__setattr__
+
+
+def _profile(
+    length: float,
+    v0: float,
+    vf: float,
+    vmax: float,
+    amax: float,
+    jmax: float,
+    vp: float,
+    terms: tuple[float, ...],
+) -> SCurveProfile:
+    """Return the profile of :func:`_build_terms`'s ``terms`` (built without the dataclass's
+    ``__init__``, a third of a single call's time; the same fields)."""
+    prof = _new(SCurveProfile)
+    _set(
+        prof,
+        "__dict__",
+        {
+            "distance": length,
+            "v0": v0,
+            "vf": vf,
+            "vmax": vmax,
+            "amax": amax,
+            "jmax": jmax,
+            "phase_durations": terms[0:7],
+            "phase_lengths": terms[7:14],
+            "peak_velocity": vp,
+            "peak_acceleration": terms[14],
+            "peak_deceleration": terms[15],
+            "_cache": {},
+        },
+    )
+    return prof
+
+
+def _build(
+    length: float,
+    v0: float,
+    vf: float,
+    vp: float,
+    vmax: float,
+    amax: float,
+    jmax: float,
+    dv_up: float | None = None,
+    dv_dn: float | None = None,
+) -> SCurveProfile:
+    """Return the profile of peak speed vp (the speed changes as in :func:`_build_terms`)."""
+    dv_up = vp - v0 if dv_up is None else dv_up
+    dv_dn = vp - vf if dv_dn is None else dv_dn
+    return _profile(
+        length, v0, vf, vmax, amax, jmax, vp, _build_terms(length, v0, vf, vp, amax, jmax, dv_up, dv_dn)
     )
 
 
 def _plan(length: float, v0: float, vf: float, vmax: float, amax: float, jmax: float) -> SCurveProfile:
-    vlow, vhigh = min(v0, vf), max(v0, vf)
-    d_min = min_ramp_distance(vlow, vhigh, amax, jmax)
-    if length < d_min * (1.0 - 1e-12):
-        values = {"distance": length, "v0": v0, "vf": vf, "min_distance": d_min}
-        if vf > v0:
-            nearest = min(reachable_speed(v0, length, amax, jmax, accelerate=True), vmax)
-            raise InfeasibleProfileError(
-                "vf_not_reachable",
-                f"accelerating from v0 = {v0:.9g} to vf = {vf:.9g} m/s needs {d_min:.9g} m, "
-                f"the section is {length:.9g} m",
-                values,
-                nearest,
-            )
-        nearest_dn = reachable_speed(v0, length, amax, jmax, accelerate=False)
+    """Return the profile of one checked section, planned by the interpreter: the reference of
+    the compiled :func:`_plan_kernel` (the same source), and the one that raises."""
+    out = _plan_terms(length, v0, vf, vmax, amax, jmax)
+    if out[0] != 0.0:
+        _raise_unreachable(length, v0, vf, vmax, amax, jmax)
+    return _profile(length, v0, vf, vmax, amax, jmax, out[1], out[4:])
+
+
+def _raise_unreachable(length: float, v0: float, vf: float, vmax: float, amax: float, jmax: float) -> None:
+    """Raise the error of a section too short to change speed from v0 to vf."""
+    d_min = min_ramp_distance(min(v0, vf), max(v0, vf), amax, jmax)
+    values = {"distance": length, "v0": v0, "vf": vf, "min_distance": d_min}
+    if vf > v0:
+        nearest = min(reachable_speed(v0, length, amax, jmax, accelerate=True), vmax)
         raise InfeasibleProfileError(
             "vf_not_reachable",
-            f"decelerating from v0 = {v0:.9g} to vf = {vf:.9g} m/s needs {d_min:.9g} m, "
+            f"accelerating from v0 = {v0:.9g} to vf = {vf:.9g} m/s needs {d_min:.9g} m, "
             f"the section is {length:.9g} m",
             values,
-            nearest_dn,
+            nearest,
         )
-    if length == 0.0:
-        return _build(0.0, v0, vf, vhigh, vmax, amax, jmax)
-    d_vmax = min_ramp_distance(v0, vmax, amax, jmax) + min_ramp_distance(vmax, vf, amax, jmax)
-    if d_vmax <= length:
-        return _build(length, v0, vf, vmax, vmax, amax, jmax)
-    if length <= d_min:
-        return _build(length, v0, vf, vhigh, vmax, amax, jmax)
-    u = _solve_u(length, vhigh, vlow, math.sqrt(vmax - vhigh), amax, jmax)
-    rise = min(u * u, vmax - vhigh)
-    return _build(length, v0, vf, vhigh + rise, vmax, amax, jmax, rise + (vhigh - v0), rise + (vhigh - vf))
+    nearest_dn = reachable_speed(v0, length, amax, jmax, accelerate=False)
+    raise InfeasibleProfileError(
+        "vf_not_reachable",
+        f"decelerating from v0 = {v0:.9g} to vf = {vf:.9g} m/s needs {d_min:.9g} m, "
+        f"the section is {length:.9g} m",
+        values,
+        nearest_dn,
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _plan_kernel(
+    length: float, v0: float, vf: float, vmax: float, amax: float, jmax: float
+) -> tuple[float, ...]:
+    """:func:`_plan_terms` compiled (numba; the interpreter's run of the same source is the
+    reference the tests hold it against)."""
+    return _plan_terms(length, v0, vf, vmax, amax, jmax)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _plan_batch_kernel(
+    cols: Array, start: int, stop: int, speeds: Array, durations: Array, lengths: Array, peaks: Array
+) -> int:
+    """Plan rows ``start`` to ``stop`` of the sections ``cols`` (6, N: L, v0, vf, vmax, amax,
+    jmax): ``speeds`` (2, N) the speeds v0, vf met (within vmax), ``durations`` and ``lengths``
+    (N, 7), ``peaks`` (3, N) vp, vp − v0, vp − vf (:func:`_plan_terms`, row by row). Return the
+    first row that is refused (the checks of :func:`_check_inputs`) or cannot be planned (−1:
+    none), at which it stops. It releases the GIL, so that threads plan parts of one batch."""
+    for i in range(start, stop):
+        length, v0, vf = cols[0, i], cols[1, i], cols[2, i]
+        vmax, amax, jmax = cols[3, i], cols[4, i], cols[5, i]
+        vm_tol = vmax * (1.0 + 1e-12)
+        if not (
+            0.0 <= length <= _FMAX
+            and 0.0 < vmax <= _FMAX
+            and 0.0 < amax <= _FMAX
+            and 0.0 < jmax <= _FMAX
+            and 0.0 <= v0 <= vm_tol
+            and 0.0 <= vf <= vm_tol
+        ):
+            return i
+        v0, vf = min(v0, vmax), min(vf, vmax)
+        terms = _plan_terms(length, v0, vf, vmax, amax, jmax)
+        if terms[0] != 0.0:
+            return i
+        speeds[0, i], speeds[1, i] = v0, vf
+        peaks[0, i], peaks[1, i], peaks[2, i] = terms[1], terms[2], terms[3]
+        for k in range(7):
+            durations[i, k] = terms[4 + k]
+            lengths[i, k] = terms[11 + k]
+    return -1
+
+
+#: The largest finite float.
+_FMAX = sys.float_info.max
 
 
 def plan_scurve(
@@ -514,7 +627,28 @@ def plan_scurve(
     >>> [round(t * 1e3, 1) for t in p.phase_durations]
     [50.0, 0.0, 50.0, 7530.0, 0.0, 0.0, 0.0]
     """
-    return _plan(*_check_inputs(distance, v0, vf, vmax, amax, jmax, trapezoid=False))
+    if (
+        type(distance) is float
+        and type(v0) is float
+        and type(vf) is float
+        and type(vmax) is float
+        and type(amax) is float
+        and type(jmax) is float
+        and 0.0 <= distance <= _FMAX
+        and 0.0 < vmax <= _FMAX
+        and 0.0 <= v0 <= vmax
+        and 0.0 <= vf <= vmax
+        and 0.0 < amax <= _FMAX
+        and 0.0 < jmax <= _FMAX
+    ):
+        # Checked floats (NaN fails every comparison): the checks below would pass them as they are.
+        length, s0, sf, vm, am, jm = distance, v0, vf, vmax, amax, jmax
+    else:
+        length, s0, sf, vm, am, jm = _check_inputs(distance, v0, vf, vmax, amax, jmax, trapezoid=False)
+    out = _plan_kernel(length, s0, sf, vm, am, jm)
+    if out[0] != 0.0:
+        _raise_unreachable(length, s0, sf, vm, am, jm)
+    return _profile(length, s0, sf, vm, am, jm, out[1], out[4:])
 
 
 def plan_trapezoid(distance: float, v0: float, vf: float, vmax: float, amax: float) -> SCurveProfile:

@@ -1,0 +1,152 @@
+"""The planner's compiled kernel against the interpreter's run of the same source, and what the
+compiled entries refuse.
+
+``plan_scurve`` and ``plan_scurve_batch`` run ``_plan_terms`` compiled by numba; the interpreter
+running the same function (``scurve._plan``) is the reference. Both evaluate the same IEEE
+operations in the same order (numba compiles without fast-math), so they agree bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from polishbot.errors import ParameterError
+from polishbot.planning import (
+    InfeasibleProfileError,
+    min_ramp_distance,
+    plan_scurve,
+    plan_scurve_batch,
+    scurve,
+)
+from polishbot.planning import batch as batch_mod
+
+
+def _cases(n: int, seed: int) -> np.ndarray:
+    """Return n feasible sections of every kind: at rest, at speed, just long enough, very long,
+    triangular and trapezoidal ramps, reaching vmax or not."""
+    rng = np.random.default_rng(seed)
+    vmax = 10 ** rng.uniform(-3, 1, n)
+    amax = 10 ** rng.uniform(-2, 1.5, n)
+    jmax = 10 ** rng.uniform(-1, 3, n)
+    v0 = rng.uniform(0, 1, n) * vmax * (rng.random(n) < 0.7)
+    vf = rng.uniform(0, 1, n) * vmax * (rng.random(n) < 0.7)
+    top = rng.random(n) < 0.1
+    vf[top] = vmax[top]
+    d_min = np.array(
+        [min_ramp_distance(min(a, b), max(a, b), c, d) for a, b, c, d in zip(v0, vf, amax, jmax, strict=True)]
+    )
+    length = d_min * (1 + 10 ** rng.uniform(-12, 3, n)) + (d_min == 0) * 10 ** rng.uniform(-9, 1, n)
+    return np.column_stack([length, v0, vf, vmax, amax, jmax])
+
+
+def test_compiled_equals_interpreted_bit_for_bit() -> None:
+    for row in _cases(4000, 11).tolist():
+        compiled = plan_scurve(*row)
+        ref = scurve._plan(*row)
+        assert compiled == ref
+        assert compiled.phase_durations == ref.phase_durations
+        assert compiled.phase_lengths == ref.phase_lengths
+        assert compiled.peak_velocity == ref.peak_velocity
+
+
+def test_compiled_terms_equal_interpreted_terms_at_the_edges() -> None:
+    # Zero length at rest, lengths of a few ulps, the cruise at vmax, v0 = vf = vmax, huge limits.
+    rows = [
+        (0.0, 0.0, 0.0, 1.0, 1.0, 1.0),
+        (5e-324, 0.0, 0.0, 1.0, 1.0, 20.0),
+        (1e-300, 0.3, 0.3, 1.0, 1.0, 20.0),
+        (2.0, 1.0, 1.0, 1.0, 1.0, 20.0),
+        (0.379, 0.0, 0.05, 0.05, 1.0, 20.0),
+        (1e3, 0.0, 0.0, 1e150, 1e-3, 1e-2),
+        (1.0, 0.0, 0.0, 1.0, 1e200, 1e300),
+    ]
+    for row in rows:
+        assert scurve._plan_kernel(*row) == scurve._plan_terms(*row)
+
+
+def test_profile_is_a_full_dataclass() -> None:
+    p = plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
+    assert isinstance(p, scurve.SCurveProfile)
+    assert p == scurve.SCurveProfile(
+        p.distance, p.v0, p.vf, p.vmax, p.amax, p.jmax, p.phase_durations, p.phase_lengths,
+        p.peak_velocity, p.peak_acceleration, p.peak_deceleration,
+    )  # fmt: skip
+    with pytest.raises(AttributeError):
+        p.distance = 1.0  # type: ignore[misc]
+    pos, vel, _, _ = p.sample(np.array([0.0, p.duration]))
+    assert pos[-1] == pytest.approx(0.379, rel=1e-12) and vel[-1] == pytest.approx(0.05, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("args", "field"),
+    [
+        ((math.nan, 0.0, 0.0, 1.0, 1.0, 1.0), "distance"),
+        ((math.inf, 0.0, 0.0, 1.0, 1.0, 1.0), "distance"),
+        ((1.0, math.nan, 0.0, 1.0, 1.0, 1.0), "v0"),
+        ((1.0, 0.0, -math.inf, 1.0, 1.0, 1.0), "vf"),
+        ((1.0, 0.0, 0.0, math.nan, 1.0, 1.0), "vmax"),
+        ((1.0, 0.0, 0.0, 1.0, math.inf, 1.0), "amax"),
+        ((1.0, 0.0, 0.0, 1.0, 1.0, -math.inf), "jmax"),
+        (("1.0", 0.0, 0.0, 1.0, 1.0, 1.0), None),
+        (([1.0], 0.0, 0.0, 1.0, 1.0, 1.0), "distance"),
+    ],
+)
+def test_single_call_refuses_before_the_kernel(args: tuple[object, ...], field: str | None) -> None:
+    if field is None:  # a numeric string converts, as float() does
+        assert plan_scurve(*args) == plan_scurve(1.0, 0.0, 0.0, 1.0, 1.0, 1.0)  # type: ignore[arg-type]
+        return
+    with pytest.raises(ParameterError) as info:
+        plan_scurve(*args)  # type: ignore[arg-type]
+    assert info.value.field == field
+
+
+def test_single_call_infeasible_names_the_condition() -> None:
+    for args, condition in (
+        ((1.0, 0.0, 0.0, 0.0, 1.0, 1.0), "vmax_not_positive"),
+        ((1.0, 2.0, 0.0, 1.0, 1.0, 1.0), "v0_above_vmax"),
+        ((1e-4, 0.0, 0.5, 1.0, 1.0, 10.0), "vf_not_reachable"),
+    ):
+        with pytest.raises(InfeasibleProfileError) as info:
+            plan_scurve(*args)
+        assert info.value.condition == condition
+
+
+def test_threaded_batch_equals_rows_and_names_the_first_bad_row(monkeypatch: pytest.MonkeyPatch) -> None:
+    cases = _cases(3 * batch_mod.PART_ROWS, 12)
+    monkeypatch.setattr(batch_mod, "_workers", lambda: 3)
+    b = plan_scurve_batch(*cases.T)
+    for i in range(0, len(cases), 97):
+        p = plan_scurve(*cases[i].tolist())
+        assert tuple(b.phase_durations[i]) == p.phase_durations
+        assert tuple(b.phase_lengths[i]) == p.phase_lengths
+        assert b.peak_velocity[i] == p.peak_velocity
+    # Bad rows in the second and third parts: the first of them is named.
+    bad = cases.copy()
+    bad[2 * batch_mod.PART_ROWS + 5, 1] = math.nan
+    bad[batch_mod.PART_ROWS + 7, 4] = -1.0
+    with pytest.raises(
+        InfeasibleProfileError, match=f"amax_not_positive: row {batch_mod.PART_ROWS + 7}: amax = -1.0"
+    ) as info:
+        plan_scurve_batch(*bad.T)
+    assert info.value.values == {"amax": -1.0}
+    bad[batch_mod.PART_ROWS + 7, 4] = 1.0
+    with pytest.raises(ParameterError) as perr:
+        plan_scurve_batch(*bad.T)
+    assert perr.value.field == f"v0[{2 * batch_mod.PART_ROWS + 5}]"
+
+
+@pytest.mark.parametrize(
+    "columns",
+    [
+        (np.ones((2, 2)), 0.0, 0.0, 1.0, 1.0, 1.0),
+        (np.ones(3), np.zeros(2), 0.0, 1.0, 1.0, 1.0),
+        (np.ones(2), 0.0, 0.0, 1.0, 1.0, np.array([1.0, math.inf])),
+        (np.array(["a"]), 0.0, 0.0, 1.0, 1.0, 1.0),
+    ],
+)
+def test_batch_refuses_wrong_shapes_and_values(columns: tuple[object, ...]) -> None:
+    with pytest.raises(ParameterError):
+        plan_scurve_batch(*columns)
