@@ -2,9 +2,11 @@
 
 Pinocchio's ``rnea`` and ``aba`` run on the same states in the same run (relative joint
 coordinates, the same point-mass chain as tests/robot/test_pinocchio.py). Pinocchio has no
-batched Python call, so its batch figure is a Python loop over single calls.
+batched Python call, so the batch rows compare with its single call. Ours run the compiled
+kernels (numba; a batch on as many threads as cores, from 2048 rows a thread), loaded before the
+clock starts.
 
-Targets (issue 2): batched <= 0.2 µs per state; single call <= 3x Pinocchio's Python call.
+Targets (issue 13): a single call <= 1x Pinocchio's Python call; batched <= 0.1 µs per state.
 
 Run:  python benchmarks/bench_dynamics.py
 """
@@ -37,7 +39,10 @@ def main() -> None:
     q = np.column_stack([rng.uniform(0, 1.5, n), rng.uniform(-np.pi, np.pi, (n, 2))])
     qd = rng.uniform(-2, 2, (n, 3))
     qdd = rng.uniform(-10, 10, (n, 3))
-    tau = inverse_dynamics(p, q, qd, qdd)
+    tau = inverse_dynamics(p, q, qd, qdd)  # the kernels loaded (or compiled) before the clock
+    forward_dynamics(p, q[:2], qd[:2], tau[:2])
+    inverse_dynamics(p, q[0], qd[0], qdd[0])
+    forward_dynamics(p, q[0], qd[0], tau[0])
     q1, qd1, qdd1, tau1 = q[0].copy(), qd[0].copy(), qdd[0].copy(), tau[0].copy()
 
     rows: list[tuple[str, float, float | None]] = []
@@ -68,7 +73,7 @@ def main() -> None:
         ref_s = fmt(ref) if ref else "n/a"
         print(f"{name:<44}{fmt(ours):>12}{ref_s:>12}{ratio}")
     print("ratio = polishbot time / Pinocchio single Python call (lower is better)")
-    print("targets: batch <= 0.2 µs per state; single call <= 3x Pinocchio")
+    print("targets (issue 13): single call <= 1x Pinocchio; batch <= 0.1 µs per state")
 
 
 if __name__ == "__main__":

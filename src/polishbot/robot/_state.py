@@ -45,29 +45,6 @@ def split(name: str, value: Any) -> tuple[bool, Any, Any, Any]:
 _F64 = np.dtype(np.float64)
 
 
-def unpack_single(a: Any, b: Any, c: Any) -> list[float] | None:
-    """Return the coordinates of three (3,) float arrays as one flat list of nine finite floats.
-
-    The fast path for one state: None unless every value is a float64 ndarray of shape (3,)
-    with finite entries, in which case the caller falls back to :func:`split` (which then
-    reports any problem precisely).
-    """
-    if not (type(a) is np.ndarray and type(b) is np.ndarray and type(c) is np.ndarray):
-        return None
-    if a.dtype is not _F64 or b.dtype is not _F64 or c.dtype is not _F64:
-        return None
-    if a.size != 3 or b.size != 3 or c.size != 3 or a.ndim != 1 or b.ndim != 1 or c.ndim != 1:
-        return None
-    out: list[float] = a.tolist() + b.tolist() + c.tolist()
-    x0, x1, x2, x3, x4, x5, x6, x7, x8 = out
-    # x - x is 0.0 for every finite x and NaN for NaN and ±inf, so the sum is 0.0 iff all finite.
-    if (x0 - x0) + (x1 - x1) + (x2 - x2) + (x3 - x3) + (x4 - x4) + (x5 - x5) + (x6 - x6) + (x7 - x7) + (
-        x8 - x8
-    ) != 0.0:
-        return None
-    return out
-
-
 def same_batch(names: tuple[str, ...], flags: tuple[bool, ...], columns: tuple[Any, ...]) -> None:
     """Raise if the arguments mix a single state and a batch, or batches of different lengths."""
     if len(set(flags)) > 1:

@@ -18,8 +18,13 @@ from typing import Any
 
 import numpy as np
 
+from polishbot._threads import PART_ROWS
+from polishbot._threads import pool as _pool
+from polishbot._threads import workers as _workers
 from polishbot.robot import _dynamics_generated as gen
-from polishbot.robot._state import _F64, Array, same_batch, split, unpack_single, vector
+from polishbot.robot import _dynamics_kernel as _kernel
+from polishbot.robot._state import _F64, Array, same_batch, split, vector
+from polishbot.robot._sym3 import solve_sym3
 from polishbot.robot.params import RobotParams
 
 __all__ = [
@@ -155,22 +160,18 @@ def inverse_dynamics(params: RobotParams, q: Any, qd: Any, qdd: Any) -> Array:
         and qd.dtype is _F64
         and qdd.dtype is _F64
     ):
-        # Fast path for one state: every input but d1 enters every output multiplied, so a NaN
-        # or inf among them makes an output non-finite; d1 is checked alone. On any failure the
-        # general path below names the offending argument.
-        d1, th2, th3 = q.tolist()
-        t1, t2, t3 = gen.inverse_dynamics_s(
-            *params.dynamics_constants, d1, th2, th3, *qd.tolist(), *qdd.tolist()
-        )
-        if (t1 - t1) + (t2 - t2) + (t3 - t3) + (d1 - d1) == 0.0:
-            return np.array((t1, t2, t3))
+        # Fast path for one state, compiled: the kernel checks the nine inputs and τ finite. On
+        # any failure the checked path below names the offending argument.
+        out = np.empty(3)
+        if _kernel.inverse_one(params.dynamics_array, q, qd, qdd, out):
+            return out
     bq, *cq = split("q", q)
     bqd, *cqd = split("qd", qd)
     bqdd, *cqdd = split("qdd", qdd)
     if bq or bqd or bqdd:
         same_batch(("q", "qd", "qdd"), (bq, bqd, bqdd), (cq[0], cqd[0], cqdd[0]))
-    f = gen.inverse_dynamics_v if bq else gen.inverse_dynamics_s
-    return vector(bq, *f(*params.dynamics_constants, *cq, *cqd, *cqdd))
+        return _batch(_kernel.inverse_batch, params, q, qd, qdd)
+    return vector(bq, *gen.inverse_dynamics_s(*params.dynamics_constants, *cq, *cqd, *cqdd))
 
 
 def forward_dynamics(params: RobotParams, q: Any, qd: Any, tau: Any) -> Array:
@@ -188,40 +189,43 @@ def forward_dynamics(params: RobotParams, q: Any, qd: Any, tau: Any) -> Array:
     M is solved in closed form (adjugate over determinant); det M > 0 for every q because each
     mass is positive (M is the Gram matrix of the point masses' velocity Jacobians).
     """
-    consts = params.dynamics_constants
-    flat = unpack_single(q, qd, tau)
-    if flat is not None:
-        bq, ct = False, flat[6:]
-        m11, m12, m13, m22, m23, m33, *rhs = gen.forward_terms_s(*consts, *flat[:6])
-    else:
-        bq, *cq = split("q", q)
-        bqd, *cqd = split("qd", qd)
-        bt, *ct = split("tau", tau)
-        if bq or bqd or bt:
-            same_batch(("q", "qd", "tau"), (bq, bqd, bt), (cq[0], cqd[0], ct[0]))
-        f = gen.forward_terms_v if bq else gen.forward_terms_s
-        m11, m12, m13, m22, m23, m33, *rhs = f(*consts, *cq, *cqd)
+    if (
+        type(q) is np.ndarray
+        and type(qd) is np.ndarray
+        and type(tau) is np.ndarray
+        and q.shape == qd.shape == tau.shape == (3,)
+        and q.dtype is _F64
+        and qd.dtype is _F64
+        and tau.dtype is _F64
+    ):
+        out = np.empty(3)
+        if _kernel.forward_one(params.dynamics_array, q, qd, tau, out):
+            return out
+    bq, *cq = split("q", q)
+    bqd, *cqd = split("qd", qd)
+    bt, *ct = split("tau", tau)
+    if bq or bqd or bt:
+        same_batch(("q", "qd", "tau"), (bq, bqd, bt), (cq[0], cqd[0], ct[0]))
+        return _batch(_kernel.forward_batch, params, q, qd, tau)
+    m11, m12, m13, m22, m23, m33, *rhs = gen.forward_terms_s(*params.dynamics_constants, *cq, *cqd)
     b1, b2, b3 = ct[0] - rhs[0], ct[1] - rhs[1], ct[2] - rhs[2]
     return vector(bq, *solve_sym3(m11, m12, m13, m22, m23, m33, b1, b2, b3))
 
 
-def solve_sym3(
-    m11: Any, m12: Any, m13: Any, m22: Any, m23: Any, m33: Any, b1: Any, b2: Any, b3: Any
-) -> tuple[Any, Any, Any]:
-    """Return x with M x = b for the symmetric 3×3 M given by its upper entries (adjugate over
-    determinant; floats or arrays alike). Used where M is a mass matrix, hence positive definite."""
-    a11 = m22 * m33 - m23 * m23
-    a12 = m13 * m23 - m12 * m33
-    a13 = m12 * m23 - m13 * m22
-    a22 = m11 * m33 - m13 * m13
-    a23 = m12 * m13 - m11 * m23
-    a33 = m11 * m22 - m12 * m12
-    det = m11 * a11 + m12 * a12 + m13 * a13
-    return (
-        (a11 * b1 + a12 * b2 + a13 * b3) / det,
-        (a12 * b1 + a22 * b2 + a23 * b3) / det,
-        (a13 * b1 + a23 * b2 + a33 * b3) / det,
-    )
+def _batch(kernel: Any, params: RobotParams, a: Any, b: Any, c: Any) -> Array:
+    """Return the compiled ``kernel`` over the (N, 3) batches a, b, c (checked: finite, of one
+    length), split across threads from :data:`PART_ROWS` rows each."""
+    a, b, c = (np.ascontiguousarray(x, dtype=np.float64) for x in (a, b, c))
+    n = a.shape[0]
+    out = np.empty((n, 3))
+    parts = min(_workers(), n // PART_ROWS) or 1
+    if parts == 1:
+        kernel(params.dynamics_array, a, b, c, out)
+        return out
+    bounds = [n * k // parts for k in range(parts + 1)]
+    spans = [slice(bounds[k], bounds[k + 1]) for k in range(parts)]
+    list(_pool().map(lambda s: kernel(params.dynamics_array, a[s], b[s], c[s], out[s]), spans))
+    return out
 
 
 def kinetic_energy(params: RobotParams, q: Any, qd: Any) -> Array | float:

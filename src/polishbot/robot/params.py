@@ -20,6 +20,8 @@ from __future__ import annotations
 import math
 from functools import cached_property
 
+import numpy as np
+import numpy.typing as npt
 from pydantic import Field, field_validator
 
 from polishbot._model import FrozenModel
@@ -100,6 +102,13 @@ class RobotParams(FrozenModel):
         if not lo < hi:
             raise ValueError("must be (min, max) with min < max")
         return value
+
+    @cached_property
+    def dynamics_array(self) -> npt.NDArray[np.float64]:
+        """Return :attr:`dynamics_constants` as a float array, the compiled kernels' argument
+        (a copy of the model's values: writing to it changes nothing but the kernels' results)."""
+        # Writeable: numba's dispatch types a read-only array by a slow path (a third of a call).
+        return np.array(self.dynamics_constants, dtype=np.float64)
 
     @cached_property
     def dynamics_constants(self) -> tuple[float, ...]:

@@ -24,7 +24,7 @@ import numpy.typing as npt
 from numba import njit
 
 from polishbot.robot import _dynamics_generated as gen
-from polishbot.robot.dynamics import solve_sym3
+from polishbot.robot._sym3 import solve_sym3
 
 __all__ = ["OBS_SIZE", "observe", "pack", "step"]
 
@@ -153,7 +153,7 @@ def _contact(
 
 
 #: The generated ``forward_terms_s`` (polishbot.robot._dynamics_generated) and the reference's
-#: 3×3 solve (polishbot.robot.dynamics.solve_sym3), compiled as they are.
+#: 3×3 solve (polishbot.robot._sym3.solve_sym3), compiled as they are.
 _forward_terms_s = njit(cache=True, error_model="numpy")(gen.forward_terms_s)
 _solve_sym3 = njit(cache=True, error_model="numpy")(solve_sym3)
 

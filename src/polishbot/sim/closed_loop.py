@@ -34,6 +34,7 @@ import bisect
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import numpy.typing as npt
@@ -251,8 +252,9 @@ def run_closed_loop(
             f"(x = {x * 1e3:.1f}, y = {y * 1e3:.1f} mm, the tool normal to the wall): "
             f"{str(exc).split(': ', 1)[1]}",
         ) from None
-    qd_l: list[list[float]] = np.gradient(q_nom, dt, axis=0).tolist()  # type: ignore[assignment]
-    qdd_l: list[list[float]] = np.gradient(np.gradient(q_nom, dt, axis=0), dt, axis=0).tolist()  # type: ignore[assignment]
+    qd_a = np.asarray(np.gradient(q_nom, dt, axis=0), dtype=np.float64)
+    qd_l = cast("list[list[float]]", qd_a.tolist())
+    qdd_l = cast("list[list[float]]", np.asarray(np.gradient(qd_a, dt, axis=0), dtype=np.float64).tolist())
     pts_l, nrm_l, gam_l, s_l = pts.tolist(), normals.tolist(), gam.tolist(), trajectory.s.tolist()
     zero3 = (0.0, 0.0, 0.0)
 

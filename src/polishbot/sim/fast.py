@@ -16,7 +16,7 @@ import numpy as np
 from polishbot.environment import Surface
 from polishbot.robot import RobotParams
 from polishbot.robot import _dynamics_generated as gen
-from polishbot.robot.dynamics import solve_sym3
+from polishbot.robot._sym3 import solve_sym3
 from polishbot.sim.contact import ContactParams, WallModeParams
 
 __all__ = ["CompiledRHS", "FastRHS"]
