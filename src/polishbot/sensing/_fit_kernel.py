@@ -148,13 +148,26 @@ def _solve(a: np.ndarray, b: np.ndarray, k: int) -> np.ndarray:
 
 
 @njit(cache=True, error_model="numpy")
-def _inverse(a: np.ndarray, k: int) -> np.ndarray:
+def _inverse(a: np.ndarray, k: int, scale: float) -> np.ndarray:
+    """Return scale · a[:k, :k]⁻¹, column by column."""
     out = np.empty((k, k))
     e = np.zeros(k)
     for c in range(k):
         e[:] = 0.0
         e[c] = 1.0
-        out[:, c] = _solve(a, e, k)
+        col = _solve(a, e, k)
+        for r in range(k):
+            out[r, c] = scale * col[r]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _leading(a: np.ndarray, k: int, ridge: float) -> np.ndarray:
+    """Return a[:k, :k] + ridge · I, a copy."""
+    out = np.empty((k, k))
+    for r in range(k):
+        for c in range(k):
+            out[r, c] = a[r, c] + (ridge if r == c else 0.0)
     return out
 
 
@@ -228,6 +241,46 @@ def _within(points: np.ndarray, fx: float, fy: float, radius: float) -> np.ndarr
 
 
 @njit(cache=True, error_model="numpy")
+def _take(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Return a[idx] of a 1-D array (a loop: numba's fancy indexing costs seconds to compile)."""
+    out = np.empty(idx.shape[0])
+    for j in range(idx.shape[0]):
+        out[j] = a[idx[j]]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _take_rows(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Return a[idx] of a 2-D array (rows)."""
+    out = np.empty((idx.shape[0], a.shape[1]))
+    for j in range(idx.shape[0]):
+        for c in range(a.shape[1]):
+            out[j, c] = a[idx[j], c]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _median(x: np.ndarray, n: int) -> float:
+    """Return the median of x[:n] (n >= 1) as numpy's sort-then-middle gives it: a Shell sort of
+    a copy (numba's np.sort costs seconds to compile; the order statistics are the same)."""
+    a = x[:n].copy()
+    gap = 1
+    while gap < n // 3:
+        gap = 3 * gap + 1
+    while gap > 0:
+        for i in range(gap, n):
+            v = a[i]
+            j = i
+            while j >= gap and a[j - gap] > v:
+                a[j] = a[j - gap]
+                j -= gap
+            a[j] = v
+        gap //= 3
+    k2 = n // 2
+    return a[k2] if n % 2 else 0.5 * (a[k2 - 1] + a[k2])
+
+
+@njit(cache=True, error_model="numpy")
 def fit_ranges_kernel(
     faces: np.ndarray, axes: np.ndarray, ranges: np.ndarray, points: np.ndarray, fx: float, fy: float,
     angle: float, half_angle: float, has_init: bool, init_frame: np.ndarray, init_coef: np.ndarray,
@@ -262,13 +315,15 @@ def fit_ranges_kernel(
         mean_v += all_fv[idx[j]]
     if mean_v / m > 0.0:  # the sensors on the right of the tangent (at −v)
         angle += math.pi
-        all_fu, all_fv, all_au, all_av = -all_fu, -all_fv, -all_au, -all_av
-    fu, fv, au, av = all_fu[idx], all_fv[idx], all_au[idx], all_av[idx]
-    r_w = ranges[idx]
-    coef[:] = 0.0
+        for i in range(n_all):
+            all_fu[i], all_fv[i], all_au[i], all_av[i] = -all_fu[i], -all_fv[i], -all_au[i], -all_av[i]
+    fu, fv, au, av = _take(all_fu, idx), _take(all_fv, idx), _take(all_au, idx), _take(all_av, idx)
+    r_w = _take(ranges, idx)
+    start = np.zeros(4)
     if has_init:
-        coef[:] = _coefficients_in(init_frame[0], init_frame[1], init_frame[2], init_coef, fx, fy, angle, h)
-        coef[top + 1 :] = 0.0
+        start = _coefficients_in(init_frame[0], init_frame[1], init_frame[2], init_coef, fx, fy, angle, h)
+    for r in range(4):
+        coef[r] = start[r] if r <= top else 0.0
     sigma = noise_std
     w = np.ones(m)
     order = 1
@@ -295,10 +350,7 @@ def fit_ranges_kernel(
                 core[n_core] = abs(res[i])
                 n_core += 1
         if n_core >= 3:
-            ordered = np.sort(core[:n_core])
-            k2 = len(ordered) // 2
-            med = ordered[k2] if len(ordered) % 2 else 0.5 * (ordered[k2 - 1] + ordered[k2])
-            sigma = max(noise_std, med * 1.4826)
+            sigma = max(noise_std, _median(core, n_core) * 1.4826)
         k_h = huber * sigma
         cut = max(gate, 5.0 * sigma)
         n_w = 0
@@ -324,7 +376,8 @@ def fit_ranges_kernel(
             order = 2
         else:
             order = 1
-        coef[order + 1 :] = 0.0
+        for r in range(order + 1, 4):
+            coef[r] = 0.0
         k = order + 1
         a_n = _normal(jac, w, k, 1e-12)
         b_n = np.zeros(k)
@@ -344,7 +397,7 @@ def fit_ranges_kernel(
         coef[0], coef[1], coef[2], coef[3], all_fu, all_fv, all_au, all_av,
         half_angle, True, pred_all, u_all, jac_all,
     )  # fmt: skip
-    pred, jac = pred_all[idx], jac_all[idx]
+    pred, jac = _take(pred_all, idx), _take_rows(jac_all, idx)
     w_ok = np.empty(m)
     n_w = 0
     lo, hi = _INF, -_INF
@@ -357,19 +410,15 @@ def fit_ranges_kernel(
             hi = max(hi, p_u[i])
     normal = _normal(jac, w_ok, 4, 0.0)
     kept = order
-    sub = normal[: kept + 1, : kept + 1].copy()
-    for r in range(kept + 1):
-        sub[r, r] += 1e-12
-    cov_sub = sigma * sigma * _inverse(sub, kept + 1)
+    sub = _leading(normal, kept + 1, 1e-12)
+    cov_sub = _inverse(sub, kept + 1, sigma * sigma)
     while kept >= 2:
         z = z_curv if kept == 2 else z_cubic
         if abs(coef[kept]) >= z * math.sqrt(max(cov_sub[kept, kept], 0.0)):
             break
         kept -= 1
-        sub = normal[: kept + 1, : kept + 1].copy()
-        for r in range(kept + 1):
-            sub[r, r] += 1e-12
-        cov_sub = sigma * sigma * _inverse(sub, kept + 1)
+        sub = _leading(normal, kept + 1, 1e-12)
+        cov_sub = _inverse(sub, kept + 1, sigma * sigma)
     if kept < order:
         # Remove the dropped terms (their effect on the ranges is jac[:, dropped]·c[dropped]);
         # then one Gauss-Newton step of the lower model.
@@ -381,15 +430,15 @@ def fit_ranges_kernel(
             for r in range(kept + 1):
                 b_n[r] += jac[i, r] * w_ok[i] * r_i
         step = _solve(sub, b_n, kept + 1)
-        coef[kept + 1 :] = 0.0
-        for r in range(kept + 1):
-            coef[r] += step[r]
+        for r in range(4):
+            coef[r] = coef[r] + step[r] if r <= kept else 0.0
         _predict(
             coef[0], coef[1], coef[2], coef[3], all_fu, all_fv, all_au, all_av,
             half_angle, False, pred_all, u_all, jac_all,
         )  # fmt: skip
-    cov[:, :] = 0.0
-    cov[: kept + 1, : kept + 1] = cov_sub
+    for r in range(4):
+        for c_ in range(4):
+            cov[r, c_] = cov_sub[r, c_] if r <= kept and c_ <= kept else 0.0
     c, s = math.cos(angle), math.sin(angle)
     for i in range(n_all):
         ui = u_all[i]
@@ -415,7 +464,8 @@ def refit_window_kernel(
     m = idx.shape[0]
     pred, echoes = np.empty(m), np.empty((m, 2))
     fitted, angle, sigma, n_w, u_lo, u_hi = fit_ranges_kernel(
-        faces[idx], axes[idx], ranges[idx], points[idx], fx, fy, angle, half_angle, has_init,
+        _take_rows(faces, idx), _take_rows(axes, idx), _take(ranges, idx), _take_rows(points, idx), fx, fy,
+        angle, half_angle, has_init,
         init_frame, init_coef, settings, min_points, iterations, top, coef, cov, pred, echoes,
     )  # fmt: skip
     if not fitted:
@@ -465,9 +515,24 @@ def focus_kernel(
             score[j] = _INF
     if not ahead:
         return False, 0.0, 0.0
-    order = np.argsort(score, kind="mergesort")[:k]
+    # The k smallest scores in a stable order (np.argsort(kind="stable")[:k]): insertion into a
+    # sorted list of at most k, a later equal score placed after the earlier.
+    kk = min(k, m)
+    best = np.empty(kk, dtype=np.int64)
+    size = 0
+    for j in range(m):
+        v = score[j]
+        if size == kk and not v < score[best[size - 1]]:
+            continue
+        pos = size if size < kk else kk - 1
+        while pos > 0 and score[best[pos - 1]] > v:
+            best[pos] = best[pos - 1]
+            pos -= 1
+        best[pos] = j
+        if size < kk:
+            size += 1
     sx = sy = 0.0
-    for j in order:
-        sx += px[j]
-        sy += py[j]
-    return True, sx / len(order), sy / len(order)
+    for t in range(size):
+        sx += px[best[t]]
+        sy += py[best[t]]
+    return True, sx / size, sy / size
