@@ -277,7 +277,7 @@ def _median(x: np.ndarray, n: int) -> float:
             a[j] = v
         gap //= 3
     k2 = n // 2
-    return a[k2] if n % 2 else 0.5 * (a[k2 - 1] + a[k2])
+    return float(a[k2]) if n % 2 else 0.5 * float(a[k2 - 1] + a[k2])
 
 
 @njit(cache=True, error_model="numpy")
