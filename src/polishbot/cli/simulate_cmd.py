@@ -172,6 +172,13 @@ def simulate(
     from polishbot.sim.coverage import run_coverage
     from polishbot.sim.job import run_job
 
+    sim = scenario.simulation
+    if "compiled" in (sim.plant, sim.estimator):
+        from polishbot.sim.warmup import warm
+
+        took = warm()
+        if took > 1.0:
+            click.echo(f"polishbot: compiled the kernels in {took:.1f} s (once after an install)", err=True)
     click.echo(f"polishbot {__version__}: simulating {what} (seed {scenario.seed}) …", err=True)
     t0 = time.perf_counter()
     result: Any

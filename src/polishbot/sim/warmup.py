@@ -1,0 +1,84 @@
+"""The job's compiled kernels, compiled on two cores at a fresh install's first run.
+
+numba compiles each kernel at its first call after an install and caches the machine code
+(beside its source, or under ``NUMBA_CACHE_DIR`` where that is not writable), so only the first
+run pays. On one core the job's kernels take about 17 s to compile, 10 s of it the estimator's
+refit. :func:`warm` splits that work: a second process compiles the sensing's kernels (the
+rangefinders' cone, the estimator's refit and focus) on a short synthetic scan while this one
+compiles the plant's and the planner's; both write the same cache, and the job then loads every
+kernel from it. With every kernel cached already, it only checks the cache (milliseconds).
+
+The cache is inspected through numba's caching internals; where they differ from what this
+module expects, the kernels count as cached and compile at their first call, as without it.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from typing import Any
+
+__all__ = ["cached", "warm", "warm_motion", "warm_sensing"]
+
+
+def _dispatchers() -> tuple[list[Any], list[Any]]:
+    """Return the job's kernels: the motion's (this process) and the sensing's (the helper)."""
+    from polishbot.planning import scurve
+    from polishbot.sensing import _cone_kernel, _fit_kernel
+    from polishbot.sim import _plant_kernel
+
+    motion = [_plant_kernel.step, _plant_kernel.observe, scurve._plan_kernel]
+    sensing = [_cone_kernel.cone_range_kernel, _fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel]
+    return motion, sensing
+
+
+def cached(dispatchers: list[Any]) -> bool:
+    """Return whether numba's cache holds machine code of every one of ``dispatchers`` for their
+    source as it is (True where the cache cannot be inspected)."""
+    try:
+        return all(bool(d._cache._cache_file._load_index()) for d in dispatchers)
+    except Exception:  # numba's internals moved: let the kernels compile at their first call
+        return True
+
+
+def warm_motion() -> None:
+    """Compile (or load) the plant's step and observation and the planner's kernel."""
+    from polishbot.environment import Surface
+    from polishbot.planning import plan_scurve
+    from polishbot.robot import RobotParams
+    from polishbot.sim.plant import ArmPlant
+
+    plant = ArmPlant(RobotParams(), Surface.shell(), compiled=True)
+    y = [0.2, 0.1, -1.4, 0.0, 0.0, 0.0, 0.0, 0.0]
+    plant.step_floats(y, (0.0, 0.0, 0.0), 1e-3, 3)
+    plant.fast.observe(y)
+    plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
+
+
+def warm_sensing() -> None:
+    """Compile (or load) the rangefinders' and the estimator's kernels: a short scan along the
+    shell with the compiled refit."""
+    from polishbot.environment import Surface
+    from polishbot.sensing.scan import ScanConfig, scan_surface
+
+    scan_surface(Surface.shell(), config=ScanConfig(standoff=0.12, speed=2.0, eval_every=10), seed=0)
+
+
+def warm(parallel: bool = True) -> float:
+    """Compile whichever of the job's kernels numba has not cached, the sensing's in a second
+    process when ``parallel`` and this machine has two cores or more (else they compile at their
+    first call in the job); return the seconds it took."""
+    t0 = time.perf_counter()
+    motion, sensing = _dispatchers()
+    helper = None
+    if parallel and (os.cpu_count() or 1) > 1 and not cached(sensing):
+        code = "from polishbot.sim.warmup import warm_sensing; warm_sensing()"
+        quiet = subprocess.DEVNULL
+        helper = subprocess.Popen([sys.executable, "-c", code], stdout=quiet, stderr=quiet)
+    if not cached(motion):
+        warm_motion()
+    if helper is not None:
+        helper.wait()  # what it failed to cache compiles at its first call in the job
+    return time.perf_counter() - t0
