@@ -17,7 +17,13 @@ from numba import njit
 __all__ = ["cone_range_kernel"]
 
 
-@njit(cache=True, error_model="numpy")
+# The signature given: called with a literal step of 1 as well, which numba would otherwise
+# compile as a second specialization.
+@njit(
+    "int64(float64[:, ::1], int64, float64, float64, float64, float64, float64, float64)",
+    cache=True,
+    error_model="numpy",
+)
 def _nearest_in_cone(
     V: np.ndarray, step: int, ox: float, oy: float, ux: float, uy: float, cos_a: float, reach: float
 ) -> int:

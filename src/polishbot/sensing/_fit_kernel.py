@@ -37,10 +37,10 @@ def _smallest_positive_root(a: float, b: float, c: float) -> float:
 @njit(cache=True, error_model="numpy")
 def _predict(
     c0: float, c1: float, c2: float, c3: float, fu: np.ndarray, fv: np.ndarray, au: np.ndarray,
-    av: np.ndarray, half_angle: float, jacobian: bool, rng: np.ndarray, best_u: np.ndarray,
-    jac: np.ndarray,
+    av: np.ndarray, half_angle: float, rng: np.ndarray, best_u: np.ndarray, jac: np.ndarray,
 ) -> None:  # fmt: skip
-    """``_LocalFit._predict_local`` into ``rng``, ``best_u`` and ``jac`` (n, 4)."""
+    """``_LocalFit._predict_local`` into ``rng``, ``best_u`` and ``jac`` (n, 4), the Jacobian
+    always (a flag would compile this twice: numba specializes on a literal True and False)."""
     n = fu.shape[0]
     cos_a = math.cos(half_angle)
     curved = c2 != 0.0 or c3 != 0.0
@@ -107,17 +107,16 @@ def _predict(
                 div = den if abs(den) > 1e-9 else 1e-9
         rng[i] = best if math.isfinite(best) else math.nan
         best_u[i] = bu
-        if jacobian:
-            uj = bu if math.isfinite(bu) else 0.0
-            j0 = mult / div
-            j1 = uj * j0
-            j2 = uj * j1
-            j3 = uj * j2
-            # a wall far out of reach: no gradient there
-            jac[i, 0] = j0 if math.isfinite(j0) else 0.0
-            jac[i, 1] = j1 if math.isfinite(j1) else 0.0
-            jac[i, 2] = j2 if math.isfinite(j2) else 0.0
-            jac[i, 3] = j3 if math.isfinite(j3) else 0.0
+        uj = bu if math.isfinite(bu) else 0.0
+        j0 = mult / div
+        j1 = uj * j0
+        j2 = uj * j1
+        j3 = uj * j2
+        # a wall far out of reach: no gradient there
+        jac[i, 0] = j0 if math.isfinite(j0) else 0.0
+        jac[i, 1] = j1 if math.isfinite(j1) else 0.0
+        jac[i, 2] = j2 if math.isfinite(j2) else 0.0
+        jac[i, 3] = j3 if math.isfinite(j3) else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -260,10 +259,11 @@ def _take_rows(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, error_model="numpy")
-def _median(x: np.ndarray, n: int) -> float:
-    """Return the median of x[:n] (n >= 1) as numpy's sort-then-middle gives it: a Shell sort of
-    a copy (numba's np.sort costs seconds to compile; the order statistics are the same)."""
-    a = x[:n].copy()
+def _median(x: np.ndarray) -> float:
+    """Return the median of x (not empty) as numpy's sort-then-middle gives it: a Shell sort of a
+    copy (numba's np.sort costs seconds to compile; the order statistics are the same)."""
+    n = x.shape[0]
+    a = x.copy()
     gap = 1
     while gap < n // 3:
         gap = 3 * gap + 1
@@ -330,7 +330,7 @@ def fit_ranges_kernel(
     pred, u, jac = np.empty(m), np.empty(m), np.empty((m, 4))
     p_u, res = np.empty(m), np.empty(m)
     for _ in range(iterations):
-        _predict(coef[0], coef[1], coef[2], coef[3], fu, fv, au, av, half_angle, True, pred, u, jac)
+        _predict(coef[0], coef[1], coef[2], coef[3], fu, fv, au, av, half_angle, pred, u, jac)
         n_ok = 0
         for i in range(m):
             if math.isfinite(pred[i]):
@@ -350,7 +350,7 @@ def fit_ranges_kernel(
                 core[n_core] = abs(res[i])
                 n_core += 1
         if n_core >= 3:
-            sigma = max(noise_std, _median(core, n_core) * 1.4826)
+            sigma = max(noise_std, _median(core[:n_core]) * 1.4826)
         k_h = huber * sigma
         cut = max(gate, 5.0 * sigma)
         n_w = 0
@@ -395,7 +395,7 @@ def fit_ranges_kernel(
     u_all, jac_all = np.empty(n_all), np.empty((n_all, 4))
     _predict(
         coef[0], coef[1], coef[2], coef[3], all_fu, all_fv, all_au, all_av,
-        half_angle, True, pred_all, u_all, jac_all,
+        half_angle, pred_all, u_all, jac_all,
     )  # fmt: skip
     pred, jac = _take(pred_all, idx), _take_rows(jac_all, idx)
     w_ok = np.empty(m)
@@ -408,7 +408,7 @@ def fit_ranges_kernel(
         if w[i] > 0.0:
             lo = min(lo, p_u[i])
             hi = max(hi, p_u[i])
-    normal = _normal(jac, w_ok, 4, 0.0)
+    normal = _normal(jac, w_ok, jac.shape[1], 0.0)  # all 4 columns (not a literal: one compilation)
     kept = order
     sub = _leading(normal, kept + 1, 1e-12)
     cov_sub = _inverse(sub, kept + 1, sigma * sigma)
@@ -434,7 +434,7 @@ def fit_ranges_kernel(
             coef[r] = coef[r] + step[r] if r <= kept else 0.0
         _predict(
             coef[0], coef[1], coef[2], coef[3], all_fu, all_fv, all_au, all_av,
-            half_angle, False, pred_all, u_all, jac_all,
+            half_angle, pred_all, u_all, jac_all,
         )  # fmt: skip
     for r in range(4):
         for c_ in range(4):

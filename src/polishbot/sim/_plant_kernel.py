@@ -64,7 +64,13 @@ def _nearest_vertex(V: np.ndarray, px: float, py: float) -> int:
     return bi
 
 
-@njit(cache=True, error_model="numpy")
+# The signatures of _nearest and _contact are given: they are called with a literal False as
+# well, which numba would otherwise compile as a second specialization (seconds of compilation).
+@njit(
+    "UniTuple(float64, 4)(float64[:, ::1], float64[:, ::1], float64, float64, int64[::1], boolean)",
+    cache=True,
+    error_model="numpy",
+)
 def _nearest(
     V: np.ndarray, T: np.ndarray, px: float, py: float, hint: np.ndarray, exact: bool
 ) -> tuple[float, float, float, float]:
@@ -110,7 +116,12 @@ def _nearest(
     return ax + bu * (bx - ax), ay + bu * (by - ay), ty, -tx
 
 
-@njit(cache=True, error_model="numpy")
+@njit(
+    "void(float64[::1], float64, float64, float64, float64, float64[::1], float64[:, ::1], float64[:, ::1],"
+    " int64[::1], boolean, float64, float64[::1])",
+    cache=True,
+    error_model="numpy",
+)
 def _contact(
     y: np.ndarray, s2: float, c2: float, s3: float, c3: float, P: np.ndarray, V: np.ndarray,
     T: np.ndarray, hint: np.ndarray, exact: bool, tau: float, obs: np.ndarray,
