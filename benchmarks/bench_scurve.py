@@ -48,16 +48,14 @@ def main() -> None:
     cases = make_cases(n)
     plan_scurve(*cases[0])  # the kernel loaded (or compiled) before the clock starts
     plan_scurve_batch(*cases[:2].T)
-    t0 = time.perf_counter()
-    for c in cases.tolist():
-        plan_scurve(*c)
-    single = (time.perf_counter() - t0) / n
-    paper = per_call(lambda: plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0))
-    batch = per_call(lambda: plan_scurve_batch(*cases.T), repeat=5) / n
-    big = np.tile(cases, (10, 1))
-    batch_big = per_call(lambda: plan_scurve_batch(*big.T), repeat=3) / len(big)
+    rows_py = cases.tolist()
 
-    ref = bare = None
+    def ours() -> None:
+        for c in rows_py:
+            plan_scurve(*c)
+
+    theirs = None
+    bare = None
     if ruckig is not None:
         inp = ruckig.InputParameter(1)
         otg = ruckig.Ruckig(1)
@@ -65,18 +63,37 @@ def main() -> None:
         inp.current_acceleration = [0.0]
         inp.target_acceleration = [0.0]
         inp.min_velocity = [0.0]
+
+        def theirs() -> None:
+            for length, v0, vf, vmax, amax, jmax in rows_py:
+                inp.current_position = [0.0]
+                inp.current_velocity = [v0]
+                inp.target_position = [length]
+                inp.target_velocity = [vf]
+                inp.max_velocity = [vmax]
+                inp.max_acceleration = [amax]
+                inp.max_jerk = [jmax]
+                otg.calculate(inp, traj)
+
+    # Five rounds, ours and Ruckig's in turn, the best of each: this machine's speed drifts by
+    # tens of per cent within a minute, and the two sides should see the same machine.
+    single = ref = float("inf")
+    for _ in range(5):
         t0 = time.perf_counter()
-        for length, v0, vf, vmax, amax, jmax in cases:
-            inp.current_position = [0.0]
-            inp.current_velocity = [v0]
-            inp.target_position = [length]
-            inp.target_velocity = [vf]
-            inp.max_velocity = [vmax]
-            inp.max_acceleration = [amax]
-            inp.max_jerk = [jmax]
-            otg.calculate(inp, traj)
-        ref = (time.perf_counter() - t0) / n
+        ours()
+        single = min(single, (time.perf_counter() - t0) / n)
+        if theirs is not None:
+            t0 = time.perf_counter()
+            theirs()
+            ref = min(ref, (time.perf_counter() - t0) / n)
+    if theirs is None:
+        ref = None  # type: ignore[assignment]
+    else:
         bare = per_call(lambda: otg.calculate(inp, traj))
+    paper = per_call(lambda: plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0))
+    batch = per_call(lambda: plan_scurve_batch(*cases.T), repeat=5) / n
+    big = np.tile(cases, (10, 1))
+    batch_big = per_call(lambda: plan_scurve_batch(*big.T), repeat=5) / len(big)
 
     print(f"S-curve planning, {n} random feasible cases; Ruckig {getattr(ruckig, '__version__', 'n/a')}")
     print(f"{'case':<46}{'per profile':>14}{'vs Ruckig':>12}")

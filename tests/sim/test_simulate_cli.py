@@ -108,14 +108,21 @@ def test_full_coverage_runs_the_passes_in_parallel_with_the_same_results(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """Three meridian passes with the deputy body indexing between them: the removal map and
-    the index moves are written, and two processes give what one gives, bit for bit."""
+    the index moves are written, and two processes give what one gives, bit for bit; the
+    summary is printed as text too (it has no scan of its own)."""
     cfg = tmp_path / "cov.toml"
     cfg.write_text(FAST + "[shell]\ncylinder_length_m = 0.2\n[coverage]\npasses = 3\nrunout_m = 0.001\n")
     runs = []
     for jobs in ("1", "2"):
         out = tmp_path / f"cov{jobs}"
-        assert main(["simulate", "--config", str(cfg), "--out", str(out), "--jobs", jobs, "--json"]) == 0
-        runs.append(json.loads(capsys.readouterr().out))
+        as_json = ["--json"] if jobs == "1" else []
+        assert main(["simulate", "--config", str(cfg), "--out", str(out), "--jobs", jobs, *as_json]) == 0
+        printed = capsys.readouterr().out
+        if as_json:
+            runs.append(json.loads(printed))
+        else:
+            assert "scan_time_s: —" in printed and "removal_uniformity:" in printed
+            runs.append(json.loads((out / "summary.json").read_text()))
         for name in (
             "removal_map.png",
             "deputy_index.png",

@@ -262,7 +262,7 @@ def simulate(
         "residual_vibration_mm",
         "removal_uniformity",
     ):
-        v = m[key]
+        v = m.get(key)  # full coverage has no scan or profile of its own
         shown = (
             ", ".join(f"{x:.4g}" for x in v)
             if isinstance(v, list)
