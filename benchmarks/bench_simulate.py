@@ -8,8 +8,9 @@ In one run, on this machine:
   and once with both references (plain Python; the plant's the same bits);
 - the plant alone over the same number of control samples (a step and an observation each),
   compiled and reference: the floor of any loop built on it;
-- the kernel's start in a fresh process: cold (an empty numba cache: compiling) and warm (the
-  cache filled);
+- the kernels' start in a fresh process: the plant's cold (an empty numba cache: compiling)
+  and warm (the cache filled); every kernel of the job as ``polishbot simulate`` compiles them
+  first (:mod:`polishbot.sim.warmup`), on one process and on two, and cached;
 - the job under cProfile (a fourth run), the functions that take the most time.
 
 Target (issue 13): the default job at a real-time factor >= 100.
@@ -49,9 +50,20 @@ START = (
 )
 
 
-def _start(cache: str) -> float:
+#: Every kernel of the job compiled (or loaded), as ``polishbot simulate`` does before the job.
+WARM_ALL = (
+    "import sys, time; t = time.perf_counter()\n"
+    "from polishbot.sim.warmup import warm, warm_motion, warm_sensing\n"
+    "warm() if sys.argv[1] == 'parallel' else (warm_motion(), warm_sensing())\n"
+    "print(time.perf_counter() - t)\n"
+)
+
+
+def _start(cache: str, code: str = START, *args: str) -> float:
     env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-    out = subprocess.run([sys.executable, "-c", START], env=env, capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code, *args], env=env, capture_output=True, text=True, check=True
+    )
     return float(out.stdout.strip())
 
 
@@ -97,6 +109,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as cache:
         cold = _start(cache)
         warm = _start(cache)
+    with tempfile.TemporaryDirectory() as cache:
+        all_one = _start(cache, WARM_ALL, "serial")
+    with tempfile.TemporaryDirectory() as cache:
+        all_two = _start(cache, WARM_ALL, "parallel")
+        all_warm = _start(cache, WARM_ALL, "parallel")
     print(f"default job, {sim_time:.2f} s simulated ({n} control samples, {substeps} RK4 substeps each):")
     rows = (
         ("compiled plant and estimator", wall, "best of 3"),
@@ -113,7 +130,11 @@ def main() -> None:
         f"{plant_r / plant_c:.1f}x the compiled"
     )
     print(f"  the compiled job takes {wall / plant_c:.1f}x the compiled plant alone")
-    print(f"kernel start in a fresh process: cold (compiling) {cold:.2f} s, warm (cached) {warm:.2f} s")
+    print(f"the plant's kernels, a fresh process: cold (compiling) {cold:.2f} s, warm (cached) {warm:.2f} s")
+    print(
+        f"every kernel of the job (polishbot.sim.warmup): cold {all_one:.2f} s on one process, "
+        f"{all_two:.2f} s on two (the sensing's in a second one); cached {all_warm:.2f} s"
+    )
     print("target (issue 13): real-time factor >= 100")
     prof = cProfile.Profile()
     prof.enable()
