@@ -24,5 +24,9 @@ def workers() -> int:
 
 @functools.cache
 def pool() -> ThreadPoolExecutor:
-    """Return the threads that run the parts of a large batch (made at the first)."""
+    """Return the threads that run the parts of a large batch (made at the first; a process
+    forked from this one makes its own, the parent's threads not being copied)."""
     return ThreadPoolExecutor(max_workers=workers(), thread_name_prefix="polishbot-batch")
+
+
+os.register_at_fork(after_in_child=pool.cache_clear)

@@ -150,3 +150,20 @@ def test_threaded_batch_equals_rows_and_names_the_first_bad_row(monkeypatch: pyt
 def test_batch_refuses_wrong_shapes_and_values(columns: tuple[object, ...]) -> None:
     with pytest.raises(ParameterError):
         plan_scurve_batch(*columns)
+
+
+def test_a_forked_process_plans_threaded_batches_with_its_own_threads() -> None:
+    # The parent's thread pool made, then a fork (as ProcessPoolExecutor does on Linux): the
+    # child's batch must not wait on threads that were not copied.
+    import multiprocessing
+
+    cases = _cases(3 * batch_mod.PART_ROWS, 13)
+    expected = plan_scurve_batch(*cases.T).peak_velocity
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as workers:
+        got = workers.apply_async(_peaks, (cases,)).get(timeout=60)
+    np.testing.assert_array_equal(got, expected)
+
+
+def _peaks(cases: np.ndarray) -> np.ndarray:
+    return plan_scurve_batch(*cases.T).peak_velocity
