@@ -80,5 +80,11 @@ def warm(parallel: bool = True) -> float:
     if not cached(motion):
         warm_motion()
     if helper is not None:
-        helper.wait()  # what it failed to cache compiles at its first call in the job
+        # What it failed to cache (or had not cached after ten minutes) compiles at its first
+        # call in the job.
+        try:
+            helper.wait(timeout=600)
+        except subprocess.TimeoutExpired:
+            helper.kill()
+            helper.wait()
     return time.perf_counter() - t0
