@@ -7,6 +7,7 @@ every layer (library, config files, CLI) reports bad input the same way.
 
 from __future__ import annotations
 
+import functools
 import types
 import typing
 from typing import Any, Literal, Self, Union
@@ -109,3 +110,15 @@ class FrozenModel(BaseModel):
     def replace(self, **changes: Any) -> Self:
         """Return a copy with ``changes`` applied and validated."""
         return type(self)(**{**self.model_dump(), **changes})
+
+    def model_copy(self, *, update: Any = None, deep: bool = False) -> Self:
+        """Return pydantic's copy, without the values its cached properties hold (with
+        ``update`` they would describe the original; unvalidated, as pydantic's: prefer
+        :meth:`replace`)."""
+        copy = super().model_copy(update=update, deep=deep)
+        if update:
+            for klass in type(self).__mro__:
+                for name, attr in vars(klass).items():
+                    if isinstance(attr, functools.cached_property):
+                        copy.__dict__.pop(name, None)
+        return copy

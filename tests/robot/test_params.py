@@ -71,3 +71,11 @@ def test_toml_bad_value_and_bad_file(tmp_path: Path) -> None:
         load_robot_params(path)
     with pytest.raises(ConfigFileError, match="no such file"):
         load_robot_params(tmp_path / "missing.toml")
+
+
+def test_a_copy_with_changes_recomputes_the_cached_constants() -> None:
+    p = RobotParams()
+    assert p.dynamics_array[2] == p.m3  # both cached now
+    q = p.model_copy(update={"m3": 9.0})
+    assert q.dynamics_constants[2] == 9.0 and q.dynamics_array[2] == 9.0
+    assert p.dynamics_constants[2] == p.m3 == p.replace(m3=7.5).replace(m3=p.m3).dynamics_array[2]
