@@ -54,3 +54,30 @@ def test_a_narrow_beam_between_coarse_vertices_and_between_all_vertices() -> Non
         want = cone_range_reference(STRAIGHT, face, axis, half, 0.8)
         assert got is not None and want is not None
         assert got[0] == want[0] == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("face", "axis", "alpha", "reach", "field"),
+    [
+        ((math.nan, 0.0), (0.0, 1.0), 0.1, 1.0, "face"),
+        ((0.0, math.inf), (0.0, 1.0), 0.1, 1.0, "face"),
+        ((0.0, 0.0, 0.0), (0.0, 1.0), 0.1, 1.0, "face"),
+        (("a", "b"), (0.0, 1.0), 0.1, 1.0, "face"),
+        ((0.0, 0.0), (0.0, math.nan), 0.1, 1.0, "axis"),
+        ((0.0, 0.0), (0.0, 0.0), 0.1, 1.0, "axis"),
+        ((0.0, 0.0), [[0.0, 1.0]], 0.1, 1.0, "axis"),
+        ((0.0, 0.0), (0.0, 1.0), math.nan, 1.0, "half_angle"),
+        ((0.0, 0.0), (0.0, 1.0), 0.0, 1.0, "half_angle"),
+        ((0.0, 0.0), (0.0, 1.0), 2.0, 1.0, "half_angle"),
+        ((0.0, 0.0), (0.0, 1.0), 0.1, math.inf, "max_range"),
+        ((0.0, 0.0), (0.0, 1.0), 0.1, -1.0, "max_range"),
+    ],
+)
+def test_bad_beams_are_refused_before_the_kernel(
+    face: object, axis: object, alpha: float, reach: float, field: str
+) -> None:
+    from polishbot.errors import ParameterError
+
+    with pytest.raises(ParameterError) as info:
+        cone_range(STRAIGHT, face, axis, alpha, reach)  # type: ignore[arg-type]
+    assert info.value.field == field

@@ -150,19 +150,41 @@ def cone_range(
 
     Compiled (:mod:`polishbot.sensing._cone_kernel`): the same numbers as
     :func:`cone_range_reference`, bit for bit, which it falls back to when no vertex lies in
-    the cone (the beam's edge rays).
+    the cone (the beam's edge rays). A face or axis that is not two finite numbers, a zero axis,
+    α outside (0, π/2) or a range that is not finite and positive is refused before the kernel
+    (:class:`~polishbot.errors.ParameterError`).
     """
     from polishbot.sensing._cone_kernel import cone_range_kernel
 
-    status, dist, x, y = cone_range_kernel(
-        surface.vertices, float(face[0]), float(face[1]), float(axis[0]), float(axis[1]),
-        float(half_angle), float(max_range), COARSE,
-    )  # fmt: skip
+    fx, fy = _pair("face", face)
+    ax, ay = _pair("axis", axis)
+    if ax == 0.0 and ay == 0.0:
+        raise ParameterError("axis", axis, "must not be zero")
+    alpha, reach = float(half_angle), float(max_range)
+    if not 0.0 < alpha < 0.5 * math.pi:
+        raise ParameterError("half_angle", half_angle, "must be in (0, π/2) rad")
+    if not 0.0 < reach < math.inf:
+        raise ParameterError("max_range", max_range, "must be finite and > 0")
+    status, dist, x, y = cone_range_kernel(surface.vertices, fx, fy, ax, ay, alpha, reach, COARSE)
     if status == 1:
         return dist, np.array((x, y))
     if status == 0:
         return None
     return _edge_only(surface, face, axis, half_angle, max_range)
+
+
+def _pair(name: str, value: Array | Sequence[float]) -> tuple[float, float]:
+    """Return a 2-vector as two finite floats, or raise :class:`ParameterError` naming it."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(name, value, "must be two numbers (x, y) [m]") from None
+    if arr.shape != (2,):
+        raise ParameterError(name, value, "must be two numbers (x, y) [m]")
+    x, y = float(arr[0]), float(arr[1])
+    if not math.isfinite(x + y):
+        raise ParameterError(name, value, "must be finite (no NaN or inf)")
+    return x, y
 
 
 def cone_range_reference(
