@@ -8,7 +8,13 @@ from typing import Any
 
 import click
 
-from polishbot.cli.simulate_cmd import check_walls_in_reach, load_scenario, progress_bar, scenario_source
+from polishbot.cli.simulate_cmd import (
+    check_walls_in_reach,
+    load_scenario,
+    progress_bar,
+    scenario_source,
+    warm_kernels,
+)
 
 HEADERS = {
     "cycle_time_s": "cycle [s]",
@@ -95,6 +101,8 @@ def compare(
     if scenario.coverage.is_full:
         scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
         click.echo("compare runs the single pass of the scenario (coverage.passes = 1)", err=True)
+    # Compiled once here rather than in every worker process at once.
+    warm_kernels(scenario)
     if seeds > 1:
         _compare_seeds(scenario, p_list, c_list, seeds, seed_keys, jobs, as_json)
         return

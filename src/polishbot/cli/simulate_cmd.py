@@ -172,13 +172,7 @@ def simulate(
     from polishbot.sim.coverage import run_coverage
     from polishbot.sim.job import run_job
 
-    sim = scenario.simulation
-    if "compiled" in (sim.plant, sim.estimator):
-        from polishbot.sim.warmup import warm
-
-        took = warm()
-        if took > 1.0:
-            click.echo(f"polishbot: compiled the kernels in {took:.1f} s (once after an install)", err=True)
+    warm_kernels(scenario)
     click.echo(f"polishbot {__version__}: simulating {what} (seed {scenario.seed}) …", err=True)
     t0 = time.perf_counter()
     result: Any
@@ -273,6 +267,18 @@ def simulate(
     click.echo(f"  faults: {faults or 'none'}")
     if aborted:
         raise click.exceptions.Exit(EXIT_ABORTED)
+
+
+def warm_kernels(scenario: Any) -> None:
+    """Compile the job's kernels that numba has not cached, on two processes, before the work
+    (:mod:`polishbot.sim.warmup`), saying so when it took a while."""
+    sim = scenario.simulation
+    if "compiled" in (sim.plant, sim.estimator):
+        from polishbot.sim.warmup import warm
+
+        took = warm()
+        if took > 1.0:
+            click.echo(f"polishbot: compiled the kernels in {took:.1f} s (once after an install)", err=True)
 
 
 def load_and_note_drawing(scenario: Any, base: Path) -> Any:
