@@ -1,9 +1,9 @@
 """The job's compiled kernels, compiled on two cores at a fresh install's first run.
 
 numba compiles each kernel at its first call after an install and caches the machine code
-(beside its source, or under ``NUMBA_CACHE_DIR`` where that is not writable), so only the first
-run pays. On one core the job's kernels take about 17 s to compile, 10 s of it the estimator's
-refit. :func:`warm` splits that work: a second process compiles the sensing's kernels (the
+(under ``NUMBA_CACHE_DIR`` when it is set, else beside its source, or in the user's cache folder
+where that is not writable), so only the first run pays. On one core of the development machine
+the job's kernels take 17–25 s to compile, 11–19 s of it the estimator's refit. :func:`warm` splits that work: a second process compiles the sensing's kernels (the
 rangefinders' cone, the estimator's refit and focus) on a short synthetic scan while this one
 compiles the plant's and the planner's; both write the same cache, and the job then loads every
 kernel from it. With every kernel cached already, it only checks the cache (milliseconds).
