@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
+from numba.extending import register_jitable
 
 from polishbot.errors import ParameterError, PolishbotError
 from polishbot.robot._state import Array, split
@@ -253,6 +254,7 @@ def inverse_kinematics(
     return np.stack([d1, th2, th3], axis=-1)
 
 
+@register_jitable
 def _into_range_s(angle: float, lo: float, hi: float, ref: float) -> float:
     """:func:`_into_range` for one angle (plain floats)."""
     two_pi = 2.0 * math.pi
@@ -274,26 +276,47 @@ def inverse_kinematics_s(
     Same arguments and units as :func:`inverse_kinematics`; a target it cannot reach, or a
     non-finite input, is handed to it, so that the same errors are raised.
     """
+    ok, d1, th2, th3 = ik_core(ik_geometry(params), x, y, gamma, ref2, ref3, beta)
+    if ok:
+        return d1, th2, th3
+    q = inverse_kinematics(params, x, y, gamma, beta, q_ref=np.array([0.0, ref2, ref3]))
+    return float(q[0]), float(q[1]), float(q[2])
+
+
+def ik_geometry(params: RobotParams) -> tuple[float, ...]:
+    """Return what :func:`ik_core` needs of the arm: r, l1, l2, l3 and the joints' ranges
+    (d1, θ2, θ3; low, high)."""
     p = params
-    cx = x + p.r * math.sin(gamma)
-    cy = y - p.r * math.cos(gamma)
+    return (p.r, p.l1, p.l2, p.l3, *p.d1_range, *p.theta2_range, *p.theta3_range)
+
+
+@register_jitable
+def ik_core(
+    geo: Any, x: float, y: float, gamma: float, ref2: float, ref3: float, beta: float
+) -> tuple[bool, float, float, float]:
+    """Return (reached, d1, θ2, θ3): :func:`inverse_kinematics_s`'s arithmetic on plain floats,
+    ``geo`` being :func:`ik_geometry`'s (a tuple, or the same numbers in an array where numba
+    runs this compiled: the joint block's). Not reached (False, and zeros) where the wrist is
+    out of the forearm's reach, a joint out of its range, or an input not finite."""
+    r, l1, l2, l3 = geo[0], geo[1], geo[2], geo[3]
+    lo1, hi1, lo2, hi2, lo3, hi3 = geo[4], geo[5], geo[6], geo[7], geo[8], geo[9]
+    cx = x + r * math.sin(gamma)
+    cy = y - r * math.cos(gamma)
     th3 = gamma + math.pi - beta
-    wx = cx - p.l3 * math.cos(th3)
-    wy = cy - p.l3 * math.sin(th3)
-    s2 = wy / p.l2
+    wx = cx - l3 * math.cos(th3)
+    wy = cy - l3 * math.sin(th3)
+    s2 = wy / l2
     if abs(s2) <= 1.0:  # False for NaN too
-        (lo2, hi2), (lo3, hi3), (lo1, hi1) = p.theta2_range, p.theta3_range, p.d1_range
         th2 = _into_range_s(math.asin(s2), lo2, hi2, ref2)
         th3 = _into_range_s(th3, lo3, hi3, ref3)
-        d1 = wx - p.l1 - p.l2 * math.cos(th2)
+        d1 = wx - l1 - l2 * math.cos(th2)
         if (
             lo1 - RANGE_TOL <= d1 <= hi1 + RANGE_TOL
             and lo2 - RANGE_TOL <= th2 <= hi2 + RANGE_TOL
             and lo3 - RANGE_TOL <= th3 <= hi3 + RANGE_TOL
         ):
-            return d1, th2, th3
-    q = inverse_kinematics(params, x, y, gamma, beta, q_ref=np.array([0.0, ref2, ref3]))
-    return float(q[0]), float(q[1]), float(q[2])
+            return True, d1, th2, th3
+    return False, 0.0, 0.0, 0.0
 
 
 def jacobian(params: RobotParams, q: Any) -> Array:

@@ -262,7 +262,7 @@ def run_closed_loop(
     start = pts[0] - bite0 * normals[0] if approach is None else pts[0] + approach.standoff * normals[0]
     q0 = inverse_kinematics(robot, start[0], start[1], gam[0])
     y = [float(q0[0]), float(q0[1]), float(q0[2]), 0.0, 0.0, 0.0, 0.0, 0.0]
-    joints = JointBlock(robot, joint_control, joint_bandwidth_hz, dt, (y[0], y[1], y[2]))
+    joints = JointBlock(robot, joint_control, joint_bandwidth_hz, dt, (y[0], y[1], y[2]), plant.compiled)
     force = ForceBlock(force_controller, desired_force, force_gain, dt, force_profile)
     sense = SensingBlock(sensing, pts_l, dt) if sensing is not None else None
     supervisor = Supervisor(limits) if limits is not None else None

@@ -3,10 +3,11 @@
 numba compiles each kernel at its first call after an install and caches the machine code
 (under ``NUMBA_CACHE_DIR`` when it is set, else beside its source, or in the user's cache folder
 where that is not writable), so only the first run pays. On one core of the development machine
-the job's kernels take 17–25 s to compile, 11–19 s of it the estimator's refit. :func:`warm` splits that work: a second process compiles the sensing's kernels (the
-rangefinders' cone, the estimator's refit and focus) on a short synthetic scan while this one
-compiles the plant's and the planner's; both write the same cache, and the job then loads every
-kernel from it. With every kernel cached already, it only checks the cache (milliseconds).
+the job's kernels take 17–25 s to compile, 11–19 s of it the estimator's refit. :func:`warm`
+splits that work: a second process compiles the sensing's kernels (the rangefinders' cone, the
+estimator's refit and focus) on a short synthetic scan while this one compiles the plant's, the
+joint block's and the planner's; both write the same cache, and the job then loads every kernel
+from it. With every kernel cached already, it only checks the cache (milliseconds).
 
 The cache is inspected through numba's caching internals; where they differ from what this
 module expects, the kernels count as cached and compile at their first call, as without it.
@@ -28,8 +29,10 @@ def _dispatchers() -> tuple[list[Any], list[Any]]:
     from polishbot.planning import scurve
     from polishbot.sensing import _cone_kernel, _fit_kernel
     from polishbot.sim import _plant_kernel
+    from polishbot.sim.blocks import joints
 
     motion = [_plant_kernel.step, _plant_kernel.observe, scurve._plan_kernel]
+    motion += [joints._joint_law_kernel, joints._ik_kernel]
     sensing = [_cone_kernel.cone_range_kernel, _fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel]
     return motion, sensing
 
@@ -44,16 +47,21 @@ def cached(dispatchers: list[Any]) -> bool:
 
 
 def warm_motion() -> None:
-    """Compile (or load) the plant's step and observation and the planner's kernel."""
+    """Compile (or load) the plant's step and observation, the joint block's kernels and the
+    planner's."""
     from polishbot.environment import Surface
     from polishbot.planning import plan_scurve
     from polishbot.robot import RobotParams
+    from polishbot.sim.blocks.joints import JointBlock
     from polishbot.sim.plant import ArmPlant
 
-    plant = ArmPlant(RobotParams(), Surface.shell(), compiled=True)
+    robot = RobotParams()
+    plant = ArmPlant(robot, Surface.shell(), compiled=True)
     y = [0.2, 0.1, -1.4, 0.0, 0.0, 0.0, 0.0, 0.0]
     plant.step_floats(y, (0.0, 0.0, 0.0), 1e-3, 3)
     plant.fast.observe(y)
+    joints = JointBlock(robot, "computed-torque", 15.0, 1e-3, (0.2, 0.1, -1.4), compiled=True)
+    joints.step(y, joints.reference(0.9, 0.3, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
 
 
