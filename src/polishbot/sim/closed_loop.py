@@ -265,7 +265,7 @@ def run_closed_loop(
     joints = JointBlock(robot, joint_control, joint_bandwidth_hz, dt, (y[0], y[1], y[2]), plant.compiled)
     force = ForceBlock(force_controller, desired_force, force_gain, dt, force_profile)
     sense = SensingBlock(sensing, pts_l, dt) if sensing is not None else None
-    supervisor = Supervisor(limits) if limits is not None else None
+    supervisor = Supervisor(limits, plant.compiled) if limits is not None else None
     retract_pos = _retract_profile(retract, dt).tolist() if retract is not None else [0.0]
     phase = APPROACH if approach is not None else POLISH
     if approach is None:

@@ -29,10 +29,10 @@ def _dispatchers() -> tuple[list[Any], list[Any]]:
     from polishbot.planning import scurve
     from polishbot.sensing import _cone_kernel, _fit_kernel
     from polishbot.sim import _plant_kernel
-    from polishbot.sim.blocks import joints
+    from polishbot.sim.blocks import joints, supervisor
 
     motion = [_plant_kernel.step, _plant_kernel.observe, scurve._plan_kernel]
-    motion += [joints._joint_law_kernel, joints._ik_kernel]
+    motion += [joints._joint_law_kernel, joints._ik_kernel, supervisor._supervise_kernel]
     sensing = [_cone_kernel.cone_range_kernel, _fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel]
     return motion, sensing
 
@@ -53,6 +53,7 @@ def warm_motion() -> None:
     from polishbot.planning import plan_scurve
     from polishbot.robot import RobotParams
     from polishbot.sim.blocks.joints import JointBlock
+    from polishbot.sim.blocks.supervisor import Supervisor, SupervisorLimits
     from polishbot.sim.plant import ArmPlant
 
     robot = RobotParams()
@@ -62,6 +63,12 @@ def warm_motion() -> None:
     plant.fast.observe(y)
     joints = JointBlock(robot, "computed-torque", 15.0, 1e-3, (0.2, 0.1, -1.4), compiled=True)
     joints.step(y, joints.reference(0.9, 0.3, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    limits = SupervisorLimits(
+        force_max=40.0, penetration_max=0.002, tool_angle_max=0.2, contact_loss_s=0.03,
+        joint_ranges=((0.0, 1.5), (-1.2, 1.5), (-3.5, 0.5)),
+    )  # fmt: skip
+    watch = Supervisor(limits, compiled=True)
+    watch.step(0.0, "polish", (0.7, 0.5, -1.2), 20.0, 0.0, 0.0, 0.9, 0.25, 0.0, True, 0.0)
     plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
 
 

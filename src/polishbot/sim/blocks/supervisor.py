@@ -17,10 +17,14 @@ it runs at the control rate.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
+from typing import Any
 
-__all__ = ["AbortReason", "Supervisor", "SupervisorLimits"]
+import numpy as np
+from numba import njit
+from numba.extending import register_jitable
+
+__all__ = ["AbortReason", "Supervisor", "SupervisorLimits", "supervise"]
 
 
 @dataclass(frozen=True)
@@ -65,15 +69,110 @@ class AbortReason:
         }
 
 
-class Supervisor:
-    """State of the monitor: the first violation, and the clock of a contact loss."""
+#: The violations by the code :func:`supervise` returns (0: none; the joint limit's code is 4 + the
+#: joint's index).
+CODES = {1: "force", 2: "penetration", 3: "tool_angle", 7: "workspace", 8: "no_contact", 9: "contact_lost"}
+#: The phases by the code :func:`supervise` takes.
+PHASE_CODES = {"approach": 0, "polish": 2, "retract": 3}
+_JOINTS = ("d1", "theta2", "theta3")
 
-    def __init__(self, limits: SupervisorLimits) -> None:
+
+@register_jitable
+def supervise(
+    lim: Any, hist: Any, st: Any, t: float, phase: int, q1: float, q2: float, q3: float, fn: float,
+    penetration: float, angle_error: float, cx: float, cy: float, touched: bool, phase_time: float,
+) -> tuple[int, float]:  # fmt: skip
+    """Return (the violation's code, the force's rise [N/s]) at this sample: :class:`Supervisor`'s
+    checks on plain floats, the interpreter's run of them the reference, numba's the compiled.
+
+    ``lim``: force_max, penetration_max, tool_angle_max, contact_loss_s, the joints' ranges (d1,
+    θ2, θ3; low, high), their margins, the workspace (x low, high; y low, high),
+    approach_timeout_s, horizon, guard, dt. ``hist``: the last forces, a ring of
+    round(horizon/dt) slots; ``st`` (changed in place): the force's peak, when the contact was
+    lost (NaN: not lost), whether a violation was reported (1.0), the forces held, the ring's
+    oldest slot. ``phase``: 0 approach, 2 polish (the landing too), 3 retract. Lists or tuples
+    where the interpreter runs it, arrays where numba does.
+    """
+    if fn > st[0]:
+        st[0] = fn
+    size = len(hist)
+    held = int(st[3])
+    head = int(st[4])
+    rise = 0.0
+    if held > 0:
+        oldest = hist[head] if held == size else hist[0]
+        rise = max(fn - oldest, 0.0) / (held * lim[20])
+    if held < size:
+        hist[held] = fn
+        st[3] = held + 1
+    else:
+        hist[head] = fn
+        st[4] = (head + 1) % size
+    if st[2] != 0.0 or phase == 3:
+        return 0, rise
+    code = 0
+    f_max, guard, horizon = lim[0], lim[19], lim[18]
+    if fn > f_max or (fn > guard * f_max and fn + rise * horizon > f_max):
+        code = 1
+    elif penetration > lim[1]:
+        code = 2
+    elif fn > 0.0 and abs(angle_error) > lim[2]:
+        code = 3
+    elif not (lim[4] + lim[10] <= q1 <= lim[5] - lim[10]):
+        code = 4
+    elif not (lim[6] + lim[11] <= q2 <= lim[7] - lim[11]):
+        code = 5
+    elif not (lim[8] + lim[12] <= q3 <= lim[9] - lim[12]):
+        code = 6
+    elif not (lim[13] <= cx <= lim[14] and lim[15] <= cy <= lim[16]):
+        code = 7
+    elif phase == 0 and phase_time > lim[17]:
+        code = 8
+    elif phase == 2 and touched:
+        if fn <= 0.0:
+            if math.isnan(st[1]):
+                st[1] = t
+            elif t - st[1] > lim[3]:
+                code = 9
+        else:
+            st[1] = math.nan
+    if code != 0:
+        st[2] = 1.0
+    return code, rise
+
+
+#: :func:`supervise` compiled (numba, cached).
+_supervise_kernel = njit(cache=True, error_model="numpy")(supervise)
+
+
+class Supervisor:
+    """State of the monitor: the first violation, and the clock of a contact loss.
+
+    ``compiled``: the checks (:func:`supervise`) run compiled (numba), else in the interpreter,
+    their reference; the same verdicts."""
+
+    def __init__(self, limits: SupervisorLimits, compiled: bool = False) -> None:
         self.limits = limits
         self.reason: AbortReason | None = None
-        self._lost_since: float | None = None
-        self.force_peak = 0.0
-        self._history: deque[float] = deque(maxlen=max(1, round(limits.horizon / limits.dt)))
+        lim = limits
+        (lo1, hi1), (lo2, hi2), (lo3, hi3) = lim.joint_ranges
+        values = (
+            lim.force_max, lim.penetration_max, lim.tool_angle_max, lim.contact_loss_s,
+            lo1, hi1, lo2, hi2, lo3, hi3, *lim.joint_margin, *lim.workspace_x, *lim.workspace_y,
+            lim.approach_timeout_s, lim.horizon, lim.guard, lim.dt,
+        )  # fmt: skip
+        size = max(1, round(lim.horizon / lim.dt))
+        # numba dispatches arrays in a fraction of a list's time; the interpreter reads lists faster.
+        state = [0.0, math.nan, 0.0, 0.0, 0.0]
+        self._lim: Any = np.array(values) if compiled else values
+        self._hist: Any = np.zeros(size) if compiled else [0.0] * size
+        self._st: Any = np.array(state) if compiled else state
+        self._check = _supervise_kernel if compiled else supervise
+
+    @property
+    def force_peak(self) -> float:
+        """Return the largest contact force seen [N]."""
+        return float(self._st[0])
 
     def step(
         self, t: float, phase: str, q: tuple[float, float, float], fn: float, penetration: float,
@@ -82,59 +181,45 @@ class Supervisor:
         """Return the violation at this sample (once; None otherwise). ``phase`` is the loop's
         phase ("approach", "polish", "retract"), ``touched`` whether the polishing has had
         contact, ``phase_time`` how long the current phase has run [s]."""
-        if fn > self.force_peak:
-            self.force_peak = fn
-        hist = self._history
-        rise = max(fn - hist[0], 0.0) / (len(hist) * self.limits.dt) if hist else 0.0
-        hist.append(fn)
-        if self.reason is not None or phase == "retract":
+        code, rise = self._check(
+            self._lim, self._hist, self._st, t, PHASE_CODES[phase], q[0], q[1], q[2], fn, penetration,
+            tool_angle_error, cx, cy, touched, phase_time,
+        )  # fmt: skip
+        if code == 0:
             return None
+        lost_since = float(self._st[1])  # unchanged by the sample that reports the loss
+        self.reason = AbortReason(
+            CODES.get(code, "joint_limit"),
+            self._message(code, rise, q, fn, penetration, tool_angle_error, cx, cy, phase_time, lost_since),
+            t, cx, cy, s,
+        )  # fmt: skip
+        return self.reason
+
+    def _message(
+        self, code: int, rise: float, q: tuple[float, float, float], fn: float, penetration: float,
+        tool_angle_error: float, cx: float, cy: float, phase_time: float, lost_since: float,
+    ) -> str:  # fmt: skip
+        """Return the sentence of violation ``code``."""
         lim = self.limits
-
-        def stop(what: str, message: str) -> AbortReason:
-            self.reason = AbortReason(what, message, t, cx, cy, s)
-            return self.reason
-
-        if fn > lim.force_max or (fn > lim.guard * lim.force_max and fn + rise * lim.horizon > lim.force_max):
-            return stop(
-                "force",
-                f"contact force {fn:.4g} N rising at {rise:.4g} N/s toward its limit {lim.force_max:.4g} N",
-            )
-        if penetration > lim.penetration_max:
-            return stop(
-                "penetration",
+        if code == 1:
+            return f"contact force {fn:.4g} N rising at {rise:.4g} N/s toward its limit {lim.force_max:.4g} N"
+        if code == 2:
+            return (
                 f"the tool is {penetration * 1e3:.4g} mm into the wall, beyond "
-                f"{lim.penetration_max * 1e3:.4g} mm",
+                f"{lim.penetration_max * 1e3:.4g} mm"
             )
-        if fn > 0.0 and abs(tool_angle_error) > lim.tool_angle_max:
-            return stop(
-                "tool_angle",
+        if code == 3:
+            return (
                 f"the tool axis is {math.degrees(abs(tool_angle_error)):.4g}° off the wall's normal "
-                f"(limit {math.degrees(lim.tool_angle_max):.4g}°)",
+                f"(limit {math.degrees(lim.tool_angle_max):.4g}°)"
             )
-        for i, (name, value) in enumerate(zip(("d1", "theta2", "theta3"), q, strict=True)):
+        if 4 <= code <= 6:
+            i = code - 4
             lo, hi = lim.joint_ranges[i]
             m = lim.joint_margin[i]
-            if not (lo + m <= value <= hi - m):
-                return stop("joint_limit", f"joint {name} = {value:.6g} outside [{lo + m:.6g}, {hi - m:.6g}]")
-        if not (
-            lim.workspace_x[0] <= cx <= lim.workspace_x[1] and lim.workspace_y[0] <= cy <= lim.workspace_y[1]
-        ):
-            return stop("workspace", f"the tool centre ({cx:.4g}, {cy:.4g}) m left the workspace")
-        if phase == "approach" and phase_time > lim.approach_timeout_s:
-            return stop(
-                "no_contact", f"no contact after {phase_time:.3g} s of approach: no wall where expected"
-            )
-        if phase == "polish" and touched:
-            if fn <= 0.0:
-                if self._lost_since is None:
-                    self._lost_since = t
-                elif t - self._lost_since > lim.contact_loss_s:
-                    return stop(
-                        "contact_lost",
-                        f"contact lost for more than {lim.contact_loss_s:.3g} s "
-                        f"(since t = {self._lost_since:.4g} s)",
-                    )
-            else:
-                self._lost_since = None
-        return None
+            return f"joint {_JOINTS[i]} = {q[i]:.6g} outside [{lo + m:.6g}, {hi - m:.6g}]"
+        if code == 7:
+            return f"the tool centre ({cx:.4g}, {cy:.4g}) m left the workspace"
+        if code == 8:
+            return f"no contact after {phase_time:.3g} s of approach: no wall where expected"
+        return f"contact lost for more than {lim.contact_loss_s:.3g} s (since t = {lost_since:.4g} s)"
