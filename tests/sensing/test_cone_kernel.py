@@ -81,3 +81,46 @@ def test_bad_beams_are_refused_before_the_kernel(
     with pytest.raises(ParameterError) as info:
         cone_range(STRAIGHT, face, axis, alpha, reach)  # type: ignore[arg-type]
     assert info.value.field == field
+
+
+def test_the_ray_kernel_equals_intersect_ray_bit_for_bit() -> None:
+    from polishbot.sensing._cone_kernel import ray_kernel
+
+    rng = np.random.default_rng(21)
+    hits = 0
+    for _ in range(400):
+        o = np.array([rng.uniform(0.2, 1.7), rng.uniform(-0.1, 0.3)])
+        d = rng.normal(size=2)
+        reach = float(rng.choice([0.05, 0.3, 2.0, math.inf]))
+        ref = SHELL.intersect_ray(o, d, reach)
+        dn = d / np.linalg.norm(d)
+        k, t = ray_kernel(SHELL.vertices, float(o[0]), float(o[1]), float(dn[0]), float(dn[1]), reach)
+        assert (k >= 0) == (ref is not None)
+        if ref is not None:
+            hits += 1
+            assert t == ref.distance
+            np.testing.assert_array_equal(o + t * dn, ref.point)
+    assert 50 < hits < 400  # both outcomes were exercised
+
+
+def test_a_beam_with_no_vertex_inside_takes_its_edge_rays_alike(monkeypatch: pytest.MonkeyPatch) -> None:
+    # A wall sampled every 50 mm: a narrow beam between two vertices holds none, so the kernel
+    # hands over to the edge rays (compiled) and the reference to intersect_ray.
+    from polishbot.sensing import _cone_kernel
+
+    wall = Surface.from_function(lambda s: np.column_stack([s - 1.0, 0.3 + 0.0 * s]), 2.0, spacing=0.05)
+    calls = []
+    real = _cone_kernel.ray_kernel
+    monkeypatch.setattr(_cone_kernel, "ray_kernel", lambda *a: calls.append(1) or real(*a))
+    seen = 0
+    for x in np.linspace(-0.5, 0.5, 21):
+        for angle in (0.005, 0.01, 0.02):
+            face, axis = np.array([x, 0.0]), np.array([0.1 * x, 1.0]) / math.hypot(0.1 * x, 1.0)
+            got = cone_range(wall, face, axis, angle, 1.0)
+            ref = cone_range_reference(wall, face, axis, angle, 1.0)
+            assert (got is None) == (ref is None)
+            if got is not None and ref is not None:
+                seen += 1
+                assert got[0] == ref[0]
+                np.testing.assert_array_equal(got[1], ref[1])
+    assert seen > 0 and calls  # the edge rays' kernel ran

@@ -90,3 +90,25 @@ def cone_range_kernel(
     if not math.isfinite(best) or best > reach:
         return 0, 0.0, 0.0, 0.0
     return 1, best, bx, by
+
+
+@njit(cache=True, error_model="numpy")
+def ray_kernel(
+    V: np.ndarray, ox: float, oy: float, dx: float, dy: float, max_distance: float
+) -> tuple[int, float]:
+    """Return (the segment, t) of the first hit of the ray (ox, oy) + t·(dx, dy), t > 0, with
+    the polyline ``V`` within ``max_distance`` (segment −1: none): ``Surface.intersect_ray``'s
+    arithmetic, element for element, for a unit direction."""
+    best_k = -1
+    best_t = math.inf
+    for k in range(V.shape[0] - 1):
+        ax, ay = V[k, 0], V[k, 1]
+        ex, ey = V[k + 1, 0] - ax, V[k + 1, 1] - ay
+        wx, wy = ax - ox, ay - oy
+        den = dx * ey - dy * ex
+        t = (wx * ey - wy * ex) / den
+        u = (wx * dy - wy * dx) / den
+        ok = abs(den) > 1e-15 and t > 1e-12 and u >= 0.0 and u <= 1.0 and t <= max_distance
+        if ok and (best_k < 0 or t < best_t):
+            best_k, best_t = k, t
+    return best_k, best_t

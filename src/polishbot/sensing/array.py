@@ -170,7 +170,7 @@ def cone_range(
         return dist, np.array((x, y))
     if status == 0:
         return None
-    return _edge_only(surface, face, axis, half_angle, max_range)
+    return _edge_only(surface, face, axis, half_angle, max_range, compiled=True)
 
 
 def _pair(name: str, value: Array | Sequence[float]) -> tuple[float, float]:
@@ -220,16 +220,26 @@ def cone_range_reference(
 
 
 def _edge_only(
-    surface: Surface, face: Array, axis: Array, half_angle: float, max_range: float
+    surface: Surface, face: Array, axis: Array, half_angle: float, max_range: float, compiled: bool = False
 ) -> tuple[float, Array] | None:
-    """Return the nearest hit of the beam's edge rays when no vertex lies in the cone."""
+    """Return the nearest hit of the beam's edge rays when no vertex lies in the cone (each ray
+    by ``Surface.intersect_ray``, or ``compiled`` by its kernel: the same numbers)."""
+    from polishbot.sensing._cone_kernel import ray_kernel
+
     best: tuple[float, Array] | None = None
+    o = np.asarray(face, dtype=np.float64)
     for sgn in (1.0, -1.0):
         c, s = math.cos(sgn * half_angle), math.sin(sgn * half_angle)
         d = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1]])
-        hit = surface.intersect_ray(face, d, max_range)
-        if hit is not None and (best is None or hit.distance < best[0]):
-            best = (hit.distance, hit.point)
+        if compiled:
+            d = d / np.linalg.norm(d)  # as intersect_ray normalizes it
+            k, t = ray_kernel(surface.vertices, float(o[0]), float(o[1]), float(d[0]), float(d[1]), max_range)
+            hit = (t, o + t * d) if k >= 0 else None
+        else:
+            ray = surface.intersect_ray(face, d, max_range)
+            hit = (ray.distance, ray.point) if ray is not None else None
+        if hit is not None and (best is None or hit[0] < best[0]):
+            best = hit
     return best
 
 

@@ -33,7 +33,8 @@ def _dispatchers() -> tuple[list[Any], list[Any]]:
 
     motion = [_plant_kernel.step, _plant_kernel.observe, scurve._plan_kernel]
     motion += [joints._joint_law_kernel, joints._ik_kernel, supervisor._supervise_kernel]
-    sensing = [_cone_kernel.cone_range_kernel, _fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel]
+    sensing = [_cone_kernel.cone_range_kernel, _cone_kernel.ray_kernel]
+    sensing += [_fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel]
     return motion, sensing
 
 
@@ -76,9 +77,12 @@ def warm_sensing() -> None:
     """Compile (or load) the rangefinders' and the estimator's kernels: a short scan along the
     shell with the compiled refit."""
     from polishbot.environment import Surface
+    from polishbot.sensing._cone_kernel import ray_kernel
     from polishbot.sensing.scan import ScanConfig, scan_surface
 
-    scan_surface(Surface.shell(), config=ScanConfig(standoff=0.12, speed=2.0, eval_every=10), seed=0)
+    wall = Surface.shell()
+    scan_surface(wall, config=ScanConfig(standoff=0.12, speed=2.0, eval_every=10), seed=0)
+    ray_kernel(wall.vertices, 0.5, 0.0, 0.0, 1.0, 1.0)  # the beams' edge rays
 
 
 def warm(parallel: bool = True) -> float:
