@@ -3,7 +3,7 @@
 numba compiles each kernel at its first call after an install and caches the machine code
 (under ``NUMBA_CACHE_DIR`` when it is set, else beside its source, or in the user's cache folder
 where that is not writable), so only the first run pays. On one core of the development machine
-the job's kernels take 17–25 s to compile, 11–19 s of it the estimator's refit. :func:`warm`
+the job's kernels take 15–25 s to compile, most of it the estimator's refit. :func:`warm`
 splits that work: a second process compiles the sensing's kernels (the rangefinders' cone, the
 estimator's refit and focus) on a short synthetic scan while this one compiles the plant's, the
 joint block's and the planner's; both write the same cache, and the job then loads every kernel
