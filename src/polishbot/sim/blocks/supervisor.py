@@ -10,8 +10,9 @@ The force trips at its limit, or above ``guard`` × the limit (85 %) when its ri
 ``horizon`` (10 ms, the retract's first relief) would carry it past the limit within another
 ``horizon``: a force heading for the limit is stopped before it, a fast but bounded rise (a
 knuckle at speed) is not. A violation is reported once, as what, when and where; the loop then
-retracts the tool along the normal within the actuator limits and stops the job. Plain floats:
-it runs at the control rate.
+retracts the tool along the normal within the actuator limits and stops the job. The checks are
+a function of plain floats (:func:`supervise`) that the interpreter runs as the reference and
+numba compiles for the job.
 """
 
 from __future__ import annotations
@@ -72,7 +73,8 @@ class AbortReason:
 #: The violations by the code :func:`supervise` returns (0: none; the joint limit's code is 4 + the
 #: joint's index).
 CODES = {1: "force", 2: "penetration", 3: "tool_angle", 7: "workspace", 8: "no_contact", 9: "contact_lost"}
-#: The phases by the code :func:`supervise` takes.
+#: The phases by the code :func:`supervise` takes (1: any other, checked as neither approach nor
+#: polish).
 PHASE_CODES = {"approach": 0, "polish": 2, "retract": 3}
 _JOINTS = ("d1", "theta2", "theta3")
 
@@ -182,7 +184,7 @@ class Supervisor:
         phase ("approach", "polish", "retract"), ``touched`` whether the polishing has had
         contact, ``phase_time`` how long the current phase has run [s]."""
         code, rise = self._check(
-            self._lim, self._hist, self._st, t, PHASE_CODES[phase], q[0], q[1], q[2], fn, penetration,
+            self._lim, self._hist, self._st, t, PHASE_CODES.get(phase, 1), q[0], q[1], q[2], fn, penetration,
             tool_angle_error, cx, cy, touched, phase_time,
         )  # fmt: skip
         if code == 0:
