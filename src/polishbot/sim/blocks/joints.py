@@ -1,8 +1,9 @@
 """The joint block: inverse kinematics of the tool's target, then the inner joint loops.
 
-Inverse kinematics (:func:`~polishbot.robot.inverse_kinematics_s`, plain floats) puts the
+Inverse kinematics (:func:`~polishbot.robot.kinematics.ik_core`, the float core of
+:func:`~polishbot.robot.inverse_kinematics_s`, which raises for a target out of reach) puts the
 tool's centre at its target with the tool's axis along the target's normal, θ2 and θ3 kept
-nearest the last reference. The joint loops (``joint_control``):
+nearest the last reference. The joint loops (``joint_control``; :func:`joint_law`):
 
 * ``"computed-torque"`` (default): u = motor_forces(ID(q, q̇, q̈_ref + K_p e + K_d ė)), natural
   frequency ``bandwidth`` [Hz], damping 0.9;
@@ -10,7 +11,9 @@ nearest the last reference. The joint loops (``joint_control``):
   bandwidth and damping, an integral corner at a fifth of it, integration held while saturated;
 * ``"pid+feedforward"``: the same plus the reference's inverse dynamics.
 
-The motor forces are saturated at the actuator limits (flagged).
+The motor forces are saturated at the actuator limits (flagged). Both functions are plain
+floats: the interpreter runs them as the reference, numba compiles them for the job
+(``JointBlock(compiled=True)``, the plant's ``compiled``).
 """
 
 from __future__ import annotations
