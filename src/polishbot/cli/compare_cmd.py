@@ -101,11 +101,11 @@ def compare(
     if scenario.coverage.is_full:
         scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
         click.echo("compare runs the single pass of the scenario (coverage.passes = 1)", err=True)
-    # Compiled once here rather than in every worker process at once.
-    warm_kernels(scenario)
     if seeds > 1:
         _compare_seeds(scenario, p_list, c_list, seeds, seed_keys, jobs, as_json)
         return
+    # The kernels compiled once here, once every input is checked, rather than in every worker.
+    warm_kernels(scenario)
     with progress_bar("jobs", len(p_list) * len(c_list)) as progress:
         rows = run_matrix(scenario, p_list, c_list, jobs=jobs, progress=progress)
     if as_json:
@@ -143,6 +143,7 @@ def _compare_seeds(
         if exc.field.startswith("compare: seed_keys"):
             raise ParameterError("--seed-keys", exc.value, exc.rule) from None
         raise
+    warm_kernels(scenario)
     with progress_bar("jobs", len(spec.runs)) as progress:
         rows = run_in_memory(spec, workers=jobs, progress=progress)
     failed = [r for r in rows if r.get("error")]
