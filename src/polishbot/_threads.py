@@ -29,4 +29,5 @@ def pool() -> ThreadPoolExecutor:
     return ThreadPoolExecutor(max_workers=workers(), thread_name_prefix="polishbot-batch")
 
 
-os.register_at_fork(after_in_child=pool.cache_clear)
+if hasattr(os, "register_at_fork"):  # POSIX (Windows does not fork)
+    os.register_at_fork(after_in_child=pool.cache_clear)
