@@ -19,6 +19,7 @@ from polishbot.planning import (
     min_ramp_distance,
     plan_scurve,
     plan_scurve_batch,
+    plan_trapezoid,
     scurve,
 )
 from polishbot.planning import batch as batch_mod
@@ -167,3 +168,11 @@ def test_a_forked_process_plans_threaded_batches_with_its_own_threads() -> None:
 
 def _peaks(cases: np.ndarray) -> np.ndarray:
     return plan_scurve_batch(*cases.T).peak_velocity
+
+
+def test_the_trapezoid_compiled_equals_the_interpreted_one() -> None:
+    for row in _cases(500, 14).tolist():
+        length, v0, vf, vmax, amax, _ = row
+        got = plan_trapezoid(length, v0, vf, vmax, amax)
+        assert got == scurve._plan(length, v0, vf, vmax, amax, math.inf)
+        assert math.isinf(got.jmax) and got.phase_durations[0] == 0.0

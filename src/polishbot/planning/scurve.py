@@ -657,4 +657,8 @@ def plan_trapezoid(distance: float, v0: float, vf: float, vmax: float, amax: flo
     The jerk phases T1, T3, T5, T7 have zero length and the acceleration steps between 0 and
     ±amax; ``jmax`` of the result is inf.
     """
-    return _plan(*_check_inputs(distance, v0, vf, vmax, amax, None, trapezoid=True))
+    length, s0, sf, vm, am, jm = _check_inputs(distance, v0, vf, vmax, amax, None, trapezoid=True)
+    out = _plan_kernel(length, s0, sf, vm, am, jm)
+    if out[0] != 0.0:
+        _raise_unreachable(length, s0, sf, vm, am, jm)
+    return _profile(length, s0, sf, vm, am, jm, out[1], out[4:])
