@@ -80,7 +80,7 @@ class ArmPlant:
         #: The right-hand side the loop steps: compiled (:class:`~polishbot.sim.fast.CompiledRHS`),
         #: or with ``compiled=False`` its plain-float reference (:class:`~polishbot.sim.fast.FastRHS`).
         rhs = CompiledRHS if compiled else FastRHS
-        #: Whether the loop's joint block runs compiled as well.
+        #: Whether the loop's joint block and supervisor run compiled as well.
         self.compiled = compiled
         self.fast = rhs(robot, surface, self.contact, self.wall_mode, self.spindle)
 
