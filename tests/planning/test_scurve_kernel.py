@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from polishbot import _threads
 from polishbot.errors import ParameterError
 from polishbot.planning import (
     InfeasibleProfileError,
@@ -22,7 +23,6 @@ from polishbot.planning import (
     plan_trapezoid,
     scurve,
 )
-from polishbot.planning import batch as batch_mod
 
 
 def _cases(n: int, seed: int) -> np.ndarray:
@@ -116,8 +116,8 @@ def test_single_call_infeasible_names_the_condition() -> None:
 
 
 def test_threaded_batch_equals_rows_and_names_the_first_bad_row(monkeypatch: pytest.MonkeyPatch) -> None:
-    cases = _cases(3 * batch_mod.PART_ROWS, 12)
-    monkeypatch.setattr(batch_mod, "_workers", lambda: 3)
+    cases = _cases(3 * _threads.PART_ROWS, 12)
+    monkeypatch.setattr(_threads, "workers", lambda: 3)
     b = plan_scurve_batch(*cases.T)
     for i in range(0, len(cases), 97):
         p = plan_scurve(*cases[i].tolist())
@@ -126,17 +126,17 @@ def test_threaded_batch_equals_rows_and_names_the_first_bad_row(monkeypatch: pyt
         assert b.peak_velocity[i] == p.peak_velocity
     # Bad rows in the second and third parts: the first of them is named.
     bad = cases.copy()
-    bad[2 * batch_mod.PART_ROWS + 5, 1] = math.nan
-    bad[batch_mod.PART_ROWS + 7, 4] = -1.0
+    bad[2 * _threads.PART_ROWS + 5, 1] = math.nan
+    bad[_threads.PART_ROWS + 7, 4] = -1.0
     with pytest.raises(
-        InfeasibleProfileError, match=f"amax_not_positive: row {batch_mod.PART_ROWS + 7}: amax = -1.0"
+        InfeasibleProfileError, match=f"amax_not_positive: row {_threads.PART_ROWS + 7}: amax = -1.0"
     ) as info:
         plan_scurve_batch(*bad.T)
     assert info.value.values == {"amax": -1.0}
-    bad[batch_mod.PART_ROWS + 7, 4] = 1.0
+    bad[_threads.PART_ROWS + 7, 4] = 1.0
     with pytest.raises(ParameterError) as perr:
         plan_scurve_batch(*bad.T)
-    assert perr.value.field == f"v0[{2 * batch_mod.PART_ROWS + 5}]"
+    assert perr.value.field == f"v0[{2 * _threads.PART_ROWS + 5}]"
 
 
 @pytest.mark.parametrize(
@@ -158,7 +158,7 @@ def test_a_forked_process_plans_threaded_batches_with_its_own_threads() -> None:
     # child's batch must not wait on threads that were not copied.
     import multiprocessing
 
-    cases = _cases(3 * batch_mod.PART_ROWS, 13)
+    cases = _cases(3 * _threads.PART_ROWS, 13)
     expected = plan_scurve_batch(*cases.T).peak_velocity
     ctx = multiprocessing.get_context("fork")
     with ctx.Pool(1) as workers:

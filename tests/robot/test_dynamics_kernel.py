@@ -18,7 +18,6 @@ from polishbot import _threads
 from polishbot.errors import ParameterError
 from polishbot.robot import RobotParams, forward_dynamics, inverse_dynamics
 from polishbot.robot import _dynamics_generated as gen
-from polishbot.robot import dynamics as dyn
 from polishbot.robot._sym3 import solve_sym3
 
 
@@ -56,7 +55,7 @@ def test_threaded_batch_equals_one_thread(monkeypatch: pytest.MonkeyPatch) -> No
     p = RobotParams()
     q, qd, acc = _states(3 * _threads.PART_ROWS + 5, 4)
     one_t, one_a = inverse_dynamics(p, q, qd, acc), forward_dynamics(p, q, qd, acc)
-    monkeypatch.setattr(dyn, "_workers", lambda: 3)
+    monkeypatch.setattr(_threads, "workers", lambda: 3)
     np.testing.assert_array_equal(inverse_dynamics(p, q, qd, acc), one_t)
     np.testing.assert_array_equal(forward_dynamics(p, q, qd, acc), one_a)
 

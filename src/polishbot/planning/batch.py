@@ -1,8 +1,9 @@
 """Batched S-curve planning: many sections at once, the same results as :func:`plan_scurve`.
 
-For users who plan thousands of profiles (tuning, look-ahead, sweeps). The inputs are checked
-over numpy arrays; then one compiled loop runs the scalar planner's own source
-(:func:`polishbot.planning.scurve._plan_terms`) on every row.
+For users who plan thousands of profiles (tuning, look-ahead, sweeps). The inputs are converted
+and broadcast over numpy arrays; then one compiled loop checks every row and runs the scalar
+planner's own source (:func:`polishbot.planning.scurve._plan_terms`) on it, on as many threads
+as there are cores for a large batch.
 """
 
 from __future__ import annotations
@@ -12,9 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from polishbot._threads import PART_ROWS
-from polishbot._threads import pool as _pool
-from polishbot._threads import workers as _workers
+from polishbot._threads import run_parts
 from polishbot.errors import ParameterError
 from polishbot.planning.scurve import (
     Array,
@@ -82,9 +81,9 @@ class SCurveBatch:
 def plan_scurve_batch(distance: Any, v0: Any, vf: Any, vmax: Any, amax: Any, jmax: Any) -> SCurveBatch:
     """Return the time-optimal profiles of N sections; arguments broadcast to shape (N,) [SI].
 
-    The same results as :func:`~polishbot.planning.plan_scurve` row by row (to rounding, tested
-    to 1e-12 relative). Raises the same errors, for the first offending row; the message gives
-    the row's index.
+    The same results as :func:`~polishbot.planning.plan_scurve` row by row, bit for bit (the
+    same compiled source). Raises the same errors, for the first offending row; the message
+    gives the row's index.
     """
     names = ("distance", "v0", "vf", "vmax", "amax", "jmax")
     given = []
@@ -105,15 +104,8 @@ def plan_scurve_batch(distance: Any, v0: Any, vf: Any, vmax: Any, amax: Any, jma
     for k in range(6):
         cols[k] = arrays[k]
     speeds, durations, lengths, peaks = np.empty((2, n)), np.empty((n, 7)), np.empty((n, 7)), np.empty((3, n))
-    parts = min(_workers(), n // PART_ROWS) or 1
-    bounds = [n * k // parts for k in range(parts + 1)]
     outs = (speeds, durations, lengths, peaks)
-    if parts == 1:
-        firsts = [_plan_batch_kernel(cols, 0, n, *outs)]
-    else:
-        firsts = list(
-            _pool().map(lambda k: _plan_batch_kernel(cols, bounds[k], bounds[k + 1], *outs), range(parts))
-        )
+    firsts = run_parts(n, lambda start, stop: _plan_batch_kernel(cols, start, stop, *outs))
     bad = [i for i in firsts if i >= 0]
     if bad:
         _raise_for_row(min(bad), *cols)

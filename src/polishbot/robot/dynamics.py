@@ -18,9 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from polishbot._threads import PART_ROWS
-from polishbot._threads import pool as _pool
-from polishbot._threads import workers as _workers
+from polishbot._threads import run_parts
 from polishbot.robot import _dynamics_generated as gen
 from polishbot.robot import _dynamics_kernel as _kernel
 from polishbot.robot._state import _F64, Array, same_batch, split, vector
@@ -151,15 +149,7 @@ def inverse_dynamics(params: RobotParams, q: Any, qd: Any, qdd: Any) -> Array:
     >>> bool(np.isclose(tau[2], p.m3 * p.g * p.l3))
     True
     """
-    if (
-        type(q) is np.ndarray
-        and type(qd) is np.ndarray
-        and type(qdd) is np.ndarray
-        and q.shape == qd.shape == qdd.shape == (3,)
-        and q.dtype is _F64
-        and qd.dtype is _F64
-        and qdd.dtype is _F64
-    ):
+    if _one_state(q, qd, qdd):
         # Fast path for one state, compiled: the kernel checks the nine inputs and τ finite. On
         # any failure the checked path below names the offending argument.
         out = np.empty(3)
@@ -189,15 +179,7 @@ def forward_dynamics(params: RobotParams, q: Any, qd: Any, tau: Any) -> Array:
     M is solved in closed form (adjugate over determinant); det M > 0 for every q because each
     mass is positive (M is the Gram matrix of the point masses' velocity Jacobians).
     """
-    if (
-        type(q) is np.ndarray
-        and type(qd) is np.ndarray
-        and type(tau) is np.ndarray
-        and q.shape == qd.shape == tau.shape == (3,)
-        and q.dtype is _F64
-        and qd.dtype is _F64
-        and tau.dtype is _F64
-    ):
+    if _one_state(q, qd, tau):  # the fast path, as inverse_dynamics's
         out = np.empty(3)
         if _kernel.forward_one(params.dynamics_array, q, qd, tau, out):
             return out
@@ -212,19 +194,27 @@ def forward_dynamics(params: RobotParams, q: Any, qd: Any, tau: Any) -> Array:
     return vector(bq, *solve_sym3(m11, m12, m13, m22, m23, m33, b1, b2, b3))
 
 
+def _one_state(a: Any, b: Any, c: Any) -> bool:
+    """Return whether a, b, c are float64 arrays of shape (3,): one state the kernels take as
+    they are."""
+    return (
+        type(a) is np.ndarray
+        and type(b) is np.ndarray
+        and type(c) is np.ndarray
+        and a.shape == b.shape == c.shape == (3,)
+        and a.dtype is _F64
+        and b.dtype is _F64
+        and c.dtype is _F64
+    )
+
+
 def _batch(kernel: Any, params: RobotParams, a: Any, b: Any, c: Any) -> Array:
     """Return the compiled ``kernel`` over the (N, 3) batches a, b, c (checked: finite, of one
-    length), split across threads from :data:`PART_ROWS` rows each."""
+    length), split across threads (:func:`polishbot._threads.run_parts`)."""
     a, b, c = (np.ascontiguousarray(x, dtype=np.float64) for x in (a, b, c))
-    n = a.shape[0]
-    out = np.empty((n, 3))
-    parts = min(_workers(), n // PART_ROWS) or 1
-    if parts == 1:
-        kernel(params.dynamics_array, a, b, c, out)
-        return out
-    bounds = [n * k // parts for k in range(parts + 1)]
-    spans = [slice(bounds[k], bounds[k + 1]) for k in range(parts)]
-    list(_pool().map(lambda s: kernel(params.dynamics_array, a[s], b[s], c[s], out[s]), spans))
+    out = np.empty((a.shape[0], 3))
+    p = params.dynamics_array
+    run_parts(a.shape[0], lambda i, j: kernel(p, a[i:j], b[i:j], c[i:j], out[i:j]))
     return out
 
 
