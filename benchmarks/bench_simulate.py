@@ -3,9 +3,10 @@ plant alone both ways, the kernel's cold and warm start, and where the time goes
 
 In one run, on this machine:
 
-- the default job (the embedded scenario), best of three, with ``[simulation] plant =
-  "compiled"`` and ``estimator = "compiled"`` (numba), once with the estimator's numpy reference,
-  and once with both references (plain Python; the plant's the same bits);
+- the default job (the embedded scenario), best of three, with ``[simulation] plant``,
+  ``estimator`` and ``loop = "compiled"`` (numba), once with the loop's blocks in the
+  interpreter (their reference: the same bits), once with the estimator's numpy reference, and
+  once with every reference (plain Python);
 - the plant alone over the same number of control samples (a step and an observation each),
   compiled and reference: the floor of any loop built on it;
 - the kernels' start in a fresh process: the plant's cold (an empty numba cache: compiling)
@@ -93,11 +94,13 @@ def main() -> None:
     scenario = Scenario.from_toml_text(default_scenario_text(), "default")
     sim = scenario.simulation
     reference = scenario.model_copy(
-        update={"simulation": sim.replace(plant="reference", estimator="reference")}
+        update={"simulation": sim.replace(plant="reference", estimator="reference", loop="reference")}
     )
     ref_estimator = scenario.model_copy(update={"simulation": sim.replace(estimator="reference")})
+    ref_loop = scenario.model_copy(update={"simulation": sim.replace(loop="reference")})
     run_job(scenario)  # the kernels loaded (or compiled) once
     wall, result = _best(scenario, 3)
+    wall_loop, _ = _best(ref_loop, 1)
     wall_ref, _ = _best(reference, 1)
     wall_est, _ = _best(ref_estimator, 1)
     assert result is not None
@@ -116,12 +119,14 @@ def main() -> None:
         all_warm = _start(cache, WARM_ALL, "parallel")
     print(f"default job, {sim_time:.2f} s simulated ({n} control samples, {substeps} RK4 substeps each):")
     rows = (
-        ("compiled plant and estimator", wall, "best of 3"),
+        ("compiled loop, plant, estimator", wall, "best of 3"),
+        ("the loop's reference blocks", wall_loop, "once"),
         ("the estimator's reference", wall_est, "once"),
-        ("both references", wall_ref, "once"),
+        ("every reference", wall_ref, "once"),
     )
     for name, seconds, how in rows:
-        print(f"  {name:<29} {seconds:6.2f} s wall ({how}), real-time factor {sim_time / seconds:6.1f}")
+        print(f"  {name:<31} {seconds:6.2f} s wall ({how}), real-time factor {sim_time / seconds:6.1f}")
+    print(f"  ratio: the compiled job takes {wall / wall_loop:.2f}x the time of the loop's reference blocks")
     print(f"  ratio: the compiled job takes {wall / wall_ref:.2f}x the references' time")
     print("plant alone (a step and an observation per sample, same samples):")
     print(f"  compiled:  {plant_c:6.2f} s ({plant_c / n * 1e6:5.1f} µs per sample)")

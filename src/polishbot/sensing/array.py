@@ -354,6 +354,12 @@ class RangefinderArray:
             return Reading(k, t, f, ax, None, "out_of_range")
         return Reading(k, t, f, ax, r, "ok")
 
+    def next_due(self) -> float:
+        """Return the earliest time [s] at which :meth:`step` has a reading to take or deliver
+        (until then, within 1e-12 s, a step returns nothing and changes nothing)."""
+        due = min(self.next_time)
+        return min(due, self.queue[0][0]) if self.queue else due
+
     def step(self, t: float, pose: ArrayPose) -> list[Reading]:
         """Return the readings delivered at time t [s] (taken at their due times, then delayed)."""
         faces: Array | None = None

@@ -212,6 +212,7 @@ def run_closed_loop(
     limits: SupervisorLimits | None = None,
     deputy: DeputyBlock | None = None,
     force_profile: Sequence[float] | None = None,
+    kernel: bool | None = None,
 ) -> LoopLog:
     """Run the pass along ``trajectory`` (sampled at the controller's period) on ``wall``.
 
@@ -222,7 +223,10 @@ def run_closed_loop(
     none). ``deputy``: the deputy body turning the shell along the plan (the spiral; None: the
     shell at rest). ``force_profile``: the force set point F_d [N] per plan sample (the dwell
     plan's; None: ``desired_force`` throughout). ``substeps``: RK4 steps per control period.
-    ``progress`` is called every 1000 samples with the number done. Raises
+    ``progress`` is called every 1000 samples with the number done. ``kernel``: run the samples
+    on the compiled loop (:mod:`polishbot.sim.compiled_loop`; None: where the plant is compiled
+    and the controller has a port there), or in the interpreter, block by block (False: the
+    reference; the same bits). Raises
     :class:`~polishbot.robot.UnreachableError` if the planned path leaves the arm's workspace,
     :class:`~polishbot.sim.plant.IntegrationError` if the integration goes unstable.
     """
@@ -232,11 +236,9 @@ def run_closed_loop(
         raise ParameterError("joint_control", joint_control, f"must be one of {', '.join(JOINT_CONTROL)}")
     dt = float(trajectory.t[1] - trajectory.t[0])
     plant = plant or ArmPlant(robot, wall)
-    r = robot.r
     pts, tans = trajectory.point, trajectory.tangent
     gam = np.arctan2(tans[:, 1], tans[:, 0])
     normals = np.column_stack([np.sin(gam), -np.cos(gam)])
-    n_traj = len(trajectory.t)
     bite0 = desired_force / plant.contact.stiffness
     # The rates and accelerations fed forward come from the planned motion alone (the nominal
     # bite): the drawing's path must lie in the workspace (else UnreachableError, before any work).
@@ -253,10 +255,7 @@ def run_closed_loop(
             f"{str(exc).split(': ', 1)[1]}",
         ) from None
     qd_a = np.asarray(np.gradient(q_nom, dt, axis=0), dtype=np.float64)
-    qd_l = cast("list[list[float]]", qd_a.tolist())
-    qdd_l = cast("list[list[float]]", np.asarray(np.gradient(qd_a, dt, axis=0), dtype=np.float64).tolist())
-    pts_l, nrm_l, gam_l, s_l = pts.tolist(), normals.tolist(), gam.tolist(), trajectory.s.tolist()
-    zero3 = (0.0, 0.0, 0.0)
+    qdd_a = np.asarray(np.gradient(qd_a, dt, axis=0), dtype=np.float64)
 
     # The start: against the wall at the nominal bite, or clear of it by the standoff.
     start = pts[0] - bite0 * normals[0] if approach is None else pts[0] + approach.standoff * normals[0]
@@ -264,14 +263,98 @@ def run_closed_loop(
     y = [float(q0[0]), float(q0[1]), float(q0[2]), 0.0, 0.0, 0.0, 0.0, 0.0]
     joints = JointBlock(robot, joint_control, joint_bandwidth_hz, dt, (y[0], y[1], y[2]), plant.compiled)
     force = ForceBlock(force_controller, desired_force, force_gain, dt, force_profile)
-    sense = SensingBlock(sensing, pts_l, dt) if sensing is not None else None
+    sense = SensingBlock(sensing, pts, dt) if sensing is not None else None
     supervisor = Supervisor(limits, plant.compiled) if limits is not None else None
     retract_pos = _retract_profile(retract, dt).tolist() if retract is not None else [0.0]
-    phase = APPROACH if approach is not None else POLISH
     if approach is None:
         force.start(bite0, desired_force, 0.0)
+    p = _Pass(
+        robot, wall, trajectory, dt, desired_force, substeps, plant, approach, retract, deputy, progress,
+        sensing, joints, force, sense, supervisor, retract_pos, pts, normals, gam, trajectory.s, qd_a,
+        qdd_a, (float(start[0]), float(start[1])), y, float(gam[0]),
+        (float(normals[0][0]), float(normals[0][1])),
+    )  # fmt: skip
+    raw = None
+    if plant.compiled if kernel is None else kernel:
+        from polishbot.sim.compiled_loop import run_compiled
+
+        raw = run_compiled(p)
+    if raw is None:
+        raw = _reference_loop(p)
+    return _assemble(p, raw, pts, gam)
+
+
+@dataclass
+class _Pass:
+    """What both loops start from: the pass's settings, its blocks and the plan as floats."""
+
+    robot: RobotParams
+    wall: Surface
+    trajectory: PathTrajectory
+    dt: float
+    desired_force: float
+    substeps: int
+    plant: ArmPlant
+    approach: ApproachParams | None
+    retract: RetractParams | None
+    deputy: DeputyBlock | None
+    progress: Callable[[int], None] | None
+    sensing: SensingLoop | None
+    joints: JointBlock
+    force: ForceBlock
+    sense: SensingBlock | None
+    supervisor: Supervisor | None
+    retract_pos: list[float]
+    pts: Array
+    nrm: Array
+    gam: Array
+    s: Array
+    qd: Array
+    qdd: Array
+    start: tuple[float, float]
+    y0: list[float]
+    g0: float
+    n0: tuple[float, float]
+
+
+@dataclass
+class LoopRaw:
+    """What a loop hands to the log: its rows (38 columns, see :func:`_reference_loop`), the
+    controller's mode per row, the queries' sample, answer (valid, stale, x, y, γ) and whether
+    the tracks took it, the faults, the readings and mount angles, and the outcome."""
+
+    rows: Array
+    modes: tuple[str, ...]
+    idx: list[int]
+    est: list[tuple[bool, bool, float, float, float]]
+    taken: npt.NDArray[np.bool_]
+    faults: dict[str, int]
+    readings: Array | None
+    mount: Array | None
+    reason: AbortReason | None
+    force_peak: float
+
+
+def _reference_loop(p: _Pass) -> LoopRaw:
+    """Run the pass's samples in the interpreter, block by block (the reference)."""
+    robot, dt, approach, retract, deputy = p.robot, p.dt, p.approach, p.retract, p.deputy
+    plant, joints, force, sense, supervisor = p.plant, p.joints, p.force, p.sense, p.supervisor
+    # Lists of floats: the interpreter indexes them several times faster than arrays.
+    pts_l = cast("list[list[float]]", p.pts.tolist())
+    nrm_l = cast("list[list[float]]", p.nrm.tolist())
+    gam_l, s_l = cast("list[float]", p.gam.tolist()), cast("list[float]", p.s.tolist())
+    qd_l = cast("list[list[float]]", p.qd.tolist())
+    qdd_l = cast("list[list[float]]", p.qdd.tolist())
+    retract_pos, sensing, substeps, desired_force, progress = (
+        p.retract_pos, p.sensing, p.substeps, p.desired_force, p.progress,
+    )  # fmt: skip
+    r = robot.r
+    n_traj = len(s_l)
+    y = list(p.y0)
+    zero3 = (0.0, 0.0, 0.0)
+    phase = APPROACH if approach is not None else POLISH
     # The approach's reference (the tool centre, moving along the first normal) and speed.
-    a_cx, a_cy = float(start[0]) + r * float(normals[0][0]), float(start[1]) + r * float(normals[0][1])
+    a_cx, a_cy = p.start[0] + r * p.n0[0], p.start[1] + r * p.n0[1]
     a_speed = 0.0
     phase_t = 0.0
     settled_for = 0
@@ -280,7 +363,7 @@ def run_closed_loop(
     r_k = 0
     reason: AbortReason | None = None
     j = 0
-    g_tool = gam_l[0]
+    g_tool = p.g0
     q_last: tuple[float, float, float] = (y[0], y[1], y[2])
     rows: list[tuple[float, ...]] = []
     modes: list[str] = []
@@ -410,7 +493,7 @@ def run_closed_loop(
         if reason is not None and phase != RETRACT:
             if retract is None:
                 break
-            feed = float(trajectory.v[j]) if phase == POLISH else 0.0
+            feed = float(p.trajectory.v[j]) if phase == POLISH else 0.0
             r_from = _retract_start(cx, cy, s, feed, px, py, nx, ny, off, g_tool, gamma)
             r_k, phase, phase_t = 0, RETRACT, 0.0
         phase_t += dt
@@ -428,6 +511,25 @@ def run_closed_loop(
         if progress is not None and (k + 1) % 1000 == 0:
             progress(k + 1)
     a = np.array(rows, dtype=np.float64).reshape(len(rows), 38)
+    return LoopRaw(
+        a,
+        tuple(modes),
+        sense.idx if sense else [],
+        [row[:5] for row in sense.rows] if sense else [],
+        np.array([row[5] for row in sense.rows], dtype=bool) if sense else np.zeros(0, dtype=bool),
+        sense.faults() if sense is not None else {},
+        np.array(sense.readings, dtype=np.float64).reshape(-1, 9) if sense else None,
+        np.array(sense.mount, dtype=np.float64) if sense else None,
+        reason,
+        float(supervisor.force_peak) if supervisor is not None else float(a[:, 10].max(initial=0.0)),
+    )
+
+
+def _assemble(p: _Pass, raw: LoopRaw, pts: Array, gam: Array) -> LoopLog:
+    """Return the log of a loop's raw output: the rows split into their series, the path error
+    and the touch found on the real wall."""
+    wall, r, deputy = p.wall, p.robot.r, p.deputy
+    a = raw.rows
     centres = a[:, 13:15]
     plan_index = a[:, 20].astype(np.int64)
     # Path error: where the tool touches the real wall against where the plan of the same sample
@@ -443,8 +545,7 @@ def run_closed_loop(
     touch = touch + moved
     _, wanted, _ = wall.closest(pts[plan_index] - moved)
     wanted = wanted + moved
-    est = _estimates(sense.idx if sense else [], sense.rows if sense else [], gam)
-    taken = np.array([row[5] for row in sense.rows], dtype=bool) if sense else np.zeros(0, dtype=bool)
+    est = _estimates(raw.idx, raw.est, gam)
     return LoopLog(
         a[:, 0].copy(),
         a[:, 1:4].copy(),
@@ -456,23 +557,23 @@ def run_closed_loop(
         a[:, 12].copy(),
         a[:, 17] > 0.5,
         a[:, 18] > 0.5,
-        tuple(modes),
+        raw.modes,
         a[:, 15].copy(),
         a[:, 16].copy(),
         *est,
-        sense.faults() if sense is not None else {},
+        raw.faults,
         touch,
         a[:, 19].astype(np.int8),
         plan_index,
         centres.copy(),
-        "aborted" if reason is not None else "completed",
-        reason,
-        float(supervisor.force_peak) if supervisor is not None else float(a[:, 10].max(initial=0.0)),
-        taken,
+        "aborted" if raw.reason is not None else "completed",
+        raw.reason,
+        raw.force_peak,
+        raw.taken,
         a[:, 21:24].copy(),
         a[:, 24].copy(),
-        np.array(sense.readings, dtype=np.float64).reshape(-1, 9) if sense else None,
-        np.array(sense.mount, dtype=np.float64) if sense else None,
+        raw.readings,
+        raw.mount,
         a[:, 25:28].copy(),
         a[:, 28:30].copy(),
         a[:, 30:37].copy() if deputy is not None else None,
@@ -506,7 +607,7 @@ def _touch_measurement(
 
 
 def _estimates(
-    idx: list[int], rows: list[tuple[bool, bool, float, float, float, bool]], gam: Array
+    idx: list[int], rows: list[tuple[bool, bool, float, float, float]], gam: Array
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], Array, Array]:
     """Return the estimator's answers as arrays, those not valid replaced by the last valid answer
     (before the first: zeros and the drawing's γ), so that no NaN is logged."""

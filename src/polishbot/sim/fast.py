@@ -10,6 +10,8 @@ and the generated ``forward_terms`` with a closed-form 3×3 solve.
 from __future__ import annotations
 
 import math
+from functools import cached_property
+from typing import cast
 
 import numpy as np
 
@@ -41,9 +43,7 @@ class FastRHS:
         self.consts = robot.dynamics_constants
         self.l1, self.l2, self.l3, self.r = robot.l1, robot.l2, robot.l3, robot.r
         self.surface = surface
-        self.v = surface.vertices.tolist()
-        self.t = surface.tangents.tolist()
-        self.n_seg = len(self.v) - 1
+        self.n_seg = len(surface.vertices) - 1
         self.k, self.cn, self.mu, self.veps = (
             contact.stiffness,
             contact.damping,
@@ -67,6 +67,16 @@ class FastRHS:
         # Out of the plane: the contact point's sliding v_z [m/s], the friction F_z on the tool [N]
         # and the torque its reaction puts on the shell about x [N·m].
         self.out_of_plane = (0.0, 0.0, 0.0)
+
+    @cached_property
+    def v(self) -> list[list[float]]:
+        """The wall's vertices as lists of floats (the interpreter reads them faster)."""
+        return cast("list[list[float]]", self.surface.vertices.tolist())
+
+    @cached_property
+    def t(self) -> list[list[float]]:
+        """The wall's unit tangents at the vertices, as lists of floats."""
+        return cast("list[list[float]]", self.surface.tangents.tolist())
 
     def _nearest(self, px: float, py: float, exact: bool = False) -> tuple[float, float, float, float]:
         """Return (qx, qy, nx, ny): the wall point nearest to (px, py) and the normal there.

@@ -357,6 +357,7 @@ def run_pass(
         limits=_limits(scenario, real),
         deputy=deputy,
         force_profile=force_profile,
+        kernel=scenario.simulation.loop == "compiled",
     )
     junction_times = tuple(float(t) for t in plan.section_start_times[1:]) if plan is not None else ()
     result = JobResult(

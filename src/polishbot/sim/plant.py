@@ -56,6 +56,14 @@ class IntegrationError(PolishbotError, FloatingPointError):
     message names the step (``simulation.substeps = "auto"`` keeps a validated scenario stable)."""
 
 
+def non_finite(step: float) -> IntegrationError:
+    """Return the error of a state turned non-finite in integration steps of ``step`` [s]."""
+    return IntegrationError(
+        f"the plant's state became non-finite at step {step:g} s (integration unstable;"
+        ' simulation.substeps = "auto" chooses the steps from the plant\'s physics)'
+    )
+
+
 class ArmPlant:
     """The arm on its wall: ``derivative(y, u)`` and ``step(y, u, dt, substeps)`` (RK4)."""
 
@@ -162,10 +170,7 @@ class ArmPlant:
                 ' (simulation.substeps = "auto" chooses the steps from the plant\'s physics)'
             ) from None
         if not math.isfinite(sum(out)):
-            raise IntegrationError(
-                f"the plant's state became non-finite at step {dt / substeps:g} s (integration unstable;"
-                ' simulation.substeps = "auto" chooses the steps from the plant\'s physics)'
-            )
+            raise non_finite(dt / substeps)
         return out
 
     def step_reference(self, y: Array, u: Array, dt: float, substeps: int = 4) -> Array:

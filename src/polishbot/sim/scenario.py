@@ -335,6 +335,10 @@ class SimulationConfig(FrozenModel):
     #: The wall estimator's refit: "compiled" (numba) or "reference", the numpy one it is tested
     #: against; the same fit to round-off, not bit for bit (tests/sensing/test_fit_kernel.py).
     estimator: Literal["compiled", "reference"] = "compiled"
+    #: The loop's blocks between the plant's steps: "compiled" (numba; with ``plant =
+    #: "compiled"``) or "reference", the interpreter's run of the blocks it is tested against; both
+    #: give the same log, bit for bit (tests/sim/test_loop_kernel.py).
+    loop: Literal["compiled", "reference"] = "compiled"
 
 
 class CoverageConfig(FrozenModel):

@@ -28,10 +28,10 @@ def _dispatchers() -> tuple[list[Any], list[Any]]:
     """Return the job's kernels: the motion's (this process) and the sensing's (the helper)."""
     from polishbot.planning import scurve
     from polishbot.sensing import _cone_kernel, _fit_kernel
-    from polishbot.sim import _plant_kernel
+    from polishbot.sim import _loop_kernel, _plant_kernel
     from polishbot.sim.blocks import joints, supervisor
 
-    motion = [_plant_kernel.step, _plant_kernel.observe, scurve._plan_kernel]
+    motion = [_plant_kernel.step, _plant_kernel.observe, scurve._plan_kernel, _loop_kernel.run]
     motion += [joints._joint_law_kernel, joints._ik_kernel, supervisor._supervise_kernel]
     sensing = [_cone_kernel.cone_range_kernel, _cone_kernel.ray_kernel]
     sensing += [_fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel]
@@ -48,13 +48,15 @@ def cached(dispatchers: list[Any]) -> bool:
 
 
 def warm_motion() -> None:
-    """Compile (or load) the plant's step and observation, the joint block's kernels and the
-    planner's."""
+    """Compile (or load) the plant's step and observation, the joint block's kernels, the
+    planner's and the loop's (a pass of 30 ms)."""
+    from polishbot.control import HSIC
     from polishbot.environment import Surface
-    from polishbot.planning import plan_scurve
+    from polishbot.planning import Line, Path, PathLimits, plan_path, plan_scurve
     from polishbot.robot import RobotParams
     from polishbot.sim.blocks.joints import JointBlock
     from polishbot.sim.blocks.supervisor import Supervisor, SupervisorLimits
+    from polishbot.sim.closed_loop import run_closed_loop
     from polishbot.sim.plant import ArmPlant
 
     robot = RobotParams()
@@ -71,6 +73,9 @@ def warm_motion() -> None:
     watch = Supervisor(limits, compiled=True)
     watch.step(0.0, "polish", (0.7, 0.5, -1.2), 20.0, 0.0, 0.0, 0.9, 0.25, 0.0, True, 0.0)
     plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
+    line = plan_path(Path((Line((0.8, 0.313), (0.8006, 0.313)),)), [0.02], PathLimits(amax=1.0, jmax=20.0))
+    hsic = HSIC(6.5, 165.0, 0.0, 1e-3, 20.0, (8.9, 3.0, 0.9, 0.09), (5.0, 2.0, 0.5, 0.1))
+    run_closed_loop(robot, plant.surface, line.sample(1e-3), hsic, plant=plant, kernel=True)
 
 
 def warm_sensing() -> None:

@@ -27,6 +27,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
+from typing import cast
+
+import numpy as np
+import numpy.typing as npt
 
 from polishbot.sensing import ArrayPose, RangefinderArray, WallEstimator
 from polishbot.sim.blocks.tracker import Track, TrackParams
@@ -96,11 +101,12 @@ class SensingOutput:
 class SensingBlock:
     """State of the sensing in the loop (see the module); ``step`` once per control sample."""
 
-    def __init__(self, sensing: SensingLoop, aims: list[list[float]], dt: float) -> None:
+    def __init__(self, sensing: SensingLoop, aims: npt.NDArray[np.float64], dt: float) -> None:
         self.s = sensing
         sensing.array.reset()
         sensing.estimator.reset()
         self.look = max(0, round(sensing.look_ahead / dt))
+        #: The mount's targets (x, y) [m] per plan sample.
         self.aims = aims
         self.geo = sensing.array.geometry
         self.offset = Track(sensing.distance, dt)
@@ -115,6 +121,10 @@ class SensingBlock:
         self.mount: list[float] = []
         self._touched_at = -(10**9)  # the sample of the last contact measurement
 
+    @cached_property
+    def _aims(self) -> list[list[float]]:
+        return cast("list[list[float]]", self.aims.tolist())  # the interpreter reads lists faster
+
     @property
     def have(self) -> bool:
         """Return whether any sensed estimate has been taken."""
@@ -128,7 +138,7 @@ class SensingBlock:
         x = ``joint_x`` [m]; the plan at sample index ``j`` (arc length s [m], point (px, py),
         normal (nx, ny), tangent angle γ [rad])."""
         sl = self.s
-        ax, ay = self.aims[min(int(j) + self.look, len(self.aims) - 1)]
+        ax, ay = self._aims[min(int(j) + self.look, len(self._aims) - 1)]
         pose = ArrayPose(joint_x, math.atan2(ay - self.geo.a, ax - joint_x - self.geo.l0))
         readings = sl.array.step(t, pose)
         self.mount.append(pose.mount_angle)

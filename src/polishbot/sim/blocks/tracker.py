@@ -21,7 +21,9 @@ steadily (a head of another shape) is followed without lag; the output is then l
 and in step (what the arm can follow) and smoothed by a first-order low-pass of
 ``output_time_constant``, which spreads each update's step over a few samples.
 
-Plain floats throughout: this runs at the control rate.
+Plain floats throughout: this runs at the control rate. It is the reference of its port in the
+compiled loop (:mod:`polishbot.sim._loop_kernel`), which gives the same bits: a σ is squared as
+σ·σ (``σ ** 2`` calls C's ``pow``, which is not always the product's double).
 """
 
 from __future__ import annotations
@@ -91,7 +93,8 @@ class Track:
         """Return to the prior: the drawing (0), its uncertainty, no estimate seen."""
         p = self.params
         self.value = self.slope = 0.0
-        self.p00, self.p01, self.p11 = p.initial_sigma**2, 0.0, p.initial_slope_sigma**2
+        sigma, slope_sigma = p.initial_sigma, p.initial_slope_sigma
+        self.p00, self.p01, self.p11 = sigma * sigma, 0.0, slope_sigma * slope_sigma
         self.s_last = 0.0
         self.output = 0.0
         self.have = False
@@ -119,9 +122,10 @@ class Track:
             self._s_estimate = s
         v = self.value + self.slope * ds  # the prediction at s
         if authoritative and self.have:
-            s_var = self.p00 + 2.0 * ds * self.p01 + ds * ds * self.p11 + max(sigma, 1e-12) ** 2
-            if (z - v) ** 2 > p.gate * p.gate * s_var:
-                self.value, self.p00, self.p01 = z, max(sigma, 1e-12) ** 2, 0.0
+            sg = max(sigma, 1e-12)
+            s_var = self.p00 + 2.0 * ds * self.p01 + ds * ds * self.p11 + sg * sg
+            if (z - v) * (z - v) > p.gate * p.gate * s_var:
+                self.value, self.p00, self.p01 = z, sg * sg, 0.0
                 self.s_last = s
                 self.accepted += 1
                 self._held = []
@@ -131,7 +135,8 @@ class Track:
         p00 = self.p00 + 2.0 * ds * self.p01 + ds * ds * self.p11 + p.q * a * a * a / 3.0
         p01 = self.p01 + ds * self.p11 + p.q * a * a / 2.0 * (1.0 if ds >= 0 else -1.0)
         p11 = self.p11 + p.q * a
-        r = max(sigma, p.sigma_floor) ** 2
+        sf = max(sigma, p.sigma_floor)
+        r = sf * sf
         innov = z - v
         s_var = p00 + r
         if innov * innov > p.gate * p.gate * s_var:
@@ -139,7 +144,10 @@ class Track:
             self._held.append((s, z, r))
             if len(self._held) >= p.reset_after:
                 zs = [h[1] for h in self._held[-p.reset_after :]]
-                mean = sum(zs) / len(zs)
+                total = 0.0
+                for x in zs:  # left to right, as compiled (Python 3.12's sum compensates)
+                    total += x
+                mean = total / len(zs)
                 spread = max(abs(x - mean) for x in zs)
                 span = abs(self._held[-1][0] - self._held[-p.reset_after][0])
                 if span >= p.reset_span and spread <= p.gate * math.sqrt(
@@ -150,7 +158,7 @@ class Track:
                     self.p00, self.p01, self.p11 = (
                         max(h[2] for h in self._held),
                         0.0,
-                        p.initial_slope_sigma**2,
+                        p.initial_slope_sigma * p.initial_slope_sigma,
                     )
                     self.s_last = s
                     self.resets += 1
@@ -177,7 +185,8 @@ class Track:
         """Set the track and its output to ``value`` at arc length s [m] (a measurement that
         overrides everything before it: the first touch)."""
         self.value, self.slope = value, 0.0
-        self.p00, self.p01, self.p11 = sigma * sigma, 0.0, self.params.initial_slope_sigma**2
+        slope_sigma = self.params.initial_slope_sigma
+        self.p00, self.p01, self.p11 = sigma * sigma, 0.0, slope_sigma * slope_sigma
         self.s_last = s
         self.output = min(max(value, -self.params.limit), self.params.limit)
         self.have = True

@@ -1,0 +1,321 @@
+"""The closed loop's pass on its compiled kernel (:mod:`polishbot.sim._loop_kernel`).
+
+:func:`run_compiled` packs the blocks :func:`~polishbot.sim.closed_loop.run_closed_loop` built
+(their settings and their state at the start) into the kernel's arrays, runs it, and serves what
+it hands back: at a sample where the rangefinders or the estimator have work, this module runs
+them (the array's readings, the estimator's update and query, in their own compiled kernels) and
+hands the answer in; every thousand samples it keeps the rows and calls ``progress``. The log is
+the same, bit for bit, as the interpreter's run of the blocks (``tests/sim/test_loop_kernel.py``).
+
+A controller other than :class:`~polishbot.control.PID`, :class:`~polishbot.control.HSIC` and
+:class:`~polishbot.control.ExtendedHSIC` (exactly those types) has no port in the kernel: the
+pass then runs in the interpreter (``run_compiled`` returns None).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from polishbot.control import HSIC, PID, ExtendedHSIC
+from polishbot.control.base import Controller
+from polishbot.robot import UnreachableError, inverse_kinematics_s
+from polishbot.sensing import ArrayPose
+from polishbot.sim import _loop_kernel as lk
+from polishbot.sim.blocks.sensing import STATUS_CODES
+from polishbot.sim.blocks.supervisor import CODES, AbortReason
+from polishbot.sim.blocks.tracker import Track
+from polishbot.sim.fast import RESYNC_EVERY, CompiledRHS
+from polishbot.sim.plant import non_finite
+
+if TYPE_CHECKING:
+    from polishbot.sim.closed_loop import LoopRaw, _Pass
+
+__all__ = ["controller_arrays", "run_compiled"]
+
+Array = npt.NDArray[np.float64]
+#: Rows of the log per return to Python (and per call of ``progress``).
+CHUNK_ROWS = 1000
+
+
+def controller_arrays(controller: Controller) -> tuple[Array, Array] | None:
+    """Return the kernel's parameters and state of ``controller`` (reset), or None if it has no
+    port in the kernel."""
+    cp = np.zeros(lk.CP_SIZE)
+    kind = type(controller)
+    if kind is PID:
+        assert isinstance(controller, PID)
+        cp[lk.C_KIND] = 0.0
+        cp[lk.C_AW] = float(controller.anti_windup)
+        tf = controller.derivative_filter
+        cp[lk.C_TF] = math.nan if tf is None else tf
+    elif kind is HSIC or kind is ExtendedHSIC:
+        assert isinstance(controller, HSIC)
+        cp[lk.C_KIND] = 1.0 if kind is HSIC else 2.0
+        cp[lk.C_E : lk.C_E + 4] = controller.e_thresholds
+        cp[lk.C_DE : lk.C_DE + 4] = controller.de_thresholds
+        cp[lk.C_RATE] = controller._rate_scale
+        cp[lk.C_DSCALE] = controller._d_scale
+        cp[lk.C_INTEG] = float(controller.integrate == "always")
+        cp[lk.C_CLAMP] = float(controller.clamp == "all")
+        cp[lk.C_FIRST0] = float(controller.first_difference == "zero")
+        cp[lk.C_INCR] = float(controller.form == "incremental")
+        cp[lk.C_PERSEC] = float(controller.derivative == "per_second")
+        if isinstance(controller, ExtendedHSIC):
+            for i, mode in enumerate(("pid", "pd", "p")):
+                cp[lk.C_GAINS + 3 * i : lk.C_GAINS + 3 * i + 3] = controller.gains[mode]
+            cp[lk.C_MEM_GAIN] = controller.memory_gain
+            cp[lk.C_MEM_DECAY] = controller.memory_decay
+            cp[lk.C_INHIBIT] = controller.inhibit_samples
+    else:
+        return None
+    cp[lk.C_KP], cp[lk.C_KI], cp[lk.C_KD] = controller.kp, controller.ki, controller.kd
+    cp[lk.C_DT], cp[lk.C_UMAX] = controller.dt, controller.u_max
+    cs = np.zeros(lk.CS_SIZE)
+    lk.ctrl_reset(cp, cs)
+    return cp, cs
+
+
+def _controller_back(controller: Controller, cs: Array) -> None:
+    """Leave ``controller`` in the state the kernel's run ended in (its peaks' list aside)."""
+    c = controller
+    c.u = float(cs[lk.S_U])  # type: ignore[attr-defined]
+    c.e_prev = float(cs[lk.S_EPREV])  # type: ignore[attr-defined]
+    c.integral = float(cs[lk.S_INT])  # type: ignore[attr-defined]
+    c._mode = lk.MODE_NAMES[int(cs[lk.S_MODE])]  # type: ignore[attr-defined]
+    c._faults = int(cs[lk.S_FAULTS])  # type: ignore[attr-defined]
+    if isinstance(c, PID):
+        c.d_term = float(cs[lk.S_DTERM])
+    if isinstance(c, HSIC):
+        c.de_prev = float(cs[lk.S_DEPREV])
+        c.n = int(cs[lk.S_N])
+    if isinstance(c, ExtendedHSIC):
+        c.memory = float(cs[lk.S_MEM])
+        c.growing = bool(cs[lk.S_GROW])
+        c.inhibit_left = int(cs[lk.S_INHIB])
+
+
+def _track_arrays(track: Track) -> tuple[Array, Array, Array]:
+    p = track.params
+    tp = np.array(
+        [
+            p.initial_slope_sigma * p.initial_slope_sigma, p.q, p.sigma_floor, p.gate, p.reset_after,
+            p.reset_span, p.min_spacing, p.max_rate, p.max_step, p.limit, track._alpha, track.dt,
+        ]
+    )  # fmt: skip
+    ts = np.zeros(lk.TS_SIZE)
+    ts[lk.V_VAL], ts[lk.V_SLOPE] = track.value, track.slope
+    ts[lk.V_P00], ts[lk.V_P01], ts[lk.V_P11] = track.p00, track.p01, track.p11
+    ts[lk.V_SLAST], ts[lk.V_OUT], ts[lk.V_HAVE] = track.s_last, track.output, float(track.have)
+    ts[lk.V_ACC], ts[lk.V_REJ], ts[lk.V_RESETS] = track.accepted, track.rejected, track.resets
+    ts[lk.V_SEST] = math.nan if track._s_estimate is None else track._s_estimate
+    return tp, ts, np.zeros((p.reset_after + 1, 3))
+
+
+def run_compiled(p: _Pass) -> LoopRaw | None:
+    """Run the pass ``p`` on the compiled kernel; None if its controller has no port there."""
+    from polishbot.sim.closed_loop import LoopRaw
+
+    ctrl = controller_arrays(p.force.controller)
+    if ctrl is None:
+        return None
+    cp, cs = ctrl
+    fast = p.plant.fast
+    if not isinstance(fast, CompiledRHS):  # the kernel steps a compiled plant
+        return None
+    fast._check(p.y0, (0.0, 0.0, 0.0), p.dt, p.substeps)  # the plant's own refusals, before any work
+    robot, approach, retract, deputy, sense = p.robot, p.approach, p.retract, p.deputy, p.sense
+    n_traj = len(p.s)
+    plan = np.ascontiguousarray(
+        np.column_stack([p.pts, p.nrm, p.gam, p.s, p.qd, p.qdd, p.trajectory.v]), dtype=np.float64
+    )
+    force = p.force
+    K = np.zeros(lk.K_SIZE)
+    K[lk.K_DT], K[lk.K_R], K[lk.K_L1] = p.dt, robot.r, robot.l1
+    K[lk.K_STIFF], K[lk.K_FD], K[lk.K_FGAIN] = p.plant.contact.stiffness, p.desired_force, force.gain
+    K[lk.K_SUBSTEPS], K[lk.K_NTRAJ], K[lk.K_KMAX] = p.substeps, n_traj, n_traj + 10**7
+    K[lk.K_RESYNC] = RESYNC_EVERY
+    if approach is not None:
+        K[lk.K_HAS_APPROACH] = 1.0
+        K[lk.K_STANDOFF : lk.K_OVERRUN + 1] = (
+            approach.standoff, approach.max_speed, approach.touch_speed, approach.gain, approach.accel,
+            approach.touch_force, approach.ramp_s, approach.max_landing_s, approach.overrun,
+        )  # fmt: skip
+    if retract is not None:
+        K[lk.K_HAS_RETRACT], K[lk.K_RACCEL] = 1.0, retract.accel
+    K[lk.K_NRETRACT] = len(p.retract_pos)
+    if sense is not None:
+        from polishbot.sim.closed_loop import TOUCH_SIGMA_ANGLE, TOUCH_SIGMA_OFFSET
+
+        K[lk.K_HAS_SENSE], K[lk.K_CORRECT] = 1.0, float(sense.s.correct_distance)
+        K[lk.K_EVERY], K[lk.K_LOOK] = sense.s.estimate_every, sense.look
+        K[lk.K_GEO_A], K[lk.K_GEO_L0] = sense.geo.a, sense.geo.l0
+        K[lk.K_SIG_OFF], K[lk.K_SIG_ANG] = TOUCH_SIGMA_OFFSET, TOUCH_SIGMA_ANGLE
+    else:
+        K[lk.K_EVERY] = 1.0
+    sup = p.supervisor
+    K[lk.K_HAS_SUP] = float(sup is not None)
+    K[lk.K_JMODE] = p.joints._mode
+    K[lk.K_HAS_PROFILE] = float(force.profile is not None)
+    profile = np.asarray(force.profile if force.profile is not None else [0.0], dtype=np.float64)
+    dref = np.zeros((1, 3))
+    if deputy is not None:
+        K[lk.K_HAS_DEPUTY] = 1.0
+        K[lk.K_DJ], K[lk.K_DB] = deputy.p.inertia_kg_m2, deputy.p.friction_N_m_s
+        K[lk.K_DTMAX], K[lk.K_DKP], K[lk.K_DKD] = deputy.p.torque_max_N_m, deputy.kp, deputy.kd
+        K[lk.K_RUNOUT], K[lk.K_RPHASE] = deputy.runout, deputy.runout_phase
+        dref = np.ascontiguousarray(np.column_stack([np.asarray(r, dtype=np.float64) for r in deputy.ref]))
+
+    S = np.zeros(lk.S_SIZE)
+    S[lk.Y0 : lk.Y0 + 8] = p.y0
+    r = robot.r
+    S[lk.A_CX], S[lk.A_CY] = p.start[0] + r * p.n0[0], p.start[1] + r * p.n0[1]
+    S[lk.TOUCHED] = float(approach is None)
+    S[lk.G_TOOL] = p.g0
+    S[lk.QL0 : lk.QL0 + 3] = p.y0[:3]
+    S[lk.PHASE] = lk.APPROACH if approach is not None else lk.POLISH
+    if deputy is not None:
+        S[lk.D_ANGLE], S[lk.D_RATE] = deputy.angle, deputy.rate
+    S[lk.F_BASE], S[lk.F_F0], S[lk.F_RAMP], S[lk.F_ELAPSED] = force.base, force.f0, force.ramp, force.elapsed
+    S[lk.F_FD], S[lk.F_USED] = force.fd, force.used
+    S[lk.TOUCHED_AT] = -1e9
+    S[lk.J_REF2], S[lk.J_REF3] = p.joints.ref2, p.joints.ref3
+    S[lk.J_INT : lk.J_INT + 3] = p.joints.integ
+    S[lk.J_SAT] = float(p.joints.saturated)
+    S[lk.OBSERVED] = fast._observed
+    if sup is not None:
+        lim, hist, st = sup._lim, sup._hist, sup._st
+    else:
+        lim, hist, st = np.zeros(21), np.zeros(1), np.zeros(5)
+    if sense is not None:
+        tp0, ts0, h0 = _track_arrays(sense.offset)
+        tp1, ts1, h1 = _track_arrays(sense.angle)
+        rows_held = max(len(h0), len(h1))
+        held = np.zeros((2, rows_held, 3))
+        tp, ts = np.stack([tp0, tp1]), np.stack([ts0, ts1])
+        S[lk.T_NEXT] = sense.s.array.next_due()
+    else:
+        tp, ts, held = np.zeros((2, lk.TP_SIZE)), np.zeros((2, lk.TS_SIZE)), np.zeros((2, 1, 3))
+        S[lk.T_NEXT] = math.inf
+    E = np.zeros(lk.E_SIZE)
+    E[lk.E_K] = -1.0
+    A = np.zeros(lk.A_SIZE)
+    rows = np.zeros((CHUNK_ROWS, lk.ROW))
+    qrows = np.zeros((CHUNK_ROWS + 1, 7))
+    aims = np.ascontiguousarray(plan[:, :2])
+    rpos = np.asarray(p.retract_pos, dtype=np.float64)
+    jc, jg, geo = (np.asarray(x, dtype=np.float64) for x in (p.joints._c, p.joints._g, p.joints._geo))
+    args = (
+        K, S, plan, aims, profile, dref, rpos, fast._P, fast._V, fast._T, fast._hint, jc, jg, geo,
+        np.asarray(lim, dtype=np.float64), hist, st, cp, cs, tp, ts, held, E, rows, qrows, A,
+    )  # fmt: skip
+
+    chunks: list[Array] = []
+    queries: list[Array] = []
+    readings: list[tuple[float, ...]] = []
+    while True:
+        code = lk.run(*args)
+        if code == lk.SENSE:
+            assert sense is not None
+            _sense(p, S, ts, E, plan, readings)
+            continue
+        chunks.append(rows[: int(S[lk.NROWS])].copy())
+        queries.append(qrows[: int(S[lk.NQ])].copy())
+        S[lk.NROWS] = S[lk.NQ] = 0.0
+        if code == lk.FAULT:
+            raise non_finite(p.dt / p.substeps)
+        if code == lk.DONE:
+            break
+        if p.progress is not None:
+            p.progress(int(S[lk.NOW]))
+    fast._observed = int(S[lk.OBSERVED])
+    if deputy is not None:
+        deputy.angle, deputy.rate = float(S[lk.D_ANGLE]), float(S[lk.D_RATE])
+        deputy.torque, deputy.saturated = float(S[lk.D_TORQUE]), bool(S[lk.D_SAT])
+    _controller_back(force.controller, cs)
+    a = np.concatenate(chunks)
+    q = np.concatenate(queries)
+    modes = tuple(lk.MODE_NAMES[int(m)] for m in a[:, 39])
+    faults: dict[str, int] = {}
+    if sense is not None:
+        faults = {
+            **sense.s.estimator.faults,
+            "estimate_rejected": int(ts[0, lk.V_REJ] + ts[1, lk.V_REJ]),
+            "track_reset": int(ts[0, lk.V_RESETS] + ts[1, lk.V_RESETS]),
+        }
+    est = [(bool(x[1]), bool(x[2]), float(x[3]), float(x[4]), float(x[5])) for x in q]
+    return LoopRaw(
+        np.ascontiguousarray(a[:, :38]),
+        modes,
+        q[:, 0].astype(np.int64).tolist(),
+        est,
+        q[:, 6] > 0.5,
+        faults,
+        np.array(readings, dtype=np.float64).reshape(-1, 9) if sense is not None else None,
+        a[:, 38].copy() if sense is not None else None,
+        _reason(p, S, A),
+        float(st[0]) if sup is not None else float(a[:, 10].max(initial=0.0)),
+    )
+
+
+def _sense(p: _Pass, S: Array, ts: Array, E: Array, plan: Array, log: list[tuple[float, ...]]) -> None:
+    """Serve the kernel's sensing at its sample: the array's readings, the estimator's update
+    and, every ``estimate_every`` samples, its query (SensingBlock.step, less the tracks)."""
+    sense = p.sense
+    assert sense is not None
+    sl = sense.s
+    k = int(S[lk.NOW])
+    t = k * p.dt
+    if p.deputy is not None:
+        sl.array.wall_shift_y = float(S[lk.SHIFT])
+    readings = sl.array.step(t, ArrayPose(float(S[lk.Y0]) + p.robot.l1, float(S[lk.MOUNT])))
+    for rd in readings:
+        rng = math.inf if rd.range is None else rd.range
+        log.append((rd.t, t, rd.sensor, *rd.face, *rd.axis, rng, STATUS_CODES[rd.status]))
+    query = k % sl.estimate_every == 0
+    if readings or query:
+        sl.estimator.update(readings, t)
+    if query:
+        j = int(S[lk.J])
+        px, py, nx, ny = plan[j, 0], plan[j, 1], plan[j, 2], plan[j, 3]
+        off = float(ts[0, lk.V_OUT])
+        qx, qy = px - off * nx, py - off * ny
+        est = sl.estimator.estimate((qx + 0.1 * nx, qy + 0.1 * ny), (-nx, -ny))
+        ok = est.valid and not est.stale
+        E[lk.E_OK], E[lk.E_STALE] = float(est.valid), float(est.stale)
+        E[lk.E_X], E[lk.E_Y] = (est.point[0], est.point[1]) if ok else (0.0, 0.0)
+        E[lk.E_GAMMA] = est.gamma if ok else 0.0
+        E[lk.E_SG], E[lk.E_SD] = est.sigma_gamma, est.sigma_distance
+    E[lk.E_K] = k
+    S[lk.T_NEXT] = sl.array.next_due()
+
+
+def _reason(p: _Pass, S: Array, A: Array) -> AbortReason | None:
+    """Return the abort the kernel recorded (its code in S, its values in A), in the words of the
+    interpreter's blocks."""
+    code = int(S[lk.REASON])
+    if code == 0:
+        return None
+    t, cx, cy, s = (float(x) for x in A[1:5])
+    if code == lk.NO_CONTACT:
+        assert p.approach is not None
+        overrun = p.approach.overrun
+        return AbortReason(
+            "no_contact", f"no contact {overrun * 1e3:.3g} mm past where the wall was expected", t, cx, cy, s
+        )
+    if code == lk.UNREACHABLE:
+        x, y, g, ref2, ref3 = (float(v) for v in A[5:10])
+        try:
+            inverse_kinematics_s(p.robot, x, y, g, ref2, ref3)
+        except UnreachableError as exc:
+            return AbortReason("workspace", f"the target left the workspace ({exc})", t, cx, cy, s)
+        raise AssertionError("the compiled inverse kinematics refused a target the reference reaches")
+    assert p.supervisor is not None
+    rise, q1, q2, q3, fn, pen, angle, phase_t, lost = (float(v) for v in A[5:14])
+    message = p.supervisor._message(code, rise, (q1, q2, q3), fn, pen, angle, cx, cy, phase_t, lost)
+    reason = AbortReason(CODES.get(code, "joint_limit"), message, t, cx, cy, s)
+    p.supervisor.reason = reason
+    return reason
