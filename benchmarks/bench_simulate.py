@@ -127,7 +127,7 @@ def main() -> None:
     for name, seconds, how in rows:
         print(f"  {name:<31} {seconds:6.2f} s wall ({how}), real-time factor {sim_time / seconds:6.1f}")
     print(f"  ratio: the compiled job takes {wall / wall_loop:.2f}x the time of the loop's reference blocks")
-    print(f"  ratio: the compiled job takes {wall / wall_ref:.2f}x the references' time")
+    print(f"  ratio: the compiled job takes {wall / wall_ref:.2f}x the time of every reference")
     print("plant alone (a step and an observation per sample, same samples):")
     print(f"  compiled:  {plant_c:6.2f} s ({plant_c / n * 1e6:5.1f} µs per sample)")
     print(
