@@ -72,11 +72,17 @@ def ctrl_reset(cp: np.ndarray, cs: np.ndarray) -> None:
 
 
 @njit(cache=True, error_model="numpy")
+def _hold_on_fault(cs: np.ndarray) -> float:
+    """Count a non-finite error and return the last output, held (SampledController's)."""
+    cs[S_FAULTS] += 1.0
+    cs[S_MODE] = M_FAULT
+    return float(cs[S_U])
+
+
+@njit(cache=True, error_model="numpy")
 def _pid(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
     if not math.isfinite(e):
-        cs[S_FAULTS] += 1.0
-        cs[S_MODE] = M_FAULT
-        return float(cs[S_U])
+        return _hold_on_fault(cs)
     dt, kd = cp[C_DT], cp[C_KD]
     de = e - cs[S_EPREV]
     if math.isnan(cp[C_TF]):
@@ -101,10 +107,8 @@ def _pid(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
 
 @njit(cache=True, error_model="numpy")
 def _hsic(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
-    if e - e != 0.0:
-        cs[S_FAULTS] += 1.0
-        cs[S_MODE] = M_FAULT
-        return float(cs[S_U])
+    if e - e != 0.0:  # NaN or ±inf
+        return _hold_on_fault(cs)
     de = e - cs[S_EPREV]
     if cs[S_N] == 0.0 and cp[C_FIRST0] != 0.0:
         de = 0.0
@@ -159,10 +163,8 @@ def _hsic(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
 
 @njit(cache=True, error_model="numpy")
 def _extended(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
-    if e - e != 0.0:
-        cs[S_FAULTS] += 1.0
-        cs[S_MODE] = M_FAULT
-        return float(cs[S_U])
+    if e - e != 0.0:  # NaN or ±inf
+        return _hold_on_fault(cs)
     e_prev = cs[S_EPREV]
     u_prev = cs[S_U]
     u_rule = _hsic(cp, cs, e)
