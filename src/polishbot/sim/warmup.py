@@ -3,11 +3,12 @@
 numba compiles each kernel at its first call after an install and caches the machine code
 (under ``NUMBA_CACHE_DIR`` when it is set, else beside its source, or in the user's cache folder
 where that is not writable), so only the first run pays. On one core of the development machine
-the job's kernels take 15–25 s to compile, most of it the estimator's refit. :func:`warm`
-splits that work: a second process compiles the sensing's kernels (the rangefinders' cone, the
-estimator's refit and focus) on a short synthetic scan while this one compiles the plant's, the
-joint block's and the planner's; both write the same cache, and the job then loads every kernel
-from it. With every kernel cached already, it only checks the cache (milliseconds).
+the job's kernels take 30–35 s to compile, most of it the estimator's refit and the loop.
+:func:`warm` splits that work: a second process compiles the sensing's kernels (the
+rangefinders' cone, the estimator's refit and focus) on a short synthetic scan while this one
+compiles the plant's, the planner's and the loop's; both write the same cache, and the job
+then loads every kernel from it. With every kernel cached already, it only checks the cache
+(milliseconds).
 
 The cache is inspected through numba's caching internals; where they differ from what this
 module expects, the kernels count as cached and compile at their first call, as without it.
@@ -29,10 +30,10 @@ def _dispatchers() -> tuple[list[Any], list[Any]]:
     from polishbot.planning import scurve
     from polishbot.sensing import _cone_kernel, _fit_kernel
     from polishbot.sim import _loop_kernel, _plant_kernel
-    from polishbot.sim.blocks import joints, supervisor
 
+    # The joint block's and the supervisor's own kernels are left to compile at their first call:
+    # the compiled loop runs their source inside its own (they serve loop = "reference" alone).
     motion = [_plant_kernel.step, _plant_kernel.observe, scurve._plan_kernel, _loop_kernel.run]
-    motion += [joints._joint_law_kernel, joints._ik_kernel, supervisor._supervise_kernel]
     sensing = [_cone_kernel.cone_range_kernel, _cone_kernel.ray_kernel]
     sensing += [_fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel]
     return motion, sensing
@@ -48,14 +49,12 @@ def cached(dispatchers: list[Any]) -> bool:
 
 
 def warm_motion() -> None:
-    """Compile (or load) the plant's step and observation, the joint block's kernels, the
-    planner's and the loop's (a pass of 30 ms)."""
+    """Compile (or load) the plant's step and observation, the planner's kernel and the loop's
+    (a pass of 30 ms)."""
     from polishbot.control import HSIC
     from polishbot.environment import Surface
     from polishbot.planning import Line, Path, PathLimits, plan_path, plan_scurve
     from polishbot.robot import RobotParams
-    from polishbot.sim.blocks.joints import JointBlock
-    from polishbot.sim.blocks.supervisor import Supervisor, SupervisorLimits
     from polishbot.sim.closed_loop import run_closed_loop
     from polishbot.sim.plant import ArmPlant
 
@@ -64,14 +63,6 @@ def warm_motion() -> None:
     y = [0.2, 0.1, -1.4, 0.0, 0.0, 0.0, 0.0, 0.0]
     plant.step_floats(y, (0.0, 0.0, 0.0), 1e-3, 3)
     plant.fast.observe(y)
-    joints = JointBlock(robot, "computed-torque", 15.0, 1e-3, (0.2, 0.1, -1.4), compiled=True)
-    joints.step(y, joints.reference(0.9, 0.3, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    limits = SupervisorLimits(
-        force_max=40.0, penetration_max=0.002, tool_angle_max=0.2, contact_loss_s=0.03,
-        joint_ranges=((0.0, 1.5), (-1.2, 1.5), (-3.5, 0.5)),
-    )  # fmt: skip
-    watch = Supervisor(limits, compiled=True)
-    watch.step(0.0, "polish", (0.7, 0.5, -1.2), 20.0, 0.0, 0.0, 0.9, 0.25, 0.0, True, 0.0)
     plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
     line = plan_path(Path((Line((0.8, 0.313), (0.8006, 0.313)),)), [0.02], PathLimits(amax=1.0, jmax=20.0))
     hsic = HSIC(6.5, 165.0, 0.0, 1e-3, 20.0, (8.9, 3.0, 0.9, 0.09), (5.0, 2.0, 0.5, 0.1))
