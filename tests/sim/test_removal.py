@@ -121,3 +121,28 @@ def test_a_meridian_pass_removes_the_same_at_any_feed_and_in_proportion_to_the_f
     ratio = (sched / force)[body] / (fast / 20.0)[body]
     np.testing.assert_allclose(ratio, 1.0, rtol=2e-2)
     assert force[body].min() < 15.0 < 25.0 < force[body].max()  # the schedule is not idle
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_compiled_sweep_equals_its_numpy_reference(seed: int) -> None:
+    """Random helical paths over a shell whose ρ falls to 2 mm at the poles (the columns within
+    reach wrap round the circle), with dwells and segments of no work: every cell to 1e-12 of
+    the deepest."""
+    rng = np.random.default_rng(seed)
+    grid = RemovalGrid.regular(1.0, lambda s: 0.002 + 0.3 * np.sin(np.pi * s), 0.005, 2 * np.pi / 180)
+    n = 2000
+    s = np.clip(np.cumsum(rng.uniform(0.0, 0.0006, n)), 0.0, 1.0)
+    phi = np.cumsum(rng.uniform(-0.01, 0.05, n))
+    s[300:400], phi[300:400] = s[300], phi[300]  # a dwell
+    work = rng.uniform(0.0, 1.0, n - 1)
+    work[::7] = 0.0
+    ref = swept_depth(grid, s, phi, work, A, KP, compiled=False)
+    got = swept_depth(grid, s, phi, work, A, KP)
+    assert ref.max() > 0.0
+    np.testing.assert_allclose(got, ref, rtol=0.0, atol=1e-12 * ref.max())
+
+
+def test_a_sweep_whose_ends_and_work_do_not_match_is_refused() -> None:
+    grid = RemovalGrid.regular(0.1, np.full(20, RHO), 0.005, 0.1)
+    with pytest.raises(ValueError, match="3 ends and 3 angles for 3 segments"):
+        swept_depth(grid, np.zeros(3), np.zeros(3), np.ones(3), A, KP)

@@ -113,6 +113,7 @@ def swept_depth(
     work: Array,
     half_width: float,
     preston: float,
+    compiled: bool = True,
 ) -> Array:
     """Return the depth removed [m] in each cell of ``grid``, shape ``grid.shape``.
 
@@ -120,7 +121,9 @@ def swept_depth(
     (``s[i+1]``, ``phi[i+1]``) [m, rad] (φ unwrapped or not: each step is taken the short way
     round), doing ``work[i]`` = ∫ F_n·|v_rel| dt [N·m] on each; the work is spread uniformly
     along the segment (the depth at a point is k_p·∫ p·|v_rel| dt). A segment of no length places
-    its work as a dwell, k_p·p(r)·work/F_n.
+    its work as a dwell, k_p·p(r)·work/F_n. ``compiled``: numba's run of the same arithmetic
+    (:mod:`polishbot.sim._removal_kernel`), else this function's numpy loop, its reference (the
+    two agree to 1e-12 of the deepest cell).
     """
     a = float(half_width)
     out = np.zeros(grid.shape)
@@ -131,6 +134,14 @@ def swept_depth(
     s = np.asarray(s, dtype=np.float64)
     phi = np.asarray(phi, dtype=np.float64)
     work = np.asarray(work, dtype=np.float64)
+    if len(s) != len(work) + 1 or len(phi) != len(s):
+        raise ValueError(f"{len(s)} ends and {len(phi)} angles for {len(work)} segments")
+    if compiled:
+        from polishbot.sim._removal_kernel import swept_depth_kernel
+
+        gs, gp, gr = (np.ascontiguousarray(x, dtype=np.float64) for x in (grid.s, grid.phi, grid.rho))
+        swept_depth_kernel(gs, gp, gr, s, phi, work, a, float(preston), out)
+        return out
     for i in np.flatnonzero(work > 0.0):
         s0, s1 = float(s[i]), float(s[i + 1])
         p0 = float(phi[i])
