@@ -246,15 +246,26 @@ def test_a_pass_without_approach_or_retract_logs_the_references_bits(
     limits: bool, kernel_runs: list[bool]
 ) -> None:
     """The planar study: against the wall from the start, the array and the estimator asked every
-    sample (the angle only), on a wavy wall off its drawing; a force limit below the set point
-    stops the pass (no retract: the log ends there)."""
+    sample (the angle only), on a wavy wall off its drawing, the three sensors at their own rates
+    and latencies (one of none: delivered as taken, out of order) through a blackout; a force
+    limit below the set point stops the pass (no retract: the log ends there)."""
     drawn = Surface.shell(x0=0.5)
     real = Deviations(offset_y=0.0015, waviness_amplitude=3e-4).apply(drawn)
     lim = SupervisorLimits(15.0, 0.003, 0.35, 0.5, (ROBOT.d1_range, ROBOT.theta2_range, ROBOT.theta3_range))
     logs = []
     for kernel in (False, True):
         sensing = (
-            RangefinderArray(real, ArrayGeometry(l0=0.25), SensorSpec(rate_hz=50.0), seed=1),
+            RangefinderArray(
+                real,
+                ArrayGeometry(l0=0.25),
+                (
+                    SensorSpec(rate_hz=50.0),
+                    SensorSpec(rate_hz=70.0, latency=0.0, dropout=0.1),
+                    SensorSpec(rate_hz=40.0, latency=0.03, spike=0.2),
+                ),
+                seed=1,
+                blackouts=[(0.6, 0.8)],
+            ),
             WallEstimator(EstimatorConfig(window_time=6.0, max_points=1500), initial_gamma=0.0),
         )
         logs.append(

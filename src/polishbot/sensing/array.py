@@ -331,20 +331,26 @@ class RangefinderArray:
         # A wall shifted by Δy is the given one seen from a face shifted by −Δy.
         seen_from = face if self.wall_shift_y == 0.0 else face - np.array([0.0, self.wall_shift_y])
         hit = cone_range(self.surface, seen_from, axis, spec.beam_half_angle, spec.max_range)
+        # Draw every random number every time, so that one sensor's fate does not shift another's.
+        draws = (self.rng.random(), self.rng.random(), self.rng.random(), self.rng.standard_normal())
+        return self.reading(k, t, face, axis, None if hit is None else hit[0], draws)
+
+    def reading(
+        self, k: int, t: float, face: Array | Sequence[float], axis: Array | Sequence[float],
+        hit: float | None, draws: tuple[float, float, float, float],
+    ) -> Reading:  # fmt: skip
+        """Return sensor k's reading at time t of a beam whose nearest wall lies ``hit`` [m] away
+        (None: none), given the four random numbers drawn for it (dropout, spike, spike's length,
+        noise): the status, then the range with its spike, noise and quantization."""
+        spec = self.sensors[k]
         f = (float(face[0]), float(face[1]))
         ax = (float(axis[0]), float(axis[1]))
-        # Draw every random number every time, so that one sensor's fate does not shift another's.
-        u_drop, u_spike, extra, noise = (
-            self.rng.random(),
-            self.rng.random(),
-            self.rng.random(),
-            self.rng.standard_normal(),
-        )
-        if hit is None or hit[0] < spec.min_range:
+        u_drop, u_spike, extra, noise = draws
+        if hit is None or hit < spec.min_range:
             return Reading(k, t, f, ax, None, "out_of_range")
         if u_drop < spec.dropout or any(a <= t < b for a, b in self.blackouts):
             return Reading(k, t, f, ax, None, "dropout")
-        r = hit[0]
+        r = hit
         if u_spike < spec.spike:
             r += spec.spike_min + extra * (spec.spike_max - spec.spike_min)
         r += spec.noise_std * noise
@@ -353,12 +359,6 @@ class RangefinderArray:
         if r > spec.max_range or r < spec.min_range:
             return Reading(k, t, f, ax, None, "out_of_range")
         return Reading(k, t, f, ax, r, "ok")
-
-    def next_due(self) -> float:
-        """Return the earliest time [s] at which :meth:`step` has a reading to take or deliver
-        (until then, within 1e-12 s, a step returns nothing and changes nothing)."""
-        due = min(self.next_time)
-        return min(due, self.queue[0][0]) if self.queue else due
 
     def step(self, t: float, pose: ArrayPose) -> list[Reading]:
         """Return the readings delivered at time t [s] (taken at their due times, then delayed)."""

@@ -29,6 +29,8 @@ from numba import njit
 
 from polishbot._jitmath import remainder
 from polishbot.robot.kinematics import ik_core
+from polishbot.sensing._cone_kernel import cone_range_kernel
+from polishbot.sensing.array import COARSE
 from polishbot.sim import _plant_kernel as plant
 from polishbot.sim.blocks.joints import joint_law
 from polishbot.sim.blocks.supervisor import supervise
@@ -36,7 +38,7 @@ from polishbot.sim.blocks.supervisor import supervise
 __all__ = ["run"]
 
 # What run returns.
-DONE, CHUNK, SENSE, FAULT = range(4)
+DONE, CHUNK, SENSE, FAULT, FLUSH = range(5)
 
 # The phases (closed_loop.PHASES).
 APPROACH, LANDING, POLISH, RETRACT = range(4)
@@ -351,13 +353,13 @@ K_SIZE = 42
 (
     Y0, A_CX, A_CY, A_SPEED, PHASE_T, SETTLED, TOUCHED, RF0, R_K, REASON, J, G_TOOL, QL0, PHASE, NOW,
     D_ANGLE, D_RATE, D_TORQUE, D_SAT, F_BASE, F_F0, F_RAMP, F_ELAPSED, F_FD, F_USED, TOUCHED_AT,
-    NROWS, NQ, J_REF2, J_REF3, J_INT, J_SAT, OBSERVED, MOUNT, SHIFT, T_NEXT,
+    NROWS, NQ, J_REF2, J_REF3, J_INT, J_SAT, OBSERVED, NEXT_T, NQUEUE, NREAD, NEV, ARR_K,
 ) = (
     0, 8, 9, 10, 11, 12, 13, 14, 19, 20, 21, 22, 23, 26, 27,
     28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38,
-    39, 40, 41, 42, 43, 46, 47, 48, 49, 50,
+    39, 40, 41, 42, 43, 46, 47, 48, 51, 52, 53, 54,
 )  # fmt: skip
-S_SIZE = 51
+S_SIZE = 55
 
 # The abort's record A: reason code (supervisor's 1-9; 10 no contact; 11 unreachable), t, cx, cy,
 # s, and the supervisor's message values (rise, q1-q3, F_n, δ, angle error, phase time, lost since)
@@ -414,13 +416,131 @@ def _touch(
     track_update(tp[1], ts[1], held[1], s, angle, sa, True)
 
 
+# ---- the rangefinders (sensing.array.RangefinderArray) -------------------------------------------
+# spec, a row per sensor: min_range, max_range, half-angle, rate, latency, noise σ, quantization,
+# dropout, spike, spike_min, spike_max. ageo: a, l0, b, ψ, x1.
+R_MIN, R_MAX, R_HALF, R_RATE, R_LAT, R_NOISE, R_QUANT, R_DROP, R_SPIKE, R_SPMIN, R_SPMAX = range(11)
+G_A, G_L0, G_B, G_PSI, G_X1 = range(5)
+# A reading's row (in the queue, then in the log): delivered at (the sample's time, in the log),
+# taken at, the sensor, its face (x, y) and axis (x, y), the range (inf: none), the status (0 ok,
+# 1 dropout, 2 out of range; PENDING: no vertex in the cone, the edge rays left to Python), the
+# face the wall was seen from (x, y), and the four numbers drawn for it.
+Q_DELIV, Q_TAKEN, Q_SENSOR, Q_FX, Q_FY, Q_AX, Q_AY, Q_RANGE, Q_STATUS, Q_SX, Q_SY, Q_DRAWS = range(12)
+Q_SIZE = 15
+PENDING = -1.0
+# An update of the estimator (the readings delivered at a sample, or a query's): the sample, its
+# time, the first of its readings in the log and how many.
+EV_SIZE = 4
+
+
+@njit(cache=True, error_model="numpy")
+def _measure(
+    i: int, t: float, fx: float, fy: float, ax: float, ay: float, shift: float, spec: np.ndarray,
+    blk: np.ndarray, AV: np.ndarray, rng: np.random.Generator, row: np.ndarray,
+) -> None:  # fmt: skip
+    """:meth:`RangefinderArray.measure` of sensor i into ``row`` (its reading, less the delivery)."""
+    sx, sy = fx, fy
+    if shift != 0.0:  # a wall shifted by Δy is the given one seen from a face shifted by −Δy
+        sx, sy = fx - 0.0, fy - shift
+    status, dist, _, _ = cone_range_kernel(AV, sx, sy, ax, ay, spec[i, R_HALF], spec[i, R_MAX], COARSE)
+    u_drop, u_spike, extra, noise = rng.random(), rng.random(), rng.random(), rng.standard_normal()
+    row[Q_TAKEN], row[Q_SENSOR] = t, i
+    row[Q_FX], row[Q_FY], row[Q_AX], row[Q_AY] = fx, fy, ax, ay
+    row[Q_SX], row[Q_SY] = sx, sy
+    row[Q_DRAWS], row[Q_DRAWS + 1], row[Q_DRAWS + 2], row[Q_DRAWS + 3] = u_drop, u_spike, extra, noise
+    row[Q_RANGE] = math.inf
+    if status == -1:
+        row[Q_STATUS] = PENDING
+        return
+    if status == 0 or dist < spec[i, R_MIN]:
+        row[Q_STATUS] = 2.0
+        return
+    dark = False
+    for b in range(blk.shape[0]):
+        if blk[b, 0] <= t < blk[b, 1]:
+            dark = True
+    if u_drop < spec[i, R_DROP] or dark:
+        row[Q_STATUS] = 1.0
+        return
+    r = dist
+    if u_spike < spec[i, R_SPIKE]:
+        r += spec[i, R_SPMIN] + extra * (spec[i, R_SPMAX] - spec[i, R_SPMIN])
+    r += spec[i, R_NOISE] * noise
+    q = spec[i, R_QUANT]
+    if q > 0:
+        r = round(r / q) * q
+    if r > spec[i, R_MAX] or r < spec[i, R_MIN]:
+        row[Q_STATUS] = 2.0
+        return
+    row[Q_RANGE], row[Q_STATUS] = r, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _array_step(
+    k: int, t: float, jx: float, mount: float, shift: float, every: int, S: np.ndarray,
+    spec: np.ndarray, ageo: np.ndarray, blk: np.ndarray, AV: np.ndarray, rng: np.random.Generator,
+    queue: np.ndarray, rbuf: np.ndarray, ev: np.ndarray, f: np.ndarray, a: np.ndarray,
+) -> None:  # fmt: skip
+    """:meth:`RangefinderArray.step` at sample k: the readings due taken into the queue, those
+    whose latency has passed moved to the log ``rbuf``, and the estimator's update recorded in
+    ``ev`` (if any reading came, or the estimator is queried at k); f and a receive the faces and
+    axes."""
+    psi, b = ageo[G_PSI], ageo[G_B]
+    computed = False
+    for i in range(3):
+        if t + 1e-12 >= S[NEXT_T + i]:
+            if not computed:  # sensing.array.sensor_poses, the joint at y = 0
+                computed = True
+                a[0, 0], a[0, 1] = 0.0, 1.0
+                a[1, 0], a[1, 1] = math.cos(mount + 0.5 * psi), math.sin(mount + 0.5 * psi)
+                a[2, 0], a[2, 1] = math.cos(mount - 0.5 * psi), math.sin(mount - 0.5 * psi)
+                f[0, 0], f[0, 1] = (jx + ageo[G_X1]) + b * a[0, 0], 0.0 + b * a[0, 1]
+                for m in range(1, 3):
+                    f[m, 0], f[m, 1] = (jx + ageo[G_L0]) + b * a[m, 0], (0.0 + ageo[G_A]) + b * a[m, 1]
+            n = int(S[NQUEUE])
+            _measure(i, t, f[i, 0], f[i, 1], a[i, 0], a[i, 1], shift, spec, blk, AV, rng, queue[n])
+            queue[n, Q_DELIV] = t + spec[i, R_LAT]
+            S[NQUEUE] = n + 1
+            S[NEXT_T + i] += 1.0 / spec[i, R_RATE]
+            if S[NEXT_T + i] <= t:  # fell behind (large steps): resynchronize
+                S[NEXT_T + i] = t + 1.0 / spec[i, R_RATE]
+    first = int(S[NREAD])
+    count = 0
+    nq = int(S[NQUEUE])
+    while nq > 0 and queue[0, Q_DELIV] <= t + 1e-12:
+        out = rbuf[first + count]
+        for c in range(Q_SIZE):
+            out[c] = queue[0, c]
+        out[Q_DELIV] = t
+        for m in range(1, nq):
+            for c in range(Q_SIZE):
+                queue[m - 1, c] = queue[m, c]
+        nq -= 1
+        count += 1
+    # Different latencies can deliver out of order: keep the queue sorted (stably).
+    for m in range(1, nq):
+        j = m
+        while j > 0 and queue[j - 1, Q_DELIV] > queue[j, Q_DELIV]:
+            for c in range(Q_SIZE):
+                queue[j - 1, c], queue[j, c] = queue[j, c], queue[j - 1, c]
+            j -= 1
+    S[NQUEUE] = nq
+    S[NREAD] = first + count
+    if count > 0 or k % every == 0:
+        e = int(S[NEV])
+        ev[e, 0], ev[e, 1], ev[e, 2], ev[e, 3] = k, t, first, count
+        S[NEV] = e + 1
+
+
 @njit(cache=True, error_model="numpy")
 def run(
     K: np.ndarray, S: np.ndarray, plan: np.ndarray, aims: np.ndarray, profile: np.ndarray,
     dref: np.ndarray, rpos: np.ndarray, P: np.ndarray, V: np.ndarray, T: np.ndarray, hint: np.ndarray,
     jc: np.ndarray, jg: np.ndarray, geo: np.ndarray, lim: np.ndarray, hist: np.ndarray, st: np.ndarray,
     cp: np.ndarray, cs: np.ndarray, tp: np.ndarray, ts: np.ndarray, held: np.ndarray, E: np.ndarray,
-    rows: np.ndarray, qrows: np.ndarray, A: np.ndarray,
+    rows: np.ndarray, qrows: np.ndarray, A: np.ndarray, AV: np.ndarray, spec: np.ndarray,
+    ageo: np.ndarray, blk: np.ndarray, rng: np.random.Generator, queue: np.ndarray, rbuf: np.ndarray,
+    ev: np.ndarray,
 ) -> int:  # fmt: skip
     """Advance the loop from sample S[NOW] until it must return (see the module); the return code.
 
@@ -429,7 +549,11 @@ def run(
     sample; ``rpos`` the retract's distance per sample; P, V, T, hint the plant's; jc, jg, geo the
     joint block's; lim, hist, st the supervisor's; cp, cs the force controller's; tp, ts, held the
     two tracks' (the offset, the angle). ``rows`` and ``qrows`` receive the log and the queries
-    (sample, valid, stale, x, y, γ, taken).
+    (sample, valid, stale, x, y, γ, taken). AV, spec, ageo, blk, rng and queue are the
+    rangefinders' (the wall they see, the sensors, where they sit, the blackouts, the noise's
+    generator, the readings on their way); ``rbuf`` and ``ev`` receive the readings delivered
+    and the estimator's updates for Python to replay (FLUSH: make room; SENSE: and answer the
+    query in E).
     """
     dt, r, stiffness = K[K_DT], K[K_R], K[K_STIFF]
     n_traj = int(K[K_NTRAJ])
@@ -439,6 +563,7 @@ def run(
     has_dep = K[K_HAS_DEPUTY] != 0.0
     n_rows = rows.shape[0]
     u = np.zeros(3)
+    faces, axes = np.empty((3, 2)), np.empty((3, 2))
     y = np.empty(8)
     for i in range(8):
         y[i] = S[Y0 + i]
@@ -458,9 +583,16 @@ def run(
         mount = 0.0
         if has_sense:
             ai = min(j + int(K[K_LOOK]), aims.shape[0] - 1)
-            mount = math.atan2(aims[ai, 1] - K[K_GEO_A], aims[ai, 0] - (y[0] + K[K_L1]) - K[K_GEO_L0])
-            if E[E_K] != k and (k % every == 0 or t + 1e-12 >= S[T_NEXT]):
-                S[MOUNT], S[SHIFT] = mount, shift0
+            jx = y[0] + K[K_L1]
+            mount = math.atan2(aims[ai, 1] - K[K_GEO_A], aims[ai, 0] - jx - K[K_GEO_L0])
+            if S[ARR_K] != k:
+                if S[NREAD] + queue.shape[0] + 3 > rbuf.shape[0] or S[NEV] + 2 > ev.shape[0]:
+                    return FLUSH
+                _array_step(
+                    k, t, jx, mount, shift0, every, S, spec, ageo, blk, AV, rng, queue, rbuf, ev, faces, axes
+                )
+                S[ARR_K] = k
+            if k % every == 0 and E[E_K] != k:
                 return SENSE
         # 0. The deputy body: its rate and the runout's shift are the plant's inputs.
         if has_dep:

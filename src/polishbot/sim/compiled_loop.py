@@ -15,7 +15,7 @@ pass then runs in the interpreter (``run_compiled`` returns None).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -23,7 +23,8 @@ import numpy.typing as npt
 from polishbot.control import HSIC, PID, ExtendedHSIC
 from polishbot.control.base import Controller
 from polishbot.robot import UnreachableError, inverse_kinematics_s
-from polishbot.sensing import ArrayPose
+from polishbot.sensing import Reading
+from polishbot.sensing.array import _edge_only
 from polishbot.sim import _loop_kernel as lk
 from polishbot.sim.blocks.sensing import STATUS_CODES
 from polishbot.sim.blocks.supervisor import CODES, AbortReason
@@ -37,6 +38,8 @@ if TYPE_CHECKING:
 __all__ = ["controller_arrays", "run_compiled"]
 
 Array = npt.NDArray[np.float64]
+#: The readings' status by the kernel's code.
+STATUS_NAMES = {code: name for name, code in STATUS_CODES.items()}
 #: Rows of the log per return to Python (and per call of ``progress``).
 CHUNK_ROWS = 1000
 
@@ -196,10 +199,9 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
         rows_held = max(len(h0), len(h1))
         held = np.zeros((2, rows_held, 3))
         tp, ts = np.stack([tp0, tp1]), np.stack([ts0, ts1])
-        S[lk.T_NEXT] = sense.s.array.next_due()
     else:
         tp, ts, held = np.zeros((2, lk.TP_SIZE)), np.zeros((2, lk.TS_SIZE)), np.zeros((2, 1, 3))
-        S[lk.T_NEXT] = math.inf
+    rangefinders = _array_arrays(p, S)
     E = np.zeros(lk.E_SIZE)
     E[lk.E_K] = -1.0
     A = np.zeros(lk.A_SIZE)
@@ -211,16 +213,21 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
     args = (
         K, S, plan, aims, profile, dref, rpos, fast._P, fast._V, fast._T, fast._hint, jc, jg, geo,
         np.asarray(lim, dtype=np.float64), hist, st, cp, cs, tp, ts, held, E, rows, qrows, A,
+        *rangefinders,
     )  # fmt: skip
+    rbuf, ev = rangefinders[-2], rangefinders[-1]
 
     chunks: list[Array] = []
     queries: list[Array] = []
     readings: list[tuple[float, ...]] = []
     while True:
-        code = lk.run(*args)
+        code = lk.run(*args)  # type: ignore[arg-type]
+        if sense is not None:
+            _replay(p, S, rbuf, ev, readings)
         if code == lk.SENSE:
-            assert sense is not None
-            _sense(p, S, ts, E, plan, readings)
+            _query(p, S, ts, E, plan)
+            continue
+        if code == lk.FLUSH:
             continue
         chunks.append(rows[: int(S[lk.NROWS])].copy())
         queries.append(qrows[: int(S[lk.NQ])].copy())
@@ -232,6 +239,8 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
         if p.progress is not None:
             p.progress(int(S[lk.NOW]))
     fast._observed = int(S[lk.OBSERVED])
+    if sense is not None:
+        _array_back(p, S, rangefinders[5])
     if deputy is not None:
         deputy.angle, deputy.rate = float(S[lk.D_ANGLE]), float(S[lk.D_RATE])
         deputy.torque, deputy.saturated = float(S[lk.D_TORQUE]), bool(S[lk.D_SAT])
@@ -261,36 +270,102 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
     )
 
 
-def _sense(p: _Pass, S: Array, ts: Array, E: Array, plan: Array, log: list[tuple[float, ...]]) -> None:
-    """Serve the kernel's sensing at its sample: the array's readings, the estimator's update
-    and, every ``estimate_every`` samples, its query (SensingBlock.step, less the tracks)."""
+def _array_arrays(p: _Pass, S: Array) -> tuple[Any, ...]:
+    """Return the rangefinders' arrays for the kernel (see _loop_kernel.run), their clocks in S:
+    the wall they see, the sensors' specs, the geometry, the blackouts, the generator (numpy's
+    own: the kernel draws the same numbers from it), the queue, the log and the updates."""
+    if p.sense is None:
+        dummy = (np.zeros((2, 2)), np.zeros((3, 11)), np.zeros(5), np.zeros((0, 2)))
+        return (*dummy, np.random.default_rng(0), np.zeros((1, lk.Q_SIZE)), np.zeros((1, lk.Q_SIZE)),
+                np.zeros((1, lk.EV_SIZE)))  # fmt: skip
+    arr = p.sense.s.array
+    assert not arr.queue  # the block reset it
+    spec = np.array(
+        [
+            [x.min_range, x.max_range, x.beam_half_angle, x.rate_hz, x.latency, x.noise_std, x.quantization,
+             x.dropout, x.spike, x.spike_min, x.spike_max]
+            for x in arr.sensors
+        ]
+    )  # fmt: skip
+    g = arr.geometry
+    ageo = np.array([g.a, g.l0, g.b, g.psi, g.sensor1_x])
+    blk = np.array(arr.blackouts, dtype=np.float64).reshape(-1, 2)
+    S[lk.NEXT_T : lk.NEXT_T + 3] = arr.next_time
+    S[lk.ARR_K] = -1.0
+    pending = sum(math.ceil(x.latency * x.rate_hz) + 2 for x in arr.sensors)
+    every = p.sense.s.estimate_every
+    queue = np.zeros((pending, lk.Q_SIZE))
+    rbuf = np.zeros((pending + 3 * min(every, 1000) + 64, lk.Q_SIZE))
+    ev = np.zeros((min(every, 1000) + 64, lk.EV_SIZE))
+    vertices = np.ascontiguousarray(arr.surface.vertices, dtype=np.float64)
+    return vertices, spec, ageo, blk, arr.rng, queue, rbuf, ev
+
+
+def _reading(p: _Pass, row: list[float]) -> Reading:
+    """Return the reading of a row of the kernel's (finishing one it left to the edge rays)."""
+    arr = p.sense.s.array  # type: ignore[union-attr]
+    i = int(row[lk.Q_SENSOR])
+    face, axis = (row[lk.Q_FX], row[lk.Q_FY]), (row[lk.Q_AX], row[lk.Q_AY])
+    status = row[lk.Q_STATUS]
+    if status == lk.PENDING:
+        spec = arr.sensors[i]
+        seen = np.array((row[lk.Q_SX], row[lk.Q_SY]))
+        hit = _edge_only(
+            arr.surface, seen, np.array(axis), spec.beam_half_angle, spec.max_range, compiled=True
+        )
+        draws = (row[lk.Q_DRAWS], row[lk.Q_DRAWS + 1], row[lk.Q_DRAWS + 2], row[lk.Q_DRAWS + 3])
+        return arr.reading(i, row[lk.Q_TAKEN], face, axis, None if hit is None else hit[0], draws)
+    value = row[lk.Q_RANGE] if status == 0.0 else None
+    return Reading(i, row[lk.Q_TAKEN], face, axis, value, STATUS_NAMES[int(status)])  # type: ignore[arg-type]
+
+
+def _replay(p: _Pass, S: Array, rbuf: Array, ev: Array, log: list[tuple[float, ...]]) -> None:
+    """Run the estimator's updates the kernel recorded, in order, on the readings it delivered
+    (SensingBlock.step's update), and log the readings."""
     sense = p.sense
     assert sense is not None
-    sl = sense.s
+    estimator = sense.s.estimator
+    rows = rbuf[: int(S[lk.NREAD])].tolist()
+    for _, t, first, count in ev[: int(S[lk.NEV])].tolist():
+        readings = []
+        for row in rows[int(first) : int(first + count)]:
+            rd = _reading(p, row)
+            readings.append(rd)
+            rng = math.inf if rd.range is None else rd.range
+            log.append((rd.t, t, rd.sensor, *rd.face, *rd.axis, rng, STATUS_CODES[rd.status]))
+        estimator.update(readings, t)
+    S[lk.NREAD] = S[lk.NEV] = 0.0
+
+
+def _query(p: _Pass, S: Array, ts: Array, E: Array, plan: Array) -> None:
+    """Answer the kernel's query at its sample: the estimate where the drawing's normal through
+    the planned point, corrected so far, meets the wall (SensingBlock.step's query)."""
+    sense = p.sense
+    assert sense is not None
     k = int(S[lk.NOW])
-    t = k * p.dt
-    if p.deputy is not None:
-        sl.array.wall_shift_y = float(S[lk.SHIFT])
-    readings = sl.array.step(t, ArrayPose(float(S[lk.Y0]) + p.robot.l1, float(S[lk.MOUNT])))
-    for rd in readings:
-        rng = math.inf if rd.range is None else rd.range
-        log.append((rd.t, t, rd.sensor, *rd.face, *rd.axis, rng, STATUS_CODES[rd.status]))
-    query = k % sl.estimate_every == 0
-    if readings or query:
-        sl.estimator.update(readings, t)
-    if query:
-        j = int(S[lk.J])
-        px, py, nx, ny = plan[j, 0], plan[j, 1], plan[j, 2], plan[j, 3]
-        off = float(ts[0, lk.V_OUT])
-        qx, qy = px - off * nx, py - off * ny
-        est = sl.estimator.estimate((qx + 0.1 * nx, qy + 0.1 * ny), (-nx, -ny))
-        ok = est.valid and not est.stale
-        E[lk.E_OK], E[lk.E_STALE] = float(est.valid), float(est.stale)
-        E[lk.E_X], E[lk.E_Y] = (est.point[0], est.point[1]) if ok else (0.0, 0.0)
-        E[lk.E_GAMMA] = est.gamma if ok else 0.0
-        E[lk.E_SG], E[lk.E_SD] = est.sigma_gamma, est.sigma_distance
+    j = int(S[lk.J])
+    px, py, nx, ny = plan[j, 0], plan[j, 1], plan[j, 2], plan[j, 3]
+    off = float(ts[0, lk.V_OUT])
+    qx, qy = px - off * nx, py - off * ny
+    est = sense.s.estimator.estimate((qx + 0.1 * nx, qy + 0.1 * ny), (-nx, -ny))
+    ok = est.valid and not est.stale
+    E[lk.E_OK], E[lk.E_STALE] = float(est.valid), float(est.stale)
+    E[lk.E_X], E[lk.E_Y] = (est.point[0], est.point[1]) if ok else (0.0, 0.0)
+    E[lk.E_GAMMA] = est.gamma if ok else 0.0
+    E[lk.E_SG], E[lk.E_SD] = est.sigma_gamma, est.sigma_distance
     E[lk.E_K] = k
-    S[lk.T_NEXT] = sl.array.next_due()
+
+
+def _array_back(p: _Pass, S: Array, queue: Array) -> None:
+    """Leave the array as the kernel's run ended: its clocks, its queue, the wall's last shift."""
+    arr = p.sense.s.array  # type: ignore[union-attr]
+    arr.next_time = [float(x) for x in S[lk.NEXT_T : lk.NEXT_T + 3]]
+    arr.queue.clear()
+    for row in queue[: int(S[lk.NQUEUE])].tolist():
+        arr.queue.append((row[lk.Q_DELIV], _reading(p, row)))
+    if p.deputy is not None:
+        angle = p.deputy.angle + p.deputy.runout_phase
+        arr.wall_shift_y = p.deputy.runout * math.cos(angle)
 
 
 def _reason(p: _Pass, S: Array, A: Array) -> AbortReason | None:
