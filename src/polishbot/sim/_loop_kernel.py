@@ -3,11 +3,12 @@
 One call of :func:`run` advances the loop of :func:`polishbot.sim.closed_loop.run_closed_loop`
 sample by sample: the deputy body, the plant's observation, the tracks of the sensed wall, the
 phases, the force loop (PID, HSIC or ExtendedHSIC), the inverse kinematics and joint loops, the
-supervisor, the row of the log and the plant's RK4 step. It returns to Python:
+supervisor, the row of the log and the plant's RK4 step, and the rangefinders (their clocks,
+cone ranges, noise and delivery). It returns to Python:
 
-* ``SENSE`` at the start of a sample where the rangefinders or the estimator have work (a reading
-  falls due or is delivered, or the estimator is queried): Python runs the array and the
-  estimator, puts the answer in ``E`` and calls again;
+* ``SENSE`` at a sample where the estimator is queried, its rangefinders' step done: Python runs
+  the estimator's updates recorded since the last query, then the query, puts the answer in
+  ``E`` and calls again (``FLUSH``: the buffers of readings are full, the updates only);
 * ``CHUNK`` when the row buffer is full (Python keeps the rows; the progress callback runs);
 * ``FAULT`` when the plant's state turns non-finite;
 * ``DONE`` at the loop's end.

@@ -2,10 +2,12 @@
 
 :func:`run_compiled` packs the blocks :func:`~polishbot.sim.closed_loop.run_closed_loop` built
 (their settings and their state at the start) into the kernel's arrays, runs it, and serves what
-it hands back: at a sample where the rangefinders or the estimator have work, this module runs
-them (the array's readings, the estimator's update and query, in their own compiled kernels) and
-hands the answer in; every thousand samples it keeps the rows and calls ``progress``. The log is
-the same, bit for bit, as the interpreter's run of the blocks (``tests/sim/test_loop_kernel.py``).
+it hands back. The rangefinders run in the kernel; the estimator does not: at each of its
+queries this module runs the estimator's updates the kernel recorded since the last one (the
+readings delivered at each sample, in order; a beam the kernel left to the edge rays finished
+here), then the query, and hands the answer in; every thousand samples it keeps the rows and
+calls ``progress``. The log is the same, bit for bit, as the interpreter's run of the blocks
+(``tests/sim/test_loop_kernel.py``).
 
 A controller other than :class:`~polishbot.control.PID`, :class:`~polishbot.control.HSIC` and
 :class:`~polishbot.control.ExtendedHSIC` (exactly those types) has no port in the kernel: the
@@ -202,6 +204,7 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
     else:
         tp, ts, held = np.zeros((2, lk.TP_SIZE)), np.zeros((2, lk.TS_SIZE)), np.zeros((2, 1, 3))
     rangefinders = _array_arrays(p, S)
+    queue, rbuf, ev = rangefinders[5:]
     E = np.zeros(lk.E_SIZE)
     E[lk.E_K] = -1.0
     A = np.zeros(lk.A_SIZE)
@@ -215,7 +218,6 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
         np.asarray(lim, dtype=np.float64), hist, st, cp, cs, tp, ts, held, E, rows, qrows, A,
         *rangefinders,
     )  # fmt: skip
-    rbuf, ev = rangefinders[-2], rangefinders[-1]
 
     chunks: list[Array] = []
     queries: list[Array] = []
@@ -240,7 +242,7 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
             p.progress(int(S[lk.NOW]))
     fast._observed = int(S[lk.OBSERVED])
     if sense is not None:
-        _array_back(p, S, rangefinders[5])
+        _array_back(p, S, queue)
     if deputy is not None:
         deputy.angle, deputy.rate = float(S[lk.D_ANGLE]), float(S[lk.D_RATE])
         deputy.torque, deputy.saturated = float(S[lk.D_TORQUE]), bool(S[lk.D_SAT])
