@@ -1,7 +1,8 @@
 """Benchmark: the loop's blocks compiled against their interpreted reference, in the same run.
 
-- the default job with the joint block and the supervisor compiled (as the job runs them) and
-  interpreted, five runs of each in turn, the best of each;
+- the default job on the interpreted loop (``[simulation] loop = "reference"``; the compiled loop
+  runs these blocks' source inside its own kernel) with the joint block and the supervisor
+  compiled and interpreted, five runs of each in turn, the best of each;
 - one supervisor step, compiled and interpreted;
 - the beam's edge rays (a beam with no wall vertex inside: the small shell of the spiral's
   tests, seen past its end), compiled and through ``Surface.intersect_ray``.
@@ -32,6 +33,7 @@ from polishbot.sim.scenario import Scenario, default_scenario_text
 
 def _job_ab(rounds: int = 5) -> tuple[float, float]:
     scenario = Scenario.from_toml_text(default_scenario_text(), "default")
+    scenario = scenario.model_copy(update={"simulation": scenario.simulation.replace(loop="reference")})
     run_job(scenario)  # the kernels loaded
     best = {True: math.inf, False: math.inf}
     for _ in range(rounds):
