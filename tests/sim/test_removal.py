@@ -142,7 +142,19 @@ def test_the_compiled_sweep_equals_its_numpy_reference(seed: int) -> None:
     np.testing.assert_allclose(got, ref, rtol=0.0, atol=1e-12 * ref.max())
 
 
-def test_a_sweep_whose_ends_and_work_do_not_match_is_refused() -> None:
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_sweep_of_bad_input_is_refused_by_name_before_any_work(compiled: bool) -> None:
+    """Ends that do not match the work, a NaN or inf anywhere (the compiled sweep would add NaN
+    where the numpy loop raises), a footprint of no width: each refused, naming the value."""
     grid = RemovalGrid.regular(0.1, np.full(20, RHO), 0.005, 0.1)
+    s, phi, work = np.linspace(0.0, 0.05, 4), np.zeros(4), np.ones(3)
     with pytest.raises(ValueError, match="3 ends and 3 angles for 3 segments"):
-        swept_depth(grid, np.zeros(3), np.zeros(3), np.ones(3), A, KP)
+        swept_depth(grid, np.zeros(3), np.zeros(3), work, A, KP, compiled=compiled)
+    for name in ("s", "phi", "work"):
+        for value in (math.nan, math.inf):
+            arrays = {"s": s.copy(), "phi": phi.copy(), "work": work.copy()}
+            arrays[name][1] = value
+            with pytest.raises(ValueError, match=rf"{name}\[1\] = {value} must be finite"):
+                swept_depth(grid, arrays["s"], arrays["phi"], arrays["work"], A, KP, compiled=compiled)
+    with pytest.raises(ValueError, match=r"half_width = 0\.0 must be finite and > 0"):
+        swept_depth(grid, s, phi, work, 0.0, KP, compiled=compiled)

@@ -126,16 +126,20 @@ def swept_depth(
     two agree to 1e-12 of the deepest cell).
     """
     a = float(half_width)
+    s, phi, work = (np.ascontiguousarray(x, dtype=np.float64) for x in (s, phi, work))
+    if len(s) != len(work) + 1 or len(phi) != len(s):
+        raise ValueError(f"{len(s)} ends and {len(phi)} angles for {len(work)} segments")
+    for name, values in (("s", s), ("phi", phi), ("work", work)):
+        if not np.isfinite(values).all():
+            bad = int(np.flatnonzero(~np.isfinite(values))[0])
+            raise ValueError(f"{name}[{bad}] = {values[bad]} must be finite")
+    if not (math.isfinite(a) and a > 0.0 and math.isfinite(preston) and preston >= 0.0):
+        raise ValueError(f"half_width = {a} must be finite and > 0, preston = {preston} finite and >= 0")
     out = np.zeros(grid.shape)
     n_phi = len(grid.phi)
     dphi_cell = 2.0 * math.pi / n_phi
     ds_cell = float(grid.s[1] - grid.s[0]) if len(grid.s) > 1 else max(a, 1e-3)
     p_scale = preston * 3.0 / (2.0 * math.pi * a * a)  # k_p·p₀ per newton
-    s = np.asarray(s, dtype=np.float64)
-    phi = np.asarray(phi, dtype=np.float64)
-    work = np.asarray(work, dtype=np.float64)
-    if len(s) != len(work) + 1 or len(phi) != len(s):
-        raise ValueError(f"{len(s)} ends and {len(phi)} angles for {len(work)} segments")
     if compiled:
         from polishbot.sim._removal_kernel import swept_depth_kernel
 
