@@ -12,6 +12,8 @@ In one run, on this machine:
 - the kernels' start in a fresh process: the plant's cold (an empty numba cache: compiling)
   and warm (the cache filled); every kernel of the job as ``polishbot simulate`` compiles them
   first (:mod:`polishbot.sim.warmup`), on one process and on two, and cached;
+- the compiled job's time split: the loop's kernel, the estimator's updates and queries it
+  hands to Python, and the rest (three timed runs, the best);
 - the job under cProfile (a fourth run), the functions that take the most time.
 
 Target (issue 13): the default job at a real-time factor >= 100.
@@ -23,17 +25,20 @@ from __future__ import annotations
 
 import cProfile
 import io
+import math
 import os
 import pstats
 import subprocess
 import sys
 import tempfile
 import time
+from typing import Any
 
 import numpy as np
 
 from polishbot.environment import Surface
 from polishbot.robot import inverse_kinematics
+from polishbot.sim import _loop_kernel, compiled_loop
 from polishbot.sim.job import run_job
 from polishbot.sim.plant import ArmPlant
 from polishbot.sim.scenario import Scenario, default_scenario_text
@@ -90,6 +95,45 @@ def _plant_alone(scenario: Scenario, n: int, substeps: int, compiled: bool) -> f
     return time.perf_counter() - t0
 
 
+def _split(scenario: Scenario, runs: int = 3) -> tuple[float, dict[str, float]]:
+    """Return the job's wall time and its parts: the loop's kernel, the estimator's updates and
+    queries that the kernel hands to Python, and the rest (planning, setup, the log's path
+    error, the metrics), timed by wrapping those functions (the best of ``runs`` runs)."""
+    names = {"run": "the loop's kernel (samples, plant, rangefinders)"}
+    names["_replay"] = "the estimator's updates (Python)"
+    names["_query"] = "the estimator's queries (Python)"
+    spent = dict.fromkeys(names, 0.0)
+    real = {"run": _loop_kernel.run, "_replay": compiled_loop._replay, "_query": compiled_loop._query}
+
+    def timed(name: str) -> Any:
+        def call(*args: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return real[name](*args)
+            finally:
+                spent[name] += time.perf_counter() - t0
+
+        return call
+
+    best: tuple[float, dict[str, float]] = (math.inf, {})
+    try:
+        _loop_kernel.run = timed("run")
+        compiled_loop._replay, compiled_loop._query = timed("_replay"), timed("_query")
+        for _ in range(runs):
+            spent.update(dict.fromkeys(names, 0.0))
+            t0 = time.perf_counter()
+            run_job(scenario)
+            total = time.perf_counter() - t0
+            if total < best[0]:
+                parts = {names[k]: v for k, v in spent.items()}
+                parts["the rest (planning, setup, path error, metrics)"] = total - sum(spent.values())
+                best = (total, parts)
+    finally:
+        _loop_kernel.run = real["run"]
+        compiled_loop._replay, compiled_loop._query = real["_replay"], real["_query"]
+    return best
+
+
 def main() -> None:
     scenario = Scenario.from_toml_text(default_scenario_text(), "default")
     sim = scenario.simulation
@@ -141,6 +185,10 @@ def main() -> None:
         f"{all_two:.2f} s on two (the sensing's in a second one); cached {all_warm:.2f} s"
     )
     print("target (issue 13): real-time factor >= 100")
+    total, parts = _split(scenario)
+    print(f"the compiled job's time, split (best of 3 timed runs; {total:.2f} s in all):")
+    for name, seconds in parts.items():
+        print(f"  {name:<44} {seconds:6.3f} s ({seconds / total:5.1%})")
     prof = cProfile.Profile()
     prof.enable()
     run_job(scenario)
