@@ -12,8 +12,8 @@ In one run, on this machine:
 - the kernels' start in a fresh process: the plant's cold (an empty numba cache: compiling)
   and warm (the cache filled); every kernel of the job as ``polishbot simulate`` compiles them
   first (:mod:`polishbot.sim.warmup`), on one process and on two, and cached;
-- the compiled job's time split: the loop's kernel, the estimator's updates and queries it
-  hands to Python, and the rest (three timed runs, the best);
+- the compiled job's time split: the loop's kernel, what it hands to Python, and the rest
+  (three timed runs, the best);
 - the job under cProfile (a fourth run), the functions that take the most time.
 
 Target (issue 13): the default job at a real-time factor >= 100.
@@ -96,20 +96,24 @@ def _plant_alone(scenario: Scenario, n: int, substeps: int, compiled: bool) -> f
 
 
 def _split(scenario: Scenario, runs: int = 3) -> tuple[float, dict[str, float]]:
-    """Return the job's wall time and its parts: the loop's kernel, the estimator's updates and
-    queries that the kernel hands to Python, and the rest (planning, setup, the log's path
-    error, the metrics), timed by wrapping those functions (the best of ``runs`` runs)."""
-    names = {"run": "the loop's kernel (samples, plant, rangefinders)"}
-    names["_replay"] = "the estimator's updates (Python)"
-    names["_query"] = "the estimator's queries (Python)"
+    """Return the job's wall time and its parts: the loop's kernel, what it hands to Python (the
+    readings' log, a beam's edge rays, numpy's principal angle at a cold refit) and the rest
+    (planning, setup, the log's path error, the metrics), timed by wrapping those functions (the
+    best of ``runs`` runs)."""
+    names = {
+        "run": "the loop's kernel (plant, blocks, sensors, estimator)",
+        "_replay": "the readings' log (Python)",
+        "_finish": "edge rays of beams with no vertex inside (Python)",
+        "_angle": "principal angles at cold refits (Python)",
+    }
     spent = dict.fromkeys(names, 0.0)
-    real = {"run": _loop_kernel.run, "_replay": compiled_loop._replay, "_query": compiled_loop._query}
+    real = {"run": _loop_kernel.run, **{k: getattr(compiled_loop, k) for k in names if k != "run"}}
 
     def timed(name: str) -> Any:
-        def call(*args: Any) -> Any:
+        def call(*args: Any, **kwargs: Any) -> Any:
             t0 = time.perf_counter()
             try:
-                return real[name](*args)
+                return real[name](*args, **kwargs)
             finally:
                 spent[name] += time.perf_counter() - t0
 
@@ -118,7 +122,9 @@ def _split(scenario: Scenario, runs: int = 3) -> tuple[float, dict[str, float]]:
     best: tuple[float, dict[str, float]] = (math.inf, {})
     try:
         _loop_kernel.run = timed("run")
-        compiled_loop._replay, compiled_loop._query = timed("_replay"), timed("_query")
+        for name in names:
+            if name != "run":
+                setattr(compiled_loop, name, timed(name))
         for _ in range(runs):
             spent.update(dict.fromkeys(names, 0.0))
             t0 = time.perf_counter()
@@ -130,7 +136,9 @@ def _split(scenario: Scenario, runs: int = 3) -> tuple[float, dict[str, float]]:
                 best = (total, parts)
     finally:
         _loop_kernel.run = real["run"]
-        compiled_loop._replay, compiled_loop._query = real["_replay"], real["_query"]
+        for name in names:
+            if name != "run":
+                setattr(compiled_loop, name, real[name])
     return best
 
 

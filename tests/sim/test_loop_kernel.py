@@ -157,6 +157,22 @@ def kernel_runs(monkeypatch: pytest.MonkeyPatch) -> list[bool]:
     return runs
 
 
+@pytest.fixture
+def estimator_in_kernel(monkeypatch: pytest.MonkeyPatch) -> list[bool]:
+    """Record, for each compiled pass with sensing, whether the kernel ran the estimator itself."""
+    seen: list[bool] = []
+    real = compiled_loop._estimator_arrays
+
+    def spy(p, K):  # type: ignore[no-untyped-def]
+        out = real(p, K)
+        if p.sense is not None:
+            seen.append(bool(K[lk.K_EST]))
+        return out
+
+    monkeypatch.setattr(compiled_loop, "_estimator_arrays", spy)
+    return seen
+
+
 def _reference(sc: Scenario) -> Scenario:
     return sc.model_copy(update={"simulation": sc.simulation.replace(loop="reference")})
 
@@ -191,6 +207,7 @@ CASES = {
         "control.hsic": {"form": "positional"},
     },
     "no sensing": {"sensing": {"enabled": False}},
+    "the numpy estimator (replayed in Python)": {"simulation": {"estimator": "reference"}},
     "queried every sample, the angle only": {"sensing": {"estimate_every": 1, "correct_distance": False}},
     "a step ridden through": {
         "deviations": {"step_height": 0.0015, "step_at": 0.8},
@@ -227,9 +244,13 @@ def _sections(case: dict[str, dict[str, object]]) -> dict[str, dict[str, object]
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", list(CASES))
-def test_a_job_on_the_compiled_loop_logs_the_references_bits(name: str, kernel_runs: list[bool]) -> None:
+def test_a_job_on_the_compiled_loop_logs_the_references_bits(
+    name: str, kernel_runs: list[bool], estimator_in_kernel: list[bool]
+) -> None:
     ref, got = _both(_scenario(**_sections(CASES[name])))
     assert kernel_runs == [True]
+    sensing = CASES[name].get("sensing", {}).get("enabled", True)
+    assert estimator_in_kernel == ([not name.startswith("the numpy")] if sensing else [])
     _assert_same(ref, got)
     if name in WHAT:
         assert got.log.status == "aborted" and got.log.abort_reason is not None

@@ -287,7 +287,7 @@ class WallEstimator:
     def _fit(self, focus: Array) -> _LocalFit | None:
         cfg = self.config
         if self.model is not None:
-            angle = float(self.model.gamma_at(focus[None], cfg.bandwidth)[0])
+            angle = self.model.gamma_at_s(float(focus[0]), float(focus[1]), cfg.bandwidth)
         elif self.gamma_hint is not None:
             angle = self.gamma_hint
         else:
@@ -350,7 +350,7 @@ class WallEstimator:
         """Return the wall estimate where the ray origin + t·direction meets the wall."""
         ox, oy = float(origin[0]), float(origin[1])
         dx, dy = float(direction[0]), float(direction[1])
-        norm = math.hypot(dx, dy)
+        norm = math.sqrt(dx * dx + dy * dy)  # not hypot: CPython's own, which a kernel cannot repeat
         if not (math.isfinite(ox + oy) and 0.0 < norm < math.inf):
             bad = ("origin", origin) if not math.isfinite(ox + oy) else ("direction", direction)
             raise ParameterError(bad[0], bad[1], "must be finite, and the direction not zero")
@@ -368,11 +368,16 @@ class WallEstimator:
             if focus is not None and fit is not None:
                 # Refit once around the fit's own hit, which is closer to the query's.
                 hit = fit.hit(ray)
-                if hit is not None and math.dist(hit, focus) > 0.25 * self.config.bandwidth:
+                hx, hy = (
+                    (float(hit[0]) - float(focus[0]), float(hit[1]) - float(focus[1]))
+                    if hit is not None
+                    else (0, 0)
+                )
+                if hit is not None and math.sqrt(hx * hx + hy * hy) > 0.25 * self.config.bandwidth:
                     self.model = fit
                     fit = self._fit(hit) or fit
                 self.model = fit
-                self.gamma_hint = float(fit.gamma_at(fit.origin[None])[0])
+                self.gamma_hint = fit.gamma_at_s(float(fit.origin[0]), float(fit.origin[1]))
                 self._dirty = False
                 self._new = 0
         faults = dict(self.faults)
@@ -541,6 +546,15 @@ class _LocalFit:
         """Return v(u) [m]."""
         c0, c1, c2, c3 = self.coef.tolist()
         return c0 + u * (c1 + u * (c2 + u * c3))  # type: ignore[no-any-return]
+
+    def gamma_at_s(self, x: float, y: float, reach: float = math.inf) -> float:
+        """Return :meth:`gamma_at` of the point (x, y) in plain floats (numpy's 2×2 product and
+        ``arctan`` differ from them in the last bit; a compiled kernel repeats these)."""
+        c, s = math.cos(self.angle), math.sin(self.angle)
+        u = (x - float(self.origin[0])) * c + (y - float(self.origin[1])) * s
+        u = min(max(u, -reach), reach)
+        _, c1, c2, c3 = self.coef.tolist()
+        return self.angle + math.atan(c1 + u * (2.0 * c2 + 3.0 * c3 * u))
 
     def gamma_at(self, p: Array, reach: float = math.inf) -> Array:
         """Return γ of the fit at the u of p, with u clipped to ±reach (no wild extrapolation)."""

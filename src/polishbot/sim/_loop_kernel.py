@@ -31,6 +31,18 @@ from numba import njit
 from polishbot._jitmath import remainder
 from polishbot.robot.kinematics import ik_core
 from polishbot.sensing._cone_kernel import cone_range_kernel
+from polishbot.sensing._estimator_kernel import (
+    A_GAMMA,
+    A_SD,
+    A_SG,
+    A_STALE,
+    A_VALID,
+    A_X,
+    A_Y,
+    NEED_ANGLE,
+    est_query,
+    est_update,
+)
 from polishbot.sensing.array import COARSE
 from polishbot.sim import _plant_kernel as plant
 from polishbot.sim.blocks.joints import joint_law
@@ -39,7 +51,7 @@ from polishbot.sim.blocks.supervisor import supervise
 __all__ = ["run"]
 
 # What run returns.
-DONE, CHUNK, SENSE, FAULT, FLUSH = range(5)
+DONE, CHUNK, SENSE, FAULT, FLUSH, FINISH, ANGLE = range(7)
 
 # The phases (closed_loop.PHASES).
 APPROACH, LANDING, POLISH, RETRACT = range(4)
@@ -347,20 +359,20 @@ def track_step(tp: np.ndarray, ts: np.ndarray, s: float) -> float:
     K_HAS_SENSE, K_CORRECT, K_EVERY, K_LOOK, K_GEO_A, K_GEO_L0, K_SIG_OFF, K_SIG_ANG,
     K_HAS_SUP, K_JMODE, K_HAS_PROFILE,
     K_HAS_DEPUTY, K_DJ, K_DB, K_DTMAX, K_DKP, K_DKD, K_RUNOUT, K_RPHASE,
-    K_RESYNC,
-) = range(42)  # fmt: skip
-K_SIZE = 42
+    K_RESYNC, K_EST,
+) = range(43)  # fmt: skip
+K_SIZE = 43
 
 (
     Y0, A_CX, A_CY, A_SPEED, PHASE_T, SETTLED, TOUCHED, RF0, R_K, REASON, J, G_TOOL, QL0, PHASE, NOW,
     D_ANGLE, D_RATE, D_TORQUE, D_SAT, F_BASE, F_F0, F_RAMP, F_ELAPSED, F_FD, F_USED, TOUCHED_AT,
-    NROWS, NQ, J_REF2, J_REF3, J_INT, J_SAT, OBSERVED, NEXT_T, NQUEUE, NREAD, NEV, ARR_K,
+    NROWS, NQ, J_REF2, J_REF3, J_INT, J_SAT, OBSERVED, NEXT_T, NQUEUE, NREAD, NEV, ARR_K, EV_DONE,
 ) = (
     0, 8, 9, 10, 11, 12, 13, 14, 19, 20, 21, 22, 23, 26, 27,
     28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38,
-    39, 40, 41, 42, 43, 46, 47, 48, 51, 52, 53, 54,
+    39, 40, 41, 42, 43, 46, 47, 48, 51, 52, 53, 54, 55,
 )  # fmt: skip
-S_SIZE = 55
+S_SIZE = 56
 
 # The abort's record A: reason code (supervisor's 1-9; 10 no contact; 11 unreachable), t, cx, cy,
 # s, and the supervisor's message values (rise, q1-q3, F_n, δ, angle error, phase time, lost since)
@@ -368,10 +380,11 @@ S_SIZE = 55
 NO_CONTACT, UNREACHABLE = 10, 11
 A_SIZE = 15
 
-# The estimate E Python hands in at a SENSE sample: the sample it is for, valid, stale, the wall
-# point (x, y), γ, σ_γ, σ_d.
-E_K, E_OK, E_STALE, E_X, E_Y, E_GAMMA, E_SG, E_SD = range(8)
-E_SIZE = 8
+# The estimate at a query (Python's at a SENSE sample, or the kernel's own estimator's): the
+# sample it is for, valid, stale, the wall point (x, y), γ, σ_γ, σ_d; and the principal angle
+# Python hands in at an ANGLE sample (the sample, the angle; NaN: none).
+E_K, E_OK, E_STALE, E_X, E_Y, E_GAMMA, E_SG, E_SD, E_ANGLE_K, E_ANGLE = range(10)
+E_SIZE = 10
 
 
 @njit(cache=True, error_model="numpy")
@@ -541,7 +554,10 @@ def run(
     cp: np.ndarray, cs: np.ndarray, tp: np.ndarray, ts: np.ndarray, held: np.ndarray, E: np.ndarray,
     rows: np.ndarray, qrows: np.ndarray, A: np.ndarray, AV: np.ndarray, spec: np.ndarray,
     ageo: np.ndarray, blk: np.ndarray, rng: np.random.Generator, queue: np.ndarray, rbuf: np.ndarray,
-    ev: np.ndarray,
+    ev: np.ndarray, X: np.ndarray, ecfg: np.ndarray, esettings: np.ndarray, bf: np.ndarray,
+    ba: np.ndarray, br: np.ndarray, bt: np.ndarray, bp: np.ndarray, bfl: np.ndarray, mf: np.ndarray,
+    mc: np.ndarray, mv: np.ndarray, cf: np.ndarray, cc: np.ndarray, cv: np.ndarray, elast: np.ndarray,
+    eout: np.ndarray,
 ) -> int:  # fmt: skip
     """Advance the loop from sample S[NOW] until it must return (see the module); the return code.
 
@@ -554,7 +570,9 @@ def run(
     rangefinders' (the wall they see, the sensors, where they sit, the blackouts, the noise's
     generator, the readings on their way); ``rbuf`` and ``ev`` receive the readings delivered
     and the estimator's updates for Python to replay (FLUSH: make room; SENSE: and answer the
-    query in E).
+    query in E). With K_EST the kernel runs the estimator itself (sensing._estimator_kernel, on
+    X ... eout) and returns only to have a reading's edge rays finished (FINISH) or numpy's
+    principal angle handed in (ANGLE).
     """
     dt, r, stiffness = K[K_DT], K[K_R], K[K_STIFF]
     n_traj = int(K[K_NTRAJ])
@@ -593,8 +611,35 @@ def run(
                     k, t, jx, mount, shift0, every, S, spec, ageo, blk, AV, rng, queue, rbuf, ev, faces, axes
                 )
                 S[ARR_K] = k
-            if k % every == 0 and E[E_K] != k:
-                return SENSE
+            if K[K_EST] == 0.0:
+                if k % every == 0 and E[E_K] != k:
+                    return SENSE
+            else:
+                while S[EV_DONE] < S[NEV]:  # the estimator's updates, in order
+                    e = int(S[EV_DONE])
+                    first, count = int(ev[e, 2]), int(ev[e, 3])
+                    for row_i in range(first, first + count):
+                        if rbuf[row_i, Q_STATUS] == PENDING:
+                            return FINISH
+                    est_update(X, ecfg, bf, ba, br, bt, bp, bfl, rbuf, first, count, ev[e, 1])
+                    S[EV_DONE] = e + 1
+                if k % every == 0 and E[E_K] != k:
+                    # The query from the point corrected so far, along the drawing's normal.
+                    off_q = ts[0, V_OUT]
+                    qnx, qny = plan[j, 2], plan[j, 3]
+                    qx, qy = plan[j, 0] - off_q * qnx, plan[j, 1] - off_q * qny
+                    code = est_query(
+                        X, ecfg, esettings, bf, ba, br, bp, bfl, mf, mc, mv, cf, cc, cv, elast,
+                        qx + 0.1 * qnx, qy + 0.1 * qny, -qnx, -qny, E[E_ANGLE_K] == k, E[E_ANGLE], eout,
+                    )  # fmt: skip
+                    if code == NEED_ANGLE:
+                        return ANGLE
+                    ok_q = eout[A_VALID] != 0.0 and eout[A_STALE] == 0.0
+                    E[E_OK], E[E_STALE] = eout[A_VALID], eout[A_STALE]
+                    E[E_X], E[E_Y] = (eout[A_X], eout[A_Y]) if ok_q else (0.0, 0.0)
+                    E[E_GAMMA] = eout[A_GAMMA] if ok_q else 0.0
+                    E[E_SG], E[E_SD] = eout[A_SG], eout[A_SD]
+                    E[E_K] = k
         # 0. The deputy body: its rate and the runout's shift are the plant's inputs.
         if has_dep:
             P[12] = S[D_RATE]

@@ -25,8 +25,17 @@ import numpy.typing as npt
 from polishbot.control import HSIC, PID, ExtendedHSIC
 from polishbot.control.base import Controller
 from polishbot.robot import UnreachableError, inverse_kinematics_s
-from polishbot.sensing import Reading
+from polishbot.sensing import Reading, WallEstimator
+from polishbot.sensing import _estimator_kernel as ek
 from polishbot.sensing.array import _edge_only
+from polishbot.sensing.estimator import (
+    COLD_START_EXTRA,
+    FAULT_KINDS,
+    RESTART_AFTER,
+    _kernel_settings,
+    _principal_angle,
+    _top_order,
+)
 from polishbot.sim import _loop_kernel as lk
 from polishbot.sim.blocks.sensing import STATUS_CODES
 from polishbot.sim.blocks.supervisor import CODES, AbortReason
@@ -205,6 +214,7 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
         tp, ts, held = np.zeros((2, lk.TP_SIZE)), np.zeros((2, lk.TS_SIZE)), np.zeros((2, 1, 3))
     rangefinders = _array_arrays(p, S)
     queue, rbuf, ev = rangefinders[5:]
+    estimator = _estimator_arrays(p, K)
     E = np.zeros(lk.E_SIZE)
     E[lk.E_K] = -1.0
     A = np.zeros(lk.A_SIZE)
@@ -216,16 +226,23 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
     args = (
         K, S, plan, aims, profile, dref, rpos, fast._P, fast._V, fast._T, fast._hint, jc, jg, geo,
         np.asarray(lim, dtype=np.float64), hist, st, cp, cs, tp, ts, held, E, rows, qrows, A,
-        *rangefinders,
+        *rangefinders, *estimator,
     )  # fmt: skip
+    in_kernel = K[lk.K_EST] != 0.0
 
     chunks: list[Array] = []
     queries: list[Array] = []
     readings: list[tuple[float, ...]] = []
     while True:
         code = lk.run(*args)  # type: ignore[arg-type]
+        if code == lk.FINISH:
+            _finish(p, S, rbuf)
+            continue
+        if code == lk.ANGLE:
+            _angle(p, S, E, estimator)
+            continue
         if sense is not None:
-            _replay(p, S, rbuf, ev, readings)
+            _replay(p, S, rbuf, ev, readings, update=not in_kernel)
         if code == lk.SENSE:
             _query(p, S, ts, E, plan)
             continue
@@ -252,6 +269,9 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
     modes = tuple(lk.MODE_NAMES[int(m)] for m in a[:, 39])
     faults: dict[str, int] = {}
     if sense is not None:
+        if in_kernel:
+            X = estimator[0]
+            sense.s.estimator.faults = {name: int(X[ek.X_FAULTS + i]) for i, name in enumerate(FAULT_KINDS)}
         faults = {
             **sense.s.estimator.faults,
             "estimate_rejected": int(ts[0, lk.V_REJ] + ts[1, lk.V_REJ]),
@@ -295,10 +315,10 @@ def _array_arrays(p: _Pass, S: Array) -> tuple[Any, ...]:
     S[lk.NEXT_T : lk.NEXT_T + 3] = arr.next_time
     S[lk.ARR_K] = -1.0
     pending = sum(math.ceil(x.latency * x.rate_hz) + 2 for x in arr.sensors)
-    every = p.sense.s.estimate_every
+    # Room for a chunk of rows (the kernel returns every CHUNK_ROWS samples at the latest).
     queue = np.zeros((pending, lk.Q_SIZE))
-    rbuf = np.zeros((pending + 3 * min(every, 1000) + 64, lk.Q_SIZE))
-    ev = np.zeros((min(every, 1000) + 64, lk.EV_SIZE))
+    rbuf = np.zeros((pending + 3 * CHUNK_ROWS + 64, lk.Q_SIZE))
+    ev = np.zeros((CHUNK_ROWS + 64, lk.EV_SIZE))
     vertices = np.ascontiguousarray(arr.surface.vertices, dtype=np.float64)
     return vertices, spec, ageo, blk, arr.rng, queue, rbuf, ev
 
@@ -321,9 +341,11 @@ def _reading(p: _Pass, row: list[float]) -> Reading:
     return Reading(i, row[lk.Q_TAKEN], face, axis, value, STATUS_NAMES[int(status)])  # type: ignore[arg-type]
 
 
-def _replay(p: _Pass, S: Array, rbuf: Array, ev: Array, log: list[tuple[float, ...]]) -> None:
-    """Run the estimator's updates the kernel recorded, in order, on the readings it delivered
-    (SensingBlock.step's update), and log the readings."""
+def _replay(
+    p: _Pass, S: Array, rbuf: Array, ev: Array, log: list[tuple[float, ...]], update: bool = True
+) -> None:
+    """Log the readings the kernel delivered and, with ``update``, run the estimator's updates it
+    recorded on them, in order (SensingBlock.step's update; else the kernel ran them)."""
     sense = p.sense
     assert sense is not None
     estimator = sense.s.estimator
@@ -335,8 +357,62 @@ def _replay(p: _Pass, S: Array, rbuf: Array, ev: Array, log: list[tuple[float, .
             readings.append(rd)
             rng = math.inf if rd.range is None else rd.range
             log.append((rd.t, t, rd.sensor, *rd.face, *rd.axis, rng, STATUS_CODES[rd.status]))
-        estimator.update(readings, t)
-    S[lk.NREAD] = S[lk.NEV] = 0.0
+        if update:
+            estimator.update(readings, t)
+    S[lk.NREAD] = S[lk.NEV] = S[lk.EV_DONE] = 0.0
+
+
+def _finish(p: _Pass, S: Array, rbuf: Array) -> None:
+    """Finish the delivered readings the kernel left to the edge rays, in place."""
+    for r in range(int(S[lk.NREAD])):
+        if rbuf[r, lk.Q_STATUS] == lk.PENDING:
+            rd = _reading(p, rbuf[r].tolist())
+            rbuf[r, lk.Q_RANGE] = math.inf if rd.range is None else rd.range
+            rbuf[r, lk.Q_STATUS] = STATUS_CODES[rd.status]
+
+
+def _angle(p: _Pass, S: Array, E: Array, est: tuple[Any, ...]) -> None:
+    """Hand the kernel's estimator numpy's principal angle of the echoes near its focus (a
+    refit without a fit or a hint: WallEstimator._fit's, through _principal_angle)."""
+    X, out, bp = est[0], est[-1], est[7]
+    lo, hi = int(X[ek.X_LO]), int(X[ek.X_HI])
+    cfg = p.sense.s.estimator.config  # type: ignore[union-attr]
+    angle = _principal_angle(bp[lo:hi], np.array((out[ek.A_X], out[ek.A_Y])), cfg)
+    E[lk.E_ANGLE_K] = S[lk.NOW]
+    E[lk.E_ANGLE] = math.nan if angle is None else angle
+
+
+def _estimator_arrays(p: _Pass, K: Array) -> tuple[Any, ...]:
+    """Return the kernel's estimator (sensing._estimator_kernel) as the block left it (reset),
+    and set K_EST where it can run there: a WallEstimator with its compiled refit."""
+    sense = p.sense
+    est = sense.s.estimator if sense is not None else None
+    run_here = est is not None and type(est) is WallEstimator and est.compiled and est.model is None
+    K[lk.K_EST] = float(run_here)
+    cap = 8
+    X = np.zeros(ek.X_SIZE)
+    cfg_v = np.zeros(ek.CFG_SIZE)
+    settings = np.zeros(7)
+    if run_here:
+        assert est is not None and sense is not None
+        c = est.config
+        arr = sense.s.array
+        cap = c.max_points + sum(math.ceil(x.latency * x.rate_hz) + 2 for x in arr.sensors) + 8
+        cfg_v[:] = (
+            c.noise_std, c.window_time, c.max_points, c.min_points, c.refit_every, c.stale_after,
+            c.gamma_growth, c.distance_growth, c.bandwidth, c.iterations, c.max_sigma_gamma,
+            c.max_extrapolation, _top_order(c), est.half_angle, COLD_START_EXTRA, RESTART_AFTER,
+        )  # fmt: skip
+        settings[:] = _kernel_settings(c, None)[3]
+        X[ek.X_INORDER] = 1.0
+        X[ek.X_ACCEPT], X[ek.X_NOW] = est.last_accept, est.now
+        X[ek.X_HINT] = math.nan if est.gamma_hint is None else est.gamma_hint
+        X[ek.X_TRIM] = est._last_trim
+    buffers = (np.zeros((cap, 2)), np.zeros((cap, 2)), np.zeros(cap), np.zeros(cap), np.zeros((cap, 2)))
+    flagged = np.zeros(cap, dtype=np.bool_)
+    models = (np.zeros(ek.M_SIZE), np.zeros(4), np.zeros((4, 4)), np.zeros(ek.M_SIZE), np.zeros(4),
+              np.zeros((4, 4)))  # fmt: skip
+    return (X, cfg_v, settings, *buffers, flagged, *models, np.zeros(5), np.zeros(ek.A_SIZE))
 
 
 def _query(p: _Pass, S: Array, ts: Array, E: Array, plan: Array) -> None:
