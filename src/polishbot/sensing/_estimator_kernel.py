@@ -231,13 +231,12 @@ def _fit(
     held fit (mf, mc) if any, into the candidate (cf, cc, cv); whether it fitted."""
     lo, hi = int(X[X_LO]), int(X[X_HI])
     has_init = X[X_MODEL] != 0.0
-    frame = np.empty(3)
+    frame = np.zeros(3)
     init_coef = np.zeros(4)
     if has_init:
         frame[0], frame[1], frame[2] = mf[M_OX], mf[M_OY], mf[M_ANGLE]
-        init_coef[:] = mc
-    else:
-        frame[:] = 0.0
+        for i in range(4):
+            init_coef[i] = mc[i]
     iterations = int(cfg[C_ITER]) + (0 if has_init else int(cfg[C_COLD]))
     fitted, fangle, sigma, n_w, u_lo, u_hi, outliers = refit_window_kernel(
         bf[lo:hi], ba[lo:hi], br[lo:hi], bp[lo:hi], bfl[lo:hi], fx, fy, angle, cfg[C_HALF], has_init,
@@ -249,6 +248,20 @@ def _fit(
     cf[M_OX], cf[M_OY], cf[M_ANGLE], cf[M_SIGMA], cf[M_N] = fx, fy, fangle, sigma, n_w
     cf[M_ULO], cf[M_UHI] = u_lo, u_hi
     return True
+
+
+@njit(cache=True, error_model="numpy")
+def _hold(
+    cf: np.ndarray, cc: np.ndarray, cv: np.ndarray, mf: np.ndarray, mc: np.ndarray, mv: np.ndarray
+) -> None:
+    """Copy the candidate fit into the held one (loops: numba's slice assignment compiles its
+    shape checks' error messages, seconds of compilation)."""
+    for i in range(M_SIZE):
+        mf[i] = cf[i]
+    for i in range(4):
+        mc[i] = cc[i]
+        for m in range(4):
+            mv[i, m] = cv[i, m]
 
 
 @njit(cache=True, error_model="numpy")
@@ -305,7 +318,7 @@ def est_query(
             _failed(X, cfg, bf, ba, br, bp, bfl)
         if ahead and fitted:
             u, t_hit = _ray(cf, cc, ox, oy, dx, dy)
-            mf[:], mc[:], mv[:, :] = cf, cc, cv  # the fit is held (then perhaps the second)
+            _hold(cf, cc, cv, mf, mc, mv)  # the fit is held (then perhaps the second)
             X[X_MODEL] = 1.0
             if not math.isnan(t_hit):
                 hx, hy = _world(cf, cc, u)
@@ -314,7 +327,7 @@ def est_query(
                     # Refit once around the fit's own hit, from it (a failed one keeps it).
                     angle2 = _gamma_at(mf, mc, hx, hy, cfg[C_BW])
                     if _fit(X, cfg, settings, bf, ba, br, bp, bfl, hx, hy, angle2, mf, mc, cf, cc, cv):
-                        mf[:], mc[:], mv[:, :] = cf, cc, cv
+                        _hold(cf, cc, cv, mf, mc, mv)
             X[X_HINT] = _gamma_at(mf, mc, mf[M_OX], mf[M_OY], math.inf)
             X[X_DIRTY] = 0.0
             X[X_NEW] = 0.0

@@ -22,7 +22,7 @@ import sys
 import time
 from typing import Any
 
-__all__ = ["cached", "warm", "warm_motion", "warm_sensing"]
+__all__ = ["cached", "warm", "warm_loop", "warm_motion", "warm_sensing"]
 
 
 def _dispatchers() -> tuple[list[Any], list[Any]]:
@@ -48,22 +48,70 @@ def cached(dispatchers: list[Any]) -> bool:
         return True
 
 
-def warm_motion() -> None:
-    """Compile (or load) the plant's step and observation, the planner's kernel and the loop's
-    (a pass of 30 ms)."""
+def warm_motion(loop: bool = True) -> None:
+    """Compile (or load) the plant's step and observation, the planner's kernel and, with
+    ``loop``, the loop's (:func:`warm_loop`)."""
+    from polishbot.environment import Surface
+    from polishbot.planning import plan_scurve
+    from polishbot.robot import RobotParams
+    from polishbot.sim.plant import ArmPlant
+
+    plant = ArmPlant(RobotParams(), Surface.shell(), compiled=True)
+    y = [0.2, 0.1, -1.4, 0.0, 0.0, 0.0, 0.0, 0.0]
+    plant.step_floats(y, (0.0, 0.0, 0.0), 1e-3, 3)
+    plant.fast.observe(y)
+    plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
+    _warm_loop_parts()
+    if loop:
+        warm_loop()
+
+
+def _warm_loop_parts() -> None:
+    """Compile the loop kernel's callees that do not call the estimator's refit, on arrays of
+    the types the loop passes them (the controllers, the tracks, the rangefinders' step, the
+    estimator's update), so that they compile beside the helper, not after it."""
+    import numpy as np
+
+    from polishbot.control import HSIC
+    from polishbot.sensing import _estimator_kernel as ek
+    from polishbot.sim import _loop_kernel as lk
+    from polishbot.sim.blocks.tracker import Track, TrackParams
+    from polishbot.sim.compiled_loop import _track_arrays, controller_arrays
+
+    arrays = controller_arrays(HSIC(6.5, 165.0, 0.0, 1e-3, 20.0, (8.9, 3.0, 0.9, 0.09), (5.0, 2.0, 0.5, 0.1)))
+    assert arrays is not None
+    lk.ctrl_reset(*arrays)
+    lk.ctrl_update(*arrays, 1.0)
+    tp, ts, _ = _track_arrays(Track(TrackParams(0.05, 0.5, 5.0, 3e-4), 1e-3))
+    lk.track_snap(tp, ts, 0.0, 0.0, 1e-3)
+    lk.track_step(tp, ts, 0.0)
+    S = np.zeros(lk.S_SIZE)
+    S[lk.NEXT_T : lk.NEXT_T + 3] = 1.0  # no sensor due: the step compiles, takes nothing
+    rows = np.zeros((4, lk.Q_SIZE))
+    lk._array_step(
+        0, 0.0, 0.0, 0.0, 0.0, 1, S, np.zeros((3, 11)), np.zeros(5), np.zeros((0, 2)), np.zeros((2, 2)),
+        np.random.default_rng(0), np.zeros((2, lk.Q_SIZE)), rows, np.zeros((2, lk.EV_SIZE)),
+        np.zeros((3, 2)), np.zeros((3, 2)),
+    )  # fmt: skip
+    cap = 4
+    ek.est_update(
+        np.zeros(ek.X_SIZE), np.zeros(ek.CFG_SIZE), np.zeros((cap, 2)), np.zeros((cap, 2)), np.zeros(cap),
+        np.zeros(cap), np.zeros((cap, 2)), np.zeros(cap, dtype=np.bool_), rows, 0, 0, 0.0,
+    )  # fmt: skip
+
+
+def warm_loop() -> None:
+    """Compile (or load) the loop's kernel, which calls the plant's and the estimator's: a pass
+    of 30 ms (its refit and focus load from the cache if :func:`warm_sensing` filled it)."""
     from polishbot.control import HSIC
     from polishbot.environment import Surface
-    from polishbot.planning import Line, Path, PathLimits, plan_path, plan_scurve
+    from polishbot.planning import Line, Path, PathLimits, plan_path
     from polishbot.robot import RobotParams
     from polishbot.sim.closed_loop import run_closed_loop
     from polishbot.sim.plant import ArmPlant
 
     robot = RobotParams()
     plant = ArmPlant(robot, Surface.shell(), compiled=True)
-    y = [0.2, 0.1, -1.4, 0.0, 0.0, 0.0, 0.0, 0.0]
-    plant.step_floats(y, (0.0, 0.0, 0.0), 1e-3, 3)
-    plant.fast.observe(y)
-    plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
     line = plan_path(Path((Line((0.8, 0.313), (0.8006, 0.313)),)), [0.02], PathLimits(amax=1.0, jmax=20.0))
     hsic = HSIC(6.5, 165.0, 0.0, 1e-3, 20.0, (8.9, 3.0, 0.9, 0.09), (5.0, 2.0, 0.5, 0.1))
     run_closed_loop(robot, plant.surface, line.sample(1e-3), hsic, plant=plant, kernel=True)
@@ -89,11 +137,13 @@ def warm(parallel: bool = True) -> float:
     motion, sensing = _dispatchers()
     helper = None
     if parallel and (os.cpu_count() or 1) > 1 and not cached(sensing):
-        code = "from polishbot.sim.warmup import warm_sensing; warm_sensing()"
+        # The helper compiles the sensing's kernels, then the loop's, which calls them; this
+        # process meanwhile compiles the plant's, the planner's and the loop's other parts.
+        code = "from polishbot.sim.warmup import warm_loop, warm_sensing; warm_sensing(); warm_loop()"
         quiet = subprocess.DEVNULL
         helper = subprocess.Popen([sys.executable, "-c", code], stdout=quiet, stderr=quiet)
     if not cached(motion):
-        warm_motion()
+        warm_motion(loop=helper is None)
     if helper is not None:
         # What it failed to cache (or had not cached after ten minutes) compiles at its first
         # call in the job.
