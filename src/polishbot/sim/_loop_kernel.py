@@ -3,12 +3,15 @@
 One call of :func:`run` advances the loop of :func:`polishbot.sim.closed_loop.run_closed_loop`
 sample by sample: the deputy body, the plant's observation, the tracks of the sensed wall, the
 phases, the force loop (PID, HSIC or ExtendedHSIC), the inverse kinematics and joint loops, the
-supervisor, the row of the log and the plant's RK4 step, and the rangefinders (their clocks,
-cone ranges, noise and delivery). It returns to Python:
+supervisor, the row of the log and the plant's RK4 step, the rangefinders (their clocks, cone
+ranges, noise and delivery) and the wall estimator (:mod:`polishbot.sensing._estimator_kernel`).
+It returns to Python:
 
-* ``SENSE`` at a sample where the estimator is queried, its rangefinders' step done: Python runs
-  the estimator's updates recorded since the last query, then the query, puts the answer in
-  ``E`` and calls again (``FLUSH``: the buffers of readings are full, the updates only);
+* ``FINISH`` for a delivered reading whose beam had no wall vertex in its cone (Python's edge
+  rays finish it), ``ANGLE`` for numpy's principal angle at a cold refit (both rare);
+* with the numpy refit (K_EST 0), ``SENSE`` at a sample where the estimator is queried: Python
+  runs the updates recorded since the last query, then the query, puts the answer in ``E`` and
+  calls again (``FLUSH``: the buffers of readings are full, the updates only);
 * ``CHUNK`` when the row buffer is full (Python keeps the rows; the progress callback runs);
 * ``FAULT`` when the plant's state turns non-finite;
 * ``DONE`` at the loop's end.

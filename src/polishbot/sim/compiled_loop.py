@@ -2,11 +2,12 @@
 
 :func:`run_compiled` packs the blocks :func:`~polishbot.sim.closed_loop.run_closed_loop` built
 (their settings and their state at the start) into the kernel's arrays, runs it, and serves what
-it hands back. The rangefinders run in the kernel; the estimator does not: at each of its
-queries this module runs the estimator's updates the kernel recorded since the last one (the
-readings delivered at each sample, in order; a beam the kernel left to the edge rays finished
-here), then the query, and hands the answer in; every thousand samples it keeps the rows and
-calls ``progress``. The log is the same, bit for bit, as the interpreter's run of the blocks
+it hands back. The rangefinders and the wall estimator (a :class:`WallEstimator` with its
+compiled refit) run in the kernel; this module finishes a beam the kernel left to the edge rays
+and hands in numpy's principal angle at a cold refit, and every thousand samples it keeps the
+rows, logs the readings and calls ``progress``. With the numpy refit the estimator stays here:
+at each query it runs the updates the kernel recorded since the last one, in order, then the
+query, and hands the answer in. The log is the same, bit for bit, as the interpreter's run of the blocks
 (``tests/sim/test_loop_kernel.py``).
 
 A controller other than :class:`~polishbot.control.PID`, :class:`~polishbot.control.HSIC` and
