@@ -205,8 +205,22 @@ class EllipticalArc:
         return np.hypot(self.ax * np.sin(t), self.by * np.cos(t))
 
     def parameter(self, s: Any) -> Array:
-        """Return the ellipse parameter t [rad] at arc length s [m]."""
+        """Return the ellipse parameter t [rad] at arc length s [m] (the last answer is kept:
+        a path's points and tangents ask for the same arc lengths in turn)."""
         ss = _s_array(s, self.length)
+        last = self.__dict__.get("_last_parameter")
+        if last is not None and last[0].shape == ss.shape and np.array_equal(last[0], ss):
+            return last[1].copy()  # type: ignore[no-any-return]
+        t = self._solve_parameter(ss)
+        object.__setattr__(self, "_last_parameter", (ss.copy(), t.copy()))  # one assignment
+        return t
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle the arc without its last answer (a cache)."""
+        return {k: v for k, v in self.__dict__.items() if k != "_last_parameter"}
+
+    def _solve_parameter(self, ss: Array) -> Array:
+        """Return t at the arc lengths ``ss`` by Newton on the incomplete elliptic integral."""
         sign = self._sign
         target = self._e0 + sign * ss
         t = self.t_start + sign * ss / self.length * abs(self.t_end - self.t_start)

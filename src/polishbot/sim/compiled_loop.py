@@ -267,7 +267,7 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
     _controller_back(force.controller, cs)
     a = np.concatenate(chunks)
     q = np.concatenate(queries)
-    modes = tuple(lk.MODE_NAMES[int(m)] for m in a[:, 39])
+    modes = tuple(np.array(lk.MODE_NAMES)[a[:, 39].astype(np.int64)].tolist())
     faults: dict[str, int] = {}
     if sense is not None:
         if in_kernel:
