@@ -368,14 +368,12 @@ class WallEstimator:
             if focus is not None and fit is not None:
                 # Refit once around the fit's own hit, which is closer to the query's.
                 hit = fit.hit(ray)
-                hx, hy = (
-                    (float(hit[0]) - float(focus[0]), float(hit[1]) - float(focus[1]))
-                    if hit is not None
-                    else (0, 0)
-                )
-                if hit is not None and math.sqrt(hx * hx + hy * hy) > 0.25 * self.config.bandwidth:
-                    self.model = fit
-                    fit = self._fit(hit) or fit
+                if hit is not None:
+                    # Not math.dist: CPython's own, which the compiled estimator cannot repeat.
+                    ex, ey = float(hit[0]) - float(focus[0]), float(hit[1]) - float(focus[1])
+                    if math.sqrt(ex * ex + ey * ey) > 0.25 * self.config.bandwidth:
+                        self.model = fit
+                        fit = self._fit(hit) or fit
                 self.model = fit
                 self.gamma_hint = fit.gamma_at_s(float(fit.origin[0]), float(fit.origin[1]))
                 self._dirty = False
