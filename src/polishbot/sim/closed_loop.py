@@ -319,7 +319,7 @@ class _Pass:
 
 @dataclass
 class LoopRaw:
-    """What a loop hands to the log: its rows (38 columns, see :func:`_reference_loop`), the
+    """What a loop hands to the log: its rows (the 38 columns of :func:`_reference_loop` first), the
     controller's mode per row, the queries' sample, answer (valid, stale, x, y, γ) and whether
     the tracks took it, the faults, the readings and mount angles, and the outcome."""
 

@@ -280,7 +280,7 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
         }
     est = [(bool(x[1]), bool(x[2]), float(x[3]), float(x[4]), float(x[5])) for x in q]
     return LoopRaw(
-        np.ascontiguousarray(a[:, :38]),
+        a,  # its first 38 columns are the reference's (then the mount angle and the mode)
         modes,
         q[:, 0].astype(np.int64).tolist(),
         est,
