@@ -4,12 +4,13 @@
 statement: the window of readings (:meth:`~WallEstimator.update` and the window's trim), the
 query (:meth:`~WallEstimator.estimate`: the focus, the refit and its second pass around the
 fit's own hit, the restart after failed refits, the stale hold) and the fit's answer
-(``_LocalFit._ray`` and ``estimate``), on arrays. The refit and the focus are the estimator's
-own kernels (:mod:`polishbot.sensing._fit_kernel`). The Python class stays the reference: the
-compiled loop's log, which runs this, is held bit for bit against the interpreter's run of the
-class (``tests/sim/test_loop_kernel.py``). Only a cold start without a hint of the wall's angle
-needs numpy's SVD (``_principal_angle``): the query then returns ``NEED_ANGLE`` and Python
-hands the angle in.
+(``_LocalFit._ray`` and ``estimate``, whose arithmetic is one source with the class's:
+:func:`~polishbot.sensing.estimator.ray_hit` and its neighbours), on arrays. The refit and the
+focus are the estimator's own kernels (:mod:`polishbot.sensing._fit_kernel`). The Python class
+stays the reference: the compiled loop's log, which runs this, is held bit for bit against the
+interpreter's run of the class (``tests/sim/test_loop_kernel.py``). Only a cold start without a
+hint of the wall's angle needs numpy's SVD (``_principal_angle``): the query then returns
+``NEED_ANGLE`` and Python hands the angle in.
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ import math
 import numpy as np
 from numba import njit
 
-from polishbot._jitmath import remainder
 from polishbot.sensing._fit_kernel import focus_kernel, refit_window_kernel
+from polishbot.sensing.estimator import answer_at, gamma_at_point, ray_hit, world_point
 
 __all__ = ["est_query", "est_update"]
 
@@ -147,78 +148,25 @@ def est_update(
 
 
 @njit(cache=True, error_model="numpy")
-def _quadratic_roots(a: float, b: float, c: float, out: np.ndarray) -> int:
-    """estimator._quadratic_roots into ``out``; the count."""
-    if abs(a) < 1e-12 * max(abs(b), 1e-300):
-        if b == 0.0:
-            return 0
-        out[0] = -c / b
-        return 1
-    disc = b * b - 4.0 * a * c
-    if disc < 0.0:
-        return 0
-    sq = math.sqrt(disc)
-    q = -0.5 * (b + math.copysign(sq, b))
-    out[0] = q / a
-    if q != 0.0:
-        out[1] = c / q
-        return 2
-    return 1
-
-
-@njit(cache=True, error_model="numpy")
 def _ray(fr: np.ndarray, coef: np.ndarray, ox: float, oy: float, dx: float, dy: float) -> tuple[float, float]:
-    """_LocalFit._ray: (u of the ray's first hit, its ray parameter; NaN if none)."""
-    x0, y0, ca, sa = fr[M_OX], fr[M_OY], math.cos(fr[M_ANGLE]), math.sin(fr[M_ANGLE])
-    wx, wy = ox - x0, oy - y0
-    ou, ov = ca * wx + sa * wy, -sa * wx + ca * wy
-    du = ca * dx + sa * dy
-    dv = -sa * dx + ca * dy
-    c0, c1, c2, c3 = coef[0], coef[1], coef[2], coef[3]
-    qc = c0 + ou * (c1 + ou * (c2 + ou * c3)) - ov
-    qb = (c1 + ou * (2.0 * c2 + 3.0 * c3 * ou)) * du - dv
-    qa = (c2 + 3.0 * c3 * ou) * du * du
-    q3 = c3 * du * du * du
-    roots = np.empty(2)
-    n = _quadratic_roots(qa, qb, qc, roots)
-    if q3 != 0.0:
-        for i in range(n):
-            r = roots[i]
-            for _ in range(4):
-                slope = qb + r * (2.0 * qa + 3.0 * q3 * r)
-                if slope == 0.0:
-                    break
-                step = (qc + r * (qb + r * (qa + r * q3))) / slope
-                r -= step
-                if abs(step) < 1e-13:
-                    break
-            roots[i] = r
-    best = math.inf
-    found = False
-    for i in range(n):
-        r = roots[i]
-        if r > 0.0 and math.isfinite(r) and (not found or r < best):
-            best, found = r, True
-    if found:
-        return ou + best * du, best
-    return ou, math.nan
+    """_LocalFit._ray of the fit (fr, coef)."""
+    a = fr[M_ANGLE]
+    return ray_hit(
+        fr[M_OX], fr[M_OY], math.cos(a), math.sin(a), coef[0], coef[1], coef[2], coef[3], ox, oy, dx, dy
+    )
 
 
 @njit(cache=True, error_model="numpy")
 def _world(fr: np.ndarray, coef: np.ndarray, u: float) -> tuple[float, float]:
-    """_LocalFit._world_point."""
-    v = coef[0] + u * (coef[1] + u * (coef[2] + u * coef[3]))
-    ca, sa = math.cos(fr[M_ANGLE]), math.sin(fr[M_ANGLE])
-    return fr[M_OX] + ca * u - sa * v, fr[M_OY] + sa * u + ca * v
+    """_LocalFit._world_point of the fit (fr, coef)."""
+    a = fr[M_ANGLE]
+    return world_point(fr[M_OX], fr[M_OY], math.cos(a), math.sin(a), coef[0], coef[1], coef[2], coef[3], u)
 
 
 @njit(cache=True, error_model="numpy")
 def _gamma_at(fr: np.ndarray, coef: np.ndarray, x: float, y: float, reach: float) -> float:
-    """_LocalFit.gamma_at_s."""
-    c, s = math.cos(fr[M_ANGLE]), math.sin(fr[M_ANGLE])
-    u = (x - fr[M_OX]) * c + (y - fr[M_OY]) * s
-    u = min(max(u, -reach), reach)
-    return float(fr[M_ANGLE] + math.atan(coef[1] + u * (2.0 * coef[2] + 3.0 * coef[3] * u)))
+    """_LocalFit.gamma_at_s of the fit (fr, coef)."""
+    return gamma_at_point(fr[M_OX], fr[M_OY], fr[M_ANGLE], coef[1], coef[2], coef[3], x, y, reach)
 
 
 @njit(cache=True, error_model="numpy")
@@ -344,26 +292,12 @@ def est_query(
         out[A_SD] = last[4] + cfg[C_DGROW] * age
         return 0
     # _LocalFit.estimate
-    u, t_hit = _ray(mf, mc, ox, oy, dx, dy)
-    c1, c2, c3 = mc[1], mc[2], mc[3]
+    u, _ = _ray(mf, mc, ox, oy, dx, dy)
     px, py = _world(mf, mc, u)
-    slope = c1 + u * (2.0 * c2 + 3.0 * c3 * u)
-    gamma = remainder(mf[M_ANGLE] + math.atan(slope), 2.0 * math.pi)
-    kk = 1.0 + slope * slope
-    c00, c01, c02, c03 = mv[0, 0], mv[0, 1], mv[0, 2], mv[0, 3]
-    c11, c12, c13, c22, c23, c33 = mv[1, 1], mv[1, 2], mv[1, 3], mv[2, 2], mv[2, 3], mv[3, 3]
-    g1, g2, g3 = 1.0 / kk, 2.0 * u / kk, 3.0 * u * u / kk
-    var_g = (
-        g1 * g1 * c11 + g2 * g2 * c22 + g3 * g3 * c33 + 2.0 * (g1 * g2 * c12 + g1 * g3 * c13 + g2 * g3 * c23)
-    )
-    u2 = u * u
-    u3 = u2 * u
-    var_d = (
-        c00 + u2 * c11 + u2 * u2 * c22 + u3 * u3 * c33
-        + 2.0 * (u * c01 + u2 * c02 + u3 * (c03 + c12) + u2 * u2 * c13 + u2 * u3 * c23)
+    gamma, _, sig_g, sig_d = answer_at(
+        mf[M_ANGLE], mc[1], mc[2], mc[3], mv[0, 0], mv[0, 1], mv[0, 2], mv[0, 3], mv[1, 1], mv[1, 2],
+        mv[1, 3], mv[2, 2], mv[2, 3], mv[3, 3], u,
     )  # fmt: skip
-    sig_g = math.sqrt(max(var_g, 0.0))
-    sig_d = math.sqrt(max(var_d, 0.0))
     if stale:
         age = X[X_NOW] - X[X_ACCEPT] - cfg[C_STALE]
         sig_g += cfg[C_GGROW] * age

@@ -45,8 +45,10 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from numba.extending import register_jitable
 from pydantic import Field, model_validator
 
+from polishbot._jitmath import remainder
 from polishbot._model import FrozenModel
 from polishbot.errors import ParameterError
 from polishbot.sensing.array import Reading
@@ -548,11 +550,10 @@ class _LocalFit:
     def gamma_at_s(self, x: float, y: float, reach: float = math.inf) -> float:
         """Return :meth:`gamma_at` of the point (x, y) in plain floats (numpy's 2×2 product and
         ``arctan`` differ from them in the last bit; a compiled kernel repeats these)."""
-        c, s = math.cos(self.angle), math.sin(self.angle)
-        u = (x - float(self.origin[0])) * c + (y - float(self.origin[1])) * s
-        u = min(max(u, -reach), reach)
         _, c1, c2, c3 = self.coef.tolist()
-        return self.angle + math.atan(c1 + u * (2.0 * c2 + 3.0 * c3 * u))
+        return gamma_at_point(
+            float(self.origin[0]), float(self.origin[1]), self.angle, c1, c2, c3, x, y, reach
+        )
 
     def gamma_at(self, p: Array, reach: float = math.inf) -> Array:
         """Return γ of the fit at the u of p, with u clipped to ±reach (no wild extrapolation)."""
@@ -868,40 +869,10 @@ class _LocalFit:
     def _ray(self, ray: tuple[float, float, float, float]) -> tuple[float, float]:
         """Return (u of the ray's first hit on the wall, ray parameter t; NaN if none) for the
         ray (origin x, y, unit direction x, y)."""
-        x0, y0, ca, sa = self._frame
-        dx, dy = ray[0] - x0, ray[1] - y0
-        ou, ov = ca * dx + sa * dy, -sa * dx + ca * dy
-        du = ca * ray[2] + sa * ray[3]
-        dv = -sa * ray[2] + ca * ray[3]
-        c0, c1, c2, c3 = self._c
-        # v(ou + t du) − (ov + t dv), by its Taylor terms at ou.
-        qc = c0 + ou * (c1 + ou * (c2 + ou * c3)) - ov
-        qb = (c1 + ou * (2.0 * c2 + 3.0 * c3 * ou)) * du - dv
-        qa = (c2 + 3.0 * c3 * ou) * du * du
-        q3 = c3 * du * du * du
-        roots = _quadratic_roots(qa, qb, qc)
-        if q3 != 0.0:  # the cubic's roots near the quadratic's, by Newton
-            for i, r in enumerate(roots):
-                for _ in range(4):
-                    slope = qb + r * (2.0 * qa + 3.0 * q3 * r)
-                    if slope == 0.0:
-                        break
-                    step = (qc + r * (qb + r * (qa + r * q3))) / slope
-                    r -= step
-                    if abs(step) < 1e-13:
-                        break
-                roots[i] = r
-        pos = [r for r in roots if r > 0.0 and math.isfinite(r)]
-        if pos:
-            t_hit = min(pos)
-            return ou + t_hit * du, t_hit
-        return ou, math.nan
+        return ray_hit(*self._frame, *self._c, *ray)
 
     def _world_point(self, u: float) -> tuple[float, float]:
-        c0, c1, c2, c3 = self._c
-        v = c0 + u * (c1 + u * (c2 + u * c3))
-        x0, y0, ca, sa = self._frame
-        return x0 + ca * u - sa * v, y0 + sa * u + ca * v
+        return world_point(*self._frame, *self._c, u)
 
     def hit(self, ray: tuple[float, float, float, float]) -> Array | None:
         u, t_hit = self._ray(ray)
@@ -917,27 +888,11 @@ class _LocalFit:
         u, t_hit = self._ray(ray)
         _, c1, c2, c3 = self._c
         px, py = self._world_point(u)
-        slope = c1 + u * (2.0 * c2 + 3.0 * c3 * u)
-        gamma = math.remainder(self.angle + math.atan(slope), math.tau)
-        k = 1.0 + slope * slope
-        curvature = (2.0 * c2 + 6.0 * c3 * u) / k**1.5
         c00, c01, c02, c03, c11, c12, c13, c22, c23, c33 = self._cov
-        # γ's gradient in the coefficients: (0, 1, 2u, 3u²)/k; the height's: (1, u, u², u³).
-        g1, g2, g3 = 1.0 / k, 2.0 * u / k, 3.0 * u * u / k
-        var_g = (
-            g1 * g1 * c11
-            + g2 * g2 * c22
-            + g3 * g3 * c33
-            + 2.0 * (g1 * g2 * c12 + g1 * g3 * c13 + g2 * g3 * c23)
+        gamma, k, sig_g, sig_d = answer_at(
+            self.angle, c1, c2, c3, c00, c01, c02, c03, c11, c12, c13, c22, c23, c33, u
         )
-        u2 = u * u
-        u3 = u2 * u
-        var_d = (
-            c00 + u2 * c11 + u2 * u2 * c22 + u3 * u3 * c33
-            + 2.0 * (u * c01 + u2 * c02 + u3 * (c03 + c12) + u2 * u2 * c13 + u2 * u3 * c23)
-        )  # fmt: skip
-        sig_g = math.sqrt(max(var_g, 0.0))
-        sig_d = math.sqrt(max(var_d, 0.0))
+        curvature = (2.0 * c2 + 6.0 * c3 * u) / k**1.5
         if stale:
             age = est.now - est.last_accept - cfg.stale_after
             sig_g += cfg.gamma_growth * age
@@ -1022,14 +977,118 @@ def _positive_root(b: Array, c: Array) -> Array:
 
 
 def _quadratic_roots(a: float, b: float, c: float) -> list[float]:
+    n, r0, r1 = quadratic_roots(a, b, c)
+    return [r0, r1][:n]
+
+
+# The fit's queries on plain floats, one source: the interpreter runs them for the class (the
+# reference), numba compiles them into the loop's estimator (polishbot.sensing._estimator_kernel).
+
+
+@register_jitable
+def quadratic_roots(a: float, b: float, c: float) -> tuple[int, float, float]:
+    """Return (how many, the roots) of a t² + b t + c = 0, the stable pair (q/a, c/q); the line's
+    root where a is negligible; NaN past the count."""
     if abs(a) < 1e-12 * max(abs(b), 1e-300):
-        return [] if b == 0.0 else [-c / b]
+        if b == 0.0:
+            return 0, math.nan, math.nan
+        return 1, -c / b, math.nan
     disc = b * b - 4.0 * a * c
     if disc < 0.0:
-        return []
+        return 0, math.nan, math.nan
     sq = math.sqrt(disc)
     q = -0.5 * (b + math.copysign(sq, b))
-    out = [q / a]
     if q != 0.0:
-        out.append(c / q)
-    return out
+        return 2, q / a, c / q
+    return 1, q / a, math.nan
+
+
+@register_jitable
+def _cubic_root_near(r: float, qa: float, qb: float, qc: float, q3: float) -> float:
+    """Return the cubic's root near the quadratic's root r, by Newton (at most 4 steps)."""
+    for _ in range(4):
+        slope = qb + r * (2.0 * qa + 3.0 * q3 * r)
+        if slope == 0.0:
+            break
+        step = (qc + r * (qb + r * (qa + r * q3))) / slope
+        r -= step
+        if abs(step) < 1e-13:
+            break
+    return r
+
+
+@register_jitable
+def ray_hit(
+    x0: float, y0: float, ca: float, sa: float, c0: float, c1: float, c2: float, c3: float,
+    ox: float, oy: float, dx: float, dy: float,
+) -> tuple[float, float]:  # fmt: skip
+    """Return (u of the first hit on the wall v = c0 + c1 u + c2 u² + c3 u³, in the frame at
+    (x0, y0) turned by (cos, sin) = (ca, sa), of the ray (ox, oy) + t·(dx, dy), and its t; NaN if
+    none): _LocalFit._ray."""
+    wx, wy = ox - x0, oy - y0
+    ou, ov = ca * wx + sa * wy, -sa * wx + ca * wy
+    du = ca * dx + sa * dy
+    dv = -sa * dx + ca * dy
+    # v(ou + t du) − (ov + t dv), by its Taylor terms at ou.
+    qc = c0 + ou * (c1 + ou * (c2 + ou * c3)) - ov
+    qb = (c1 + ou * (2.0 * c2 + 3.0 * c3 * ou)) * du - dv
+    qa = (c2 + 3.0 * c3 * ou) * du * du
+    q3 = c3 * du * du * du
+    n, r0, r1 = quadratic_roots(qa, qb, qc)
+    if q3 != 0.0:  # the cubic's roots near the quadratic's
+        if n > 0:
+            r0 = _cubic_root_near(r0, qa, qb, qc, q3)
+        if n > 1:
+            r1 = _cubic_root_near(r1, qa, qb, qc, q3)
+    best = math.nan
+    if n > 0 and r0 > 0.0 and math.isfinite(r0):
+        best = r0
+    if n > 1 and r1 > 0.0 and math.isfinite(r1) and not r1 >= best:
+        best = r1
+    if math.isnan(best):
+        return ou, math.nan
+    return ou + best * du, best
+
+
+@register_jitable
+def world_point(
+    x0: float, y0: float, ca: float, sa: float, c0: float, c1: float, c2: float, c3: float, u: float
+) -> tuple[float, float]:
+    """Return the wall's point at u of the fit's frame, in the world [m]."""
+    v = c0 + u * (c1 + u * (c2 + u * c3))
+    return x0 + ca * u - sa * v, y0 + sa * u + ca * v
+
+
+@register_jitable
+def gamma_at_point(
+    x0: float, y0: float, angle: float, c1: float, c2: float, c3: float, x: float, y: float, reach: float
+) -> float:
+    """Return the fit's γ at the u of (x, y), u clipped to ±reach: _LocalFit.gamma_at_s."""
+    c, s = math.cos(angle), math.sin(angle)
+    u = (x - x0) * c + (y - y0) * s
+    u = min(max(u, -reach), reach)
+    return angle + math.atan(c1 + u * (2.0 * c2 + 3.0 * c3 * u))
+
+
+@register_jitable
+def answer_at(
+    angle: float, c1: float, c2: float, c3: float, c00: float, c01: float, c02: float, c03: float,
+    c11: float, c12: float, c13: float, c22: float, c23: float, c33: float, u: float,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """Return the fit's γ at u, 1 + slope², and the σ of γ and of the wall's height there, from
+    the coefficients' covariance (its upper triangle): _LocalFit.estimate's arithmetic."""
+    slope = c1 + u * (2.0 * c2 + 3.0 * c3 * u)
+    gamma = remainder(angle + math.atan(slope), 2.0 * math.pi)
+    k = 1.0 + slope * slope
+    # γ's gradient in the coefficients: (0, 1, 2u, 3u²)/k; the height's: (1, u, u², u³).
+    g1, g2, g3 = 1.0 / k, 2.0 * u / k, 3.0 * u * u / k
+    var_g = (
+        g1 * g1 * c11 + g2 * g2 * c22 + g3 * g3 * c33 + 2.0 * (g1 * g2 * c12 + g1 * g3 * c13 + g2 * g3 * c23)
+    )
+    u2 = u * u
+    u3 = u2 * u
+    var_d = (
+        c00 + u2 * c11 + u2 * u2 * c22 + u3 * u3 * c33
+        + 2.0 * (u * c01 + u2 * c02 + u3 * (c03 + c12) + u2 * u2 * c13 + u2 * u3 * c23)
+    )  # fmt: skip
+    return gamma, k, math.sqrt(max(var_g, 0.0)), math.sqrt(max(var_d, 0.0))
