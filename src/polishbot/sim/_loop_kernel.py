@@ -50,6 +50,8 @@ from polishbot.sensing.array import COARSE
 from polishbot.sim import _plant_kernel as plant
 from polishbot.sim.blocks.joints import joint_law
 from polishbot.sim.blocks.supervisor import supervise
+from polishbot.sim.closed_loop import _retract_start, _touch_measurement
+from polishbot.sim.deputy import rotor_advance
 
 __all__ = ["run"]
 
@@ -357,14 +359,14 @@ def track_step(tp: np.ndarray, ts: np.ndarray, s: float) -> float:
 # ---- the loop's settings K and state S -----------------------------------------------------------
 (
     K_DT, K_R, K_L1, K_STIFF, K_FD, K_FGAIN, K_SUBSTEPS, K_NTRAJ, K_KMAX,
-    K_HAS_APPROACH, K_STANDOFF, K_VMAX, K_VTOUCH, K_AGAIN, K_AACCEL, K_FTOUCH, K_RAMP, K_MAXLAND, K_OVERRUN,
+    K_VMAX, K_VTOUCH, K_AGAIN, K_AACCEL, K_FTOUCH, K_RAMP, K_MAXLAND, K_OVERRUN,
     K_HAS_RETRACT, K_RACCEL, K_NRETRACT,
     K_HAS_SENSE, K_CORRECT, K_EVERY, K_LOOK, K_GEO_A, K_GEO_L0, K_SIG_OFF, K_SIG_ANG,
     K_HAS_SUP, K_JMODE, K_HAS_PROFILE,
     K_HAS_DEPUTY, K_DJ, K_DB, K_DTMAX, K_DKP, K_DKD, K_RUNOUT, K_RPHASE,
     K_RESYNC, K_EST,
-) = range(43)  # fmt: skip
-K_SIZE = 43
+) = range(41)  # fmt: skip
+K_SIZE = 41
 
 (
     Y0, A_CX, A_CY, A_SPEED, PHASE_T, SETTLED, TOUCHED, RF0, R_K, REASON, J, G_TOOL, QL0, PHASE, NOW,
@@ -388,26 +390,6 @@ A_SIZE = 15
 # Python hands in at an ANGLE sample (the sample, the angle; NaN: none).
 E_K, E_OK, E_STALE, E_X, E_Y, E_GAMMA, E_SG, E_SD, E_ANGLE_K, E_ANGLE = range(10)
 E_SIZE = 10
-
-
-@njit(cache=True, error_model="numpy")
-def _touch_measurement(
-    fn: float, stiffness: float, r: float, cx: float, cy: float, nxc: float, nyc: float,
-    px: float, py: float, nx: float, ny: float, gamma: float,
-) -> tuple[float, float]:  # fmt: skip
-    comp = fn / stiffness
-    wx, wy = cx - (r - comp) * nxc, cy - (r - comp) * nyc
-    return (px - wx) * nx + (py - wy) * ny, remainder(math.atan2(nxc, -nyc) - gamma, 2.0 * math.pi)
-
-
-@njit(cache=True, error_model="numpy")
-def _retract_start(
-    S: np.ndarray, cx: float, cy: float, s: float, v: float, px: float, py: float, nx: float, ny: float,
-    off: float, g_tool: float, gamma: float,
-) -> None:  # fmt: skip
-    ntx, nty = math.sin(g_tool), -math.cos(g_tool)
-    dist = (cx - (px - off * nx)) * ntx + (cy - (py - off * ny)) * nty
-    S[RF0], S[RF0 + 1], S[RF0 + 2], S[RF0 + 3], S[RF0 + 4] = s, v, dist, off, g_tool - gamma
 
 
 @njit(
@@ -662,15 +644,7 @@ def run(
             S[D_TORQUE], S[D_SAT] = tau_s, 1.0 if tau_s != tau else 0.0
             d_phi, d_ref = S[D_ANGLE], ref
             jj, b = K[K_DJ], K[K_DB]
-            torque = tau_s + load
-            if b > 0:
-                decay = math.exp(-b * dt / jj)
-                w_inf = torque / b
-                S[D_ANGLE] = S[D_ANGLE] + w_inf * dt + (S[D_RATE] - w_inf) * (1.0 - decay) * jj / b
-                S[D_RATE] = w_inf + (S[D_RATE] - w_inf) * decay
-            else:
-                S[D_ANGLE] = S[D_ANGLE] + S[D_RATE] * dt + 0.5 * torque / jj * dt * dt
-                S[D_RATE] = S[D_RATE] + torque / jj * dt
+            S[D_ANGLE], S[D_RATE] = rotor_advance(jj, b, S[D_ANGLE], S[D_RATE], tau_s + load, dt)
         px, py, nx, ny, gamma, s = plan[j, 0], plan[j, 1], plan[j, 2], plan[j, 3], plan[j, 4], plan[j, 5]
         # 1. Sensing: the query's answer offered to the tracks, then their outputs.
         corr_g = off = 0.0
@@ -847,7 +821,8 @@ def run(
                 S[PHASE] = phase
                 return DONE
             feed = plan[j, 12] if phase == POLISH else 0.0
-            _retract_start(S, cx, cy, s, feed, px, py, nx, ny, off, g_tool, gamma)
+            rs0, rs1, rs2, rs3, rs4 = _retract_start(cx, cy, s, feed, px, py, nx, ny, off, g_tool, gamma)
+            S[RF0], S[RF0 + 1], S[RF0 + 2], S[RF0 + 3], S[RF0 + 4] = rs0, rs1, rs2, rs3, rs4
             S[R_K], phase, S[PHASE_T] = 0.0, RETRACT, 0.0
         S[PHASE_T] += dt
         if phase == POLISH:
@@ -855,7 +830,8 @@ def run(
                 if K[K_HAS_RETRACT] == 0.0:
                     S[PHASE] = phase
                     return DONE
-                _retract_start(S, cx, cy, s, 0.0, px, py, nx, ny, off, g_tool, gamma)
+                rs0, rs1, rs2, rs3, rs4 = _retract_start(cx, cy, s, 0.0, px, py, nx, ny, off, g_tool, gamma)
+                S[RF0], S[RF0 + 1], S[RF0 + 2], S[RF0 + 3], S[RF0 + 4] = rs0, rs1, rs2, rs3, rs4
                 S[R_K], phase, S[PHASE_T] = 0.0, RETRACT, 0.0
             else:
                 S[J] = j + 1

@@ -38,7 +38,9 @@ from typing import cast
 
 import numpy as np
 import numpy.typing as npt
+from numba.extending import register_jitable
 
+from polishbot._jitmath import remainder
 from polishbot.control.base import Controller
 from polishbot.environment import Surface
 from polishbot.errors import ParameterError
@@ -581,6 +583,7 @@ def _assemble(p: _Pass, raw: LoopRaw, pts: Array, gam: Array) -> LoopLog:
     )
 
 
+@register_jitable
 def _retract_start(
     cx: float, cy: float, s: float, v: float, px: float, py: float, nx: float, ny: float,
     off: float, g_tool: float, gamma: float,
@@ -594,6 +597,7 @@ def _retract_start(
     return s, v, dist, off, g_tool - gamma
 
 
+@register_jitable
 def _touch_measurement(
     fn: float, stiffness: float, r: float, cx: float, cy: float, nxc: float, nyc: float,
     px: float, py: float, nx: float, ny: float, gamma: float,
@@ -603,7 +607,7 @@ def _touch_measurement(
     compression F_n/k along the contact's normal."""
     comp = fn / stiffness
     wx, wy = cx - (r - comp) * nxc, cy - (r - comp) * nyc
-    return (px - wx) * nx + (py - wy) * ny, math.remainder(math.atan2(nxc, -nyc) - gamma, 2.0 * math.pi)
+    return (px - wx) * nx + (py - wy) * ny, remainder(math.atan2(nxc, -nyc) - gamma, 2.0 * math.pi)
 
 
 def _estimates(

@@ -153,10 +153,9 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
     K[lk.K_STIFF], K[lk.K_FD], K[lk.K_FGAIN] = p.plant.contact.stiffness, p.desired_force, force.gain
     K[lk.K_SUBSTEPS], K[lk.K_NTRAJ], K[lk.K_KMAX] = p.substeps, n_traj, n_traj + 10**7
     K[lk.K_RESYNC] = RESYNC_EVERY
-    if approach is not None:
-        K[lk.K_HAS_APPROACH] = 1.0
-        K[lk.K_STANDOFF : lk.K_OVERRUN + 1] = (
-            approach.standoff, approach.max_speed, approach.touch_speed, approach.gain, approach.accel,
+    if approach is not None:  # (the start, its standoff included, is in S)
+        K[lk.K_VMAX : lk.K_OVERRUN + 1] = (
+            approach.max_speed, approach.touch_speed, approach.gain, approach.accel,
             approach.touch_force, approach.ramp_s, approach.max_landing_s, approach.overrun,
         )  # fmt: skip
     if retract is not None:

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from numba.extending import register_jitable
 from pydantic import Field
 
 from polishbot._model import FrozenModel
@@ -50,7 +51,15 @@ def rotor_step(
 ) -> tuple[float, float]:
     """Return (φ [rad], φ̇ [rad/s]) after ``dt`` [s] of J φ̈ = τ − b φ̇ with the total torque τ
     [N·m] held: the exact solution of the first-order system in φ̇."""
-    j, b = params.inertia_kg_m2, params.friction_N_m_s
+    return rotor_advance(params.inertia_kg_m2, params.friction_N_m_s, angle, rate, torque, dt)
+
+
+@register_jitable
+def rotor_advance(
+    j: float, b: float, angle: float, rate: float, torque: float, dt: float
+) -> tuple[float, float]:
+    """:func:`rotor_step` on plain floats (inertia j [kg·m²], friction b [N·m·s]): the
+    interpreter runs it for the deputy block, numba compiles it into the loop's kernel."""
     if b > 0:
         decay = math.exp(-b * dt / j)
         w_inf = torque / b
