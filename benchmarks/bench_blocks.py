@@ -23,6 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import fmt, per_call
 
 from polishbot.environment import Surface
+from polishbot.sensing._cone_kernel import edge_rays
 from polishbot.sensing.array import _edge_only
 from polishbot.sim import closed_loop
 from polishbot.sim.blocks.joints import JointBlock
@@ -65,8 +66,9 @@ def main() -> None:
 
     wall = Surface.shell(radius=0.12, cylinder_length=0.05, x0=0.6)
     face, axis = np.array([0.3, 0.05]), np.array([-1.0, 0.2]) / math.hypot(1.0, 0.2)  # past the end
-    e_c = per_call(lambda: _edge_only(wall, face, axis, math.radians(8.0), 1.5, compiled=True))
-    e_i = per_call(lambda: _edge_only(wall, face, axis, math.radians(8.0), 1.5, compiled=False))
+    alpha = math.radians(8.0)
+    e_c = per_call(lambda: edge_rays(wall.vertices, face[0], face[1], axis[0], axis[1], alpha, 1.5))
+    e_i = per_call(lambda: _edge_only(wall, face, axis, alpha, 1.5))
     n = len(wall.vertices)
     print(f"a beam's edge rays ({n} vertices): compiled {fmt(e_c)}, by intersect_ray {fmt(e_i)}")
     print(f"  compiled takes {e_c / e_i:.2f}x")

@@ -96,15 +96,12 @@ def _plant_alone(scenario: Scenario, n: int, substeps: int, compiled: bool) -> f
 
 
 def _split(scenario: Scenario, runs: int = 3) -> tuple[float, dict[str, float]]:
-    """Return the job's wall time and its parts: the loop's kernel, what it hands to Python (the
-    readings' log, a beam's edge rays, numpy's principal angle at a cold refit) and the rest
-    (planning, setup, the log's path error, the metrics), timed by wrapping those functions (the
-    best of ``runs`` runs)."""
+    """Return the job's wall time and its parts: the loop's kernel, the readings' log it hands
+    to Python, and the rest (planning, setup, the log's path error, the metrics), timed by
+    wrapping those functions (the best of ``runs`` runs)."""
     names = {
         "run": "the loop's kernel (plant, blocks, sensors, estimator)",
-        "_replay": "the readings' log (Python)",
-        "_finish": "edge rays of beams with no vertex inside (Python)",
-        "_angle": "principal angles at cold refits (Python)",
+        "_readings_log": "the readings' log (numpy)",
     }
     spent = dict.fromkeys(names, 0.0)
     real = {"run": _loop_kernel.run, **{k: getattr(compiled_loop, k) for k in names if k != "run"}}

@@ -93,7 +93,7 @@ def test_the_ray_kernel_equals_intersect_ray_bit_for_bit() -> None:
         d = rng.normal(size=2)
         reach = float(rng.choice([0.05, 0.3, 2.0, math.inf]))
         ref = SHELL.intersect_ray(o, d, reach)
-        dn = d / np.linalg.norm(d)
+        dn = d / math.sqrt(d[0] * d[0] + d[1] * d[1])  # as intersect_ray normalizes it
         k, t = ray_kernel(SHELL.vertices, float(o[0]), float(o[1]), float(dn[0]), float(dn[1]), reach)
         assert (k >= 0) == (ref is not None)
         if ref is not None:
@@ -103,15 +103,12 @@ def test_the_ray_kernel_equals_intersect_ray_bit_for_bit() -> None:
     assert 50 < hits < 400  # both outcomes were exercised
 
 
-def test_a_beam_with_no_vertex_inside_takes_its_edge_rays_alike(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_beam_with_no_vertex_inside_takes_its_edge_rays_alike() -> None:
     # A wall sampled every 50 mm: a narrow beam between two vertices holds none, so the kernel
-    # hands over to the edge rays (compiled) and the reference to intersect_ray.
-    from polishbot.sensing import _cone_kernel
+    # takes its edge rays (edge_rays) and the reference intersect_ray's.
+    from polishbot.sensing._cone_kernel import _nearest_in_cone
 
     wall = Surface.from_function(lambda s: np.column_stack([s - 1.0, 0.3 + 0.0 * s]), 2.0, spacing=0.05)
-    calls = []
-    real = _cone_kernel.ray_kernel
-    monkeypatch.setattr(_cone_kernel, "ray_kernel", lambda *a: calls.append(1) or real(*a))
     seen = 0
     for x in np.linspace(-0.5, 0.5, 21):
         for angle in (0.005, 0.01, 0.02):
@@ -120,7 +117,9 @@ def test_a_beam_with_no_vertex_inside_takes_its_edge_rays_alike(monkeypatch: pyt
             ref = cone_range_reference(wall, face, axis, angle, 1.0)
             assert (got is None) == (ref is None)
             if got is not None and ref is not None:
-                seen += 1
                 assert got[0] == ref[0]
                 np.testing.assert_array_equal(got[1], ref[1])
-    assert seen > 0 and calls  # the edge rays' kernel ran
+                cos_a = math.cos(angle)
+                empty = _nearest_in_cone(wall.vertices, 1, x, 0.0, axis[0], axis[1], cos_a, 1.06)
+                seen += empty < 0
+    assert seen > 0  # beams with no vertex inside were hit (by their edge rays)

@@ -266,7 +266,7 @@ class Surface:
         """Return the first hit of the ray origin + t·direction (t > 0) with the wall, or None."""
         o = np.asarray(origin, dtype=np.float64)
         d = np.asarray(direction, dtype=np.float64)
-        d = d / np.linalg.norm(d)
+        d = d / math.sqrt(d[0] * d[0] + d[1] * d[1])  # (a compiled loop's arithmetic too)
         a = self.vertices[:-1]
         e = self.vertices[1:] - a
         w = a - o

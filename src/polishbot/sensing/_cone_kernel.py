@@ -2,9 +2,9 @@
 coarse search and exact segment test, statement for statement in machine code.
 
 The Python function stays the reference (``tests/sensing/test_cone_kernel.py`` holds this one
-against it, bit for bit, on seeded beams); it also keeps the rare case this kernel hands back,
-a wall that no vertex of which lies in the cone (the beam's edge rays, then, on the surface's
-own ray intersection). Cached as :mod:`polishbot.sim._plant_kernel` is.
+against it, bit for bit, on seeded beams), the rare case of a wall no vertex of which lies in
+the cone included: the beam's edge rays, here :func:`ray_kernel`, there the surface's own ray
+intersection, the same arithmetic. Cached as :mod:`polishbot.sim._plant_kernel` is.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["cone_range_kernel"]
+__all__ = ["cone_range_kernel", "edge_rays", "ray_kernel"]
 
 
 # The signature given: called with a literal step of 1 as well, which numba would otherwise
@@ -44,8 +44,8 @@ def cone_range_kernel(
     coarse: int,
 ) -> tuple[int, float, float, float]:  # fmt: skip
     """Return (status, distance [m], x, y [m]) of the wall point nearest to the face (ox, oy)
-    inside the beam about (ux, uy): status 1 a hit, 0 no hit, −1 no vertex in the cone (the
-    caller's edge rays decide)."""
+    inside the beam about (ux, uy): status 1 a hit, 0 no hit. Where no vertex lies in the cone,
+    the nearer hit of its two edge rays (:func:`edge_rays`)."""
     cos_a = math.cos(half_angle)
     reach = max_range * 1.05 + 0.01
     n = V.shape[0]
@@ -53,7 +53,7 @@ def cone_range_kernel(
     if j < 0:
         j = _nearest_in_cone(V, 1, ox, oy, ux, uy, cos_a, reach)
         if j < 0:
-            return -1, 0.0, 0.0, 0.0
+            return edge_rays(V, ox, oy, ux, uy, half_angle, max_range)
     lo, hi = max(j - coarse - 2, 0), min(j + coarse + 2, n - 1)
     c, s = math.cos(half_angle), math.sin(half_angle)
     erx, ery = c * ux + s * uy, -s * ux + c * uy
@@ -112,3 +112,22 @@ def ray_kernel(
         if ok and (best_k < 0 or t < best_t):
             best_k, best_t = k, t
     return best_k, best_t
+
+
+@njit(cache=True, error_model="numpy")
+def edge_rays(
+    V: np.ndarray, ox: float, oy: float, ux: float, uy: float, half_angle: float, max_range: float
+) -> tuple[int, float, float, float]:
+    """Return (status, distance [m], x, y [m]) of the nearer hit of the beam's two edge rays,
+    at ±α about (ux, uy) (status 0: neither hits within ``max_range``): ``array._edge_only``
+    through ``Surface.intersect_ray``, the same arithmetic."""
+    status, best, bx, by = 0, 0.0, 0.0, 0.0
+    for sgn in (1.0, -1.0):
+        c, s = math.cos(sgn * half_angle), math.sin(sgn * half_angle)
+        dx, dy = c * ux - s * uy, s * ux + c * uy
+        norm = math.sqrt(dx * dx + dy * dy)
+        dx, dy = dx / norm, dy / norm
+        k, t = ray_kernel(V, ox, oy, dx, dy, max_range)
+        if k >= 0 and (status == 0 or t < best):
+            status, best, bx, by = 1, t, ox + t * dx, oy + t * dy
+    return status, best, bx, by

@@ -8,9 +8,7 @@ fit's own hit, the restart after failed refits, the stale hold) and the fit's an
 :func:`~polishbot.sensing.estimator.ray_hit` and its neighbours), on arrays. The refit and the
 focus are the estimator's own kernels (:mod:`polishbot.sensing._fit_kernel`). The Python class
 stays the reference: the compiled loop's log, which runs this, is held bit for bit against the
-interpreter's run of the class (``tests/sim/test_loop_kernel.py``). Only a cold start without a
-hint of the wall's angle needs numpy's SVD (``_principal_angle``): the query then returns
-``NEED_ANGLE`` and Python hands the angle in.
+interpreter's run of the class (``tests/sim/test_loop_kernel.py``).
 """
 
 from __future__ import annotations
@@ -21,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from polishbot.sensing._fit_kernel import focus_kernel, refit_window_kernel
-from polishbot.sensing.estimator import answer_at, gamma_at_point, ray_hit, world_point
+from polishbot.sensing.estimator import answer_at, gamma_at_point, principal_angle, ray_hit, world_point
 
 __all__ = ["est_query", "est_update"]
 
@@ -48,8 +46,6 @@ M_SIZE = 7
 # The query's answer: valid, stale, the wall point (x, y), γ, σ_γ, σ_d.
 A_VALID, A_STALE, A_X, A_Y, A_GAMMA, A_SG, A_SD = range(7)
 A_SIZE = 7
-#: What est_query returns besides an answer: numpy's principal angle is needed first.
-NEED_ANGLE = 1
 
 
 @njit(cache=True, error_model="numpy")
@@ -234,12 +230,9 @@ def est_query(
     X: np.ndarray, cfg: np.ndarray, settings: np.ndarray, bf: np.ndarray, ba: np.ndarray, br: np.ndarray,
     bp: np.ndarray, bfl: np.ndarray, mf: np.ndarray, mc: np.ndarray, mv: np.ndarray, cf: np.ndarray,
     cc: np.ndarray, cv: np.ndarray, last: np.ndarray, ox: float, oy: float, dx: float, dy: float,
-    have_angle: bool, given_angle: float, out: np.ndarray,
-) -> int:  # fmt: skip
-    """WallEstimator.estimate along the ray (ox, oy) + t·(dx, dy) into ``out`` (A_*); 0, or
-    NEED_ANGLE where a refit without a fit or a hint needs numpy's principal angle of the echoes
-    near the focus (then nothing has changed, and out[A_X], out[A_Y] hold the focus): call again
-    with ``have_angle`` and the angle (NaN: too few echoes, the refit fails)."""
+    out: np.ndarray,
+) -> None:  # fmt: skip
+    """WallEstimator.estimate along the ray (ox, oy) + t·(dx, dy) into ``out`` (A_*)."""
     norm = math.sqrt(dx * dx + dy * dy)
     dx, dy = dx / norm, dy / norm
     stale = X[X_NOW] - X[X_ACCEPT] > cfg[C_STALE]
@@ -254,11 +247,8 @@ def est_query(
                 angle = _gamma_at(mf, mc, fx, fy, cfg[C_BW])
             elif not math.isnan(X[X_HINT]):
                 angle = X[X_HINT]
-            elif not have_angle:
-                out[A_X], out[A_Y] = fx, fy
-                return NEED_ANGLE
-            else:
-                angle = given_angle
+            else:  # a cold start: the echoes' principal axis (NaN: too few, the refit fails)
+                angle = principal_angle(bp[lo:hi], fx, fy, 1.5 * cfg[C_BW], int(cfg[C_MINPTS]))
             if not math.isnan(angle):
                 fitted = _fit(X, cfg, settings, bf, ba, br, bp, bfl, fx, fy, angle, mf, mc, cf, cc, cv)
         refit = True
@@ -284,13 +274,13 @@ def est_query(
         out[A_VALID], out[A_X], out[A_Y], out[A_GAMMA], out[A_SG], out[A_SD] = (
             0.0, math.nan, math.nan, math.nan, math.inf, math.inf,
         )  # fmt: skip
-        return 0
+        return
     if stale and X[X_HAS_LAST] != 0.0:
         age = X[X_NOW] - X[X_ACCEPT] - cfg[C_STALE]
         out[A_VALID], out[A_X], out[A_Y], out[A_GAMMA] = 1.0, last[0], last[1], last[2]
         out[A_SG] = last[3] + cfg[C_GGROW] * age
         out[A_SD] = last[4] + cfg[C_DGROW] * age
-        return 0
+        return
     # _LocalFit.estimate
     u, _ = _ray(mf, mc, ox, oy, dx, dy)
     px, py = _world(mf, mc, u)
@@ -316,4 +306,3 @@ def est_query(
     out[A_VALID], out[A_X], out[A_Y], out[A_GAMMA], out[A_SG], out[A_SD] = (
         1.0 if valid else 0.0, px, py, gamma, sig_g, sig_d,
     )  # fmt: skip
-    return 0

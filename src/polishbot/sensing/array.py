@@ -166,11 +166,7 @@ def cone_range(
     if not 0.0 < reach < math.inf:
         raise ParameterError("max_range", max_range, "must be finite and > 0")
     status, dist, x, y = cone_range_kernel(surface.vertices, fx, fy, ax, ay, alpha, reach, COARSE)
-    if status == 1:
-        return dist, np.array((x, y))
-    if status == 0:
-        return None
-    return _edge_only(surface, face, axis, half_angle, max_range, compiled=True)
+    return (dist, np.array((x, y))) if status == 1 else None
 
 
 def _pair(name: str, value: Array | Sequence[float]) -> tuple[float, float]:
@@ -220,26 +216,17 @@ def cone_range_reference(
 
 
 def _edge_only(
-    surface: Surface, face: Array, axis: Array, half_angle: float, max_range: float, compiled: bool = False
+    surface: Surface, face: Array, axis: Array, half_angle: float, max_range: float
 ) -> tuple[float, Array] | None:
     """Return the nearest hit of the beam's edge rays when no vertex lies in the cone (each ray
-    by ``Surface.intersect_ray``, or ``compiled`` by its kernel: the same numbers)."""
-    from polishbot.sensing._cone_kernel import ray_kernel
-
+    by ``Surface.intersect_ray``; compiled: ``_cone_kernel.edge_rays``, the same numbers)."""
     best: tuple[float, Array] | None = None
-    o = np.asarray(face, dtype=np.float64)
     for sgn in (1.0, -1.0):
         c, s = math.cos(sgn * half_angle), math.sin(sgn * half_angle)
         d = np.array([c * axis[0] - s * axis[1], s * axis[0] + c * axis[1]])
-        if compiled:
-            d = d / np.linalg.norm(d)  # as intersect_ray normalizes it
-            k, t = ray_kernel(surface.vertices, float(o[0]), float(o[1]), float(d[0]), float(d[1]), max_range)
-            hit = (t, o + t * d) if k >= 0 else None
-        else:
-            ray = surface.intersect_ray(face, d, max_range)
-            hit = (ray.distance, ray.point) if ray is not None else None
-        if hit is not None and (best is None or hit[0] < best[0]):
-            best = hit
+        ray = surface.intersect_ray(face, d, max_range)
+        if ray is not None and (best is None or ray.distance < best[0]):
+            best = (ray.distance, ray.point)
     return best
 
 

@@ -911,12 +911,37 @@ class _LocalFit:
 def _principal_angle(points: Array, focus: Array, cfg: EstimatorConfig) -> float | None:
     """Return the direction of the echoes within 1.5h of the focus (their principal axis) [rad],
     the fit's frame without a previous fit or a hint; None if they are too few to fit."""
-    near = np.hypot(points[:, 0] - focus[0], points[:, 1] - focus[1]) < 1.5 * cfg.bandwidth
-    if near.sum() < cfg.min_points:
-        return None
-    p_w = points[near]
-    _, _, vt = np.linalg.svd(p_w - p_w.mean(axis=0), full_matrices=False)
-    return math.atan2(vt[0, 1], vt[0, 0])
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    angle = principal_angle(pts, float(focus[0]), float(focus[1]), 1.5 * cfg.bandwidth, cfg.min_points)
+    return None if math.isnan(angle) else angle
+
+
+@register_jitable
+def principal_angle(points: Array, fx: float, fy: float, reach: float, min_points: int) -> float:
+    """Return the angle [rad] of the principal axis of the points (n, 2) nearer than ``reach`` to
+    (fx, fy), in (−π/2, π/2] (the fit's frame orients it after): the major axis of their
+    scatter, 0.5·atan2(2·s_xy, s_xx − s_yy); NaN if fewer than ``min_points``. The estimator's
+    and the compiled loop's one source."""
+    n = 0
+    sx = sy = 0.0
+    for i in range(points.shape[0]):
+        dx, dy = points[i, 0] - fx, points[i, 1] - fy
+        if math.sqrt(dx * dx + dy * dy) < reach:
+            n += 1
+            sx += points[i, 0]
+            sy += points[i, 1]
+    if n < min_points or n == 0:
+        return math.nan
+    mx, my = sx / n, sy / n
+    sxx = syy = sxy = 0.0
+    for i in range(points.shape[0]):
+        dx, dy = points[i, 0] - fx, points[i, 1] - fy
+        if math.sqrt(dx * dx + dy * dy) < reach:
+            ex, ey = points[i, 0] - mx, points[i, 1] - my
+            sxx += ex * ex
+            syy += ey * ey
+            sxy += ex * ey
+    return 0.5 * math.atan2(2.0 * sxy, sxx - syy)
 
 
 def _kernel_settings(

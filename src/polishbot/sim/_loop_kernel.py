@@ -7,8 +7,6 @@ supervisor, the row of the log and the plant's RK4 step, the rangefinders (their
 ranges, noise and delivery) and the wall estimator (:mod:`polishbot.sensing._estimator_kernel`).
 It returns to Python:
 
-* ``FINISH`` for a delivered reading whose beam had no wall vertex in its cone (Python's edge
-  rays finish it), ``ANGLE`` for numpy's principal angle at a cold refit (both rare);
 * with the numpy refit (K_EST 0), ``SENSE`` at a sample where the estimator is queried: Python
   runs the updates recorded since the last query, then the query, puts the answer in ``E`` and
   calls again (``FLUSH``: the buffers of readings are full, the updates only);
@@ -42,7 +40,6 @@ from polishbot.sensing._estimator_kernel import (
     A_VALID,
     A_X,
     A_Y,
-    NEED_ANGLE,
     est_query,
     est_update,
 )
@@ -56,7 +53,7 @@ from polishbot.sim.deputy import rotor_advance
 __all__ = ["run"]
 
 # What run returns.
-DONE, CHUNK, SENSE, FAULT, FLUSH, FINISH, ANGLE = range(7)
+DONE, CHUNK, SENSE, FAULT, FLUSH = range(5)
 
 # The phases (closed_loop.PHASES).
 APPROACH, LANDING, POLISH, RETRACT = range(4)
@@ -386,10 +383,9 @@ NO_CONTACT, UNREACHABLE = 10, 11
 A_SIZE = 15
 
 # The estimate at a query (Python's at a SENSE sample, or the kernel's own estimator's): the
-# sample it is for, valid, stale, the wall point (x, y), γ, σ_γ, σ_d; and the principal angle
-# Python hands in at an ANGLE sample (the sample, the angle; NaN: none).
-E_K, E_OK, E_STALE, E_X, E_Y, E_GAMMA, E_SG, E_SD, E_ANGLE_K, E_ANGLE = range(10)
-E_SIZE = 10
+# sample it is for, valid, stale, the wall point (x, y), γ, σ_γ, σ_d.
+E_K, E_OK, E_STALE, E_X, E_Y, E_GAMMA, E_SG, E_SD = range(8)
+E_SIZE = 8
 
 
 @njit(
@@ -422,11 +418,10 @@ R_MIN, R_MAX, R_HALF, R_RATE, R_LAT, R_NOISE, R_QUANT, R_DROP, R_SPIKE, R_SPMIN,
 G_A, G_L0, G_B, G_PSI, G_X1 = range(5)
 # A reading's row (in the queue, then in the log): delivered at (the sample's time, in the log),
 # taken at, the sensor, its face (x, y) and axis (x, y), the range (inf: none), the status (0 ok,
-# 1 dropout, 2 out of range; PENDING: no vertex in the cone, the edge rays left to Python), the
-# face the wall was seen from (x, y), and the four numbers drawn for it.
+# 1 dropout, 2 out of range), the face the wall was seen from (x, y), and the four numbers drawn
+# for it.
 Q_DELIV, Q_TAKEN, Q_SENSOR, Q_FX, Q_FY, Q_AX, Q_AY, Q_RANGE, Q_STATUS, Q_SX, Q_SY, Q_DRAWS = range(12)
 Q_SIZE = 15
-PENDING = -1.0
 # An update of the estimator (the readings delivered at a sample, or a query's): the sample, its
 # time, the first of its readings in the log and how many.
 EV_SIZE = 4
@@ -448,9 +443,6 @@ def _measure(
     row[Q_SX], row[Q_SY] = sx, sy
     row[Q_DRAWS], row[Q_DRAWS + 1], row[Q_DRAWS + 2], row[Q_DRAWS + 3] = u_drop, u_spike, extra, noise
     row[Q_RANGE] = math.inf
-    if status == -1:
-        row[Q_STATUS] = PENDING
-        return
     if status == 0 or dist < spec[i, R_MIN]:
         row[Q_STATUS] = 2.0
         return
@@ -556,8 +548,7 @@ def run(
     generator, the readings on their way); ``rbuf`` and ``ev`` receive the readings delivered
     and the estimator's updates for Python to replay (FLUSH: make room; SENSE: and answer the
     query in E). With K_EST the kernel runs the estimator itself (sensing._estimator_kernel, on
-    X ... eout) and returns only to have a reading's edge rays finished (FINISH) or numpy's
-    principal angle handed in (ANGLE).
+    X ... eout).
     """
     dt, r, stiffness = K[K_DT], K[K_R], K[K_STIFF]
     n_traj = int(K[K_NTRAJ])
@@ -603,9 +594,6 @@ def run(
                 while S[EV_DONE] < S[NEV]:  # the estimator's updates, in order
                     e = int(S[EV_DONE])
                     first, count = int(ev[e, 2]), int(ev[e, 3])
-                    for row_i in range(first, first + count):
-                        if rbuf[row_i, Q_STATUS] == PENDING:
-                            return FINISH
                     est_update(X, ecfg, bf, ba, br, bt, bp, bfl, rbuf, first, count, ev[e, 1])
                     S[EV_DONE] = e + 1
                 if k % every == 0 and E[E_K] != k:
@@ -613,12 +601,10 @@ def run(
                     off_q = ts[0, V_OUT]
                     qnx, qny = plan[j, 2], plan[j, 3]
                     qx, qy = plan[j, 0] - off_q * qnx, plan[j, 1] - off_q * qny
-                    code = est_query(
+                    est_query(
                         X, ecfg, esettings, bf, ba, br, bp, bfl, mf, mc, mv, cf, cc, cv, elast,
-                        qx + 0.1 * qnx, qy + 0.1 * qny, -qnx, -qny, E[E_ANGLE_K] == k, E[E_ANGLE], eout,
+                        qx + 0.1 * qnx, qy + 0.1 * qny, -qnx, -qny, eout,
                     )  # fmt: skip
-                    if code == NEED_ANGLE:
-                        return ANGLE
                     ok_q = eout[A_VALID] != 0.0 and eout[A_STALE] == 0.0
                     E[E_OK], E[E_STALE] = eout[A_VALID], eout[A_STALE]
                     E[E_X], E[E_Y] = (eout[A_X], eout[A_Y]) if ok_q else (0.0, 0.0)

@@ -3,9 +3,8 @@
 :func:`run_compiled` packs the blocks :func:`~polishbot.sim.closed_loop.run_closed_loop` built
 (their settings and their state at the start) into the kernel's arrays, runs it, and serves what
 it hands back. The rangefinders and the wall estimator (a :class:`WallEstimator` with its
-compiled refit) run in the kernel; this module finishes a beam the kernel left to the edge rays
-and hands in numpy's principal angle at a cold refit, and every thousand samples it keeps the
-rows, logs the readings and calls ``progress``. With the numpy refit the estimator stays here:
+compiled refit) run in the kernel; every thousand samples this module keeps the rows, logs the
+readings and calls ``progress``. With the numpy refit the estimator stays here:
 at each query it runs the updates the kernel recorded since the last one, in order, then the
 query, and hands the answer in. The log is the same, bit for bit, as the interpreter's run of the blocks
 (``tests/sim/test_loop_kernel.py``).
@@ -28,13 +27,11 @@ from polishbot.control.base import Controller
 from polishbot.robot import UnreachableError, inverse_kinematics_s
 from polishbot.sensing import Reading, WallEstimator
 from polishbot.sensing import _estimator_kernel as ek
-from polishbot.sensing.array import _edge_only
 from polishbot.sensing.estimator import (
     COLD_START_EXTRA,
     FAULT_KINDS,
     RESTART_AFTER,
     _kernel_settings,
-    _principal_angle,
     _top_order,
 )
 from polishbot.sim import _loop_kernel as lk
@@ -232,17 +229,14 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
 
     chunks: list[Array] = []
     queries: list[Array] = []
-    readings: list[tuple[float, ...]] = []
+    readings: list[Array] = []
     while True:
         code = lk.run(*args)  # type: ignore[arg-type]
-        if code == lk.FINISH:
-            _finish(p, S, rbuf)
-            continue
-        if code == lk.ANGLE:
-            _angle(p, S, E, estimator)
-            continue
         if sense is not None:
-            _replay(p, S, rbuf, ev, readings, update=not in_kernel)
+            readings.append(_readings_log(S, rbuf, ev))
+            if not in_kernel:
+                _replay(p, S, rbuf, ev)
+            S[lk.NREAD] = S[lk.NEV] = S[lk.EV_DONE] = 0.0
         if code == lk.SENSE:
             _query(p, S, ts, E, plan)
             continue
@@ -285,7 +279,7 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
         est,
         q[:, 6] > 0.5,
         faults,
-        np.array(readings, dtype=np.float64).reshape(-1, 9) if sense is not None else None,
+        np.concatenate(readings) if sense is not None else None,
         a[:, 38].copy() if sense is not None else None,
         _reason(p, S, A),
         float(st[0]) if sup is not None else float(a[:, 10].max(initial=0.0)),
@@ -324,62 +318,40 @@ def _array_arrays(p: _Pass, S: Array) -> tuple[Any, ...]:
 
 
 def _reading(p: _Pass, row: list[float]) -> Reading:
-    """Return the reading of a row of the kernel's (finishing one it left to the edge rays)."""
-    arr = p.sense.s.array  # type: ignore[union-attr]
+    """Return the reading of a row of the kernel's."""
     i = int(row[lk.Q_SENSOR])
     face, axis = (row[lk.Q_FX], row[lk.Q_FY]), (row[lk.Q_AX], row[lk.Q_AY])
     status = row[lk.Q_STATUS]
-    if status == lk.PENDING:
-        spec = arr.sensors[i]
-        seen = np.array((row[lk.Q_SX], row[lk.Q_SY]))
-        hit = _edge_only(
-            arr.surface, seen, np.array(axis), spec.beam_half_angle, spec.max_range, compiled=True
-        )
-        draws = (row[lk.Q_DRAWS], row[lk.Q_DRAWS + 1], row[lk.Q_DRAWS + 2], row[lk.Q_DRAWS + 3])
-        return arr.reading(i, row[lk.Q_TAKEN], face, axis, None if hit is None else hit[0], draws)
     value = row[lk.Q_RANGE] if status == 0.0 else None
     return Reading(i, row[lk.Q_TAKEN], face, axis, value, STATUS_NAMES[int(status)])  # type: ignore[arg-type]
 
 
-def _replay(
-    p: _Pass, S: Array, rbuf: Array, ev: Array, log: list[tuple[float, ...]], update: bool = True
-) -> None:
-    """Log the readings the kernel delivered and, with ``update``, run the estimator's updates it
-    recorded on them, in order (SensingBlock.step's update; else the kernel ran them)."""
+def _readings_log(S: Array, rbuf: Array, ev: Array) -> Array:
+    """Return the log's rows (SensingBlock's READING_COLUMNS) of the readings the kernel
+    delivered since its last return, in the order of its updates."""
+    evs = ev[: int(S[lk.NEV])]
+    counts = evs[:, 3].astype(np.int64)
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros((0, 9))
+    before = np.repeat(np.cumsum(counts) - counts, counts)
+    rows = rbuf[np.repeat(evs[:, 2].astype(np.int64), counts) + np.arange(total) - before]
+    status = rows[:, lk.Q_STATUS]
+    value = np.where(status == 0.0, rows[:, lk.Q_RANGE], math.inf)
+    return np.column_stack(
+        [rows[:, lk.Q_TAKEN], np.repeat(evs[:, 1], counts), rows[:, lk.Q_SENSOR : lk.Q_AY + 1], value, status]
+    )
+
+
+def _replay(p: _Pass, S: Array, rbuf: Array, ev: Array) -> None:
+    """Run the estimator's updates the kernel recorded on the readings it delivered, in order
+    (SensingBlock.step's update), where the estimator is not the kernel's."""
     sense = p.sense
     assert sense is not None
     estimator = sense.s.estimator
     rows = rbuf[: int(S[lk.NREAD])].tolist()
     for _, t, first, count in ev[: int(S[lk.NEV])].tolist():
-        readings = []
-        for row in rows[int(first) : int(first + count)]:
-            rd = _reading(p, row)
-            readings.append(rd)
-            rng = math.inf if rd.range is None else rd.range
-            log.append((rd.t, t, rd.sensor, *rd.face, *rd.axis, rng, STATUS_CODES[rd.status]))
-        if update:
-            estimator.update(readings, t)
-    S[lk.NREAD] = S[lk.NEV] = S[lk.EV_DONE] = 0.0
-
-
-def _finish(p: _Pass, S: Array, rbuf: Array) -> None:
-    """Finish the delivered readings the kernel left to the edge rays, in place."""
-    for r in range(int(S[lk.NREAD])):
-        if rbuf[r, lk.Q_STATUS] == lk.PENDING:
-            rd = _reading(p, rbuf[r].tolist())
-            rbuf[r, lk.Q_RANGE] = math.inf if rd.range is None else rd.range
-            rbuf[r, lk.Q_STATUS] = STATUS_CODES[rd.status]
-
-
-def _angle(p: _Pass, S: Array, E: Array, est: tuple[Any, ...]) -> None:
-    """Hand the kernel's estimator numpy's principal angle of the echoes near its focus (a
-    refit without a fit or a hint: WallEstimator._fit's, through _principal_angle)."""
-    X, out, bp = est[0], est[-1], est[7]
-    lo, hi = int(X[ek.X_LO]), int(X[ek.X_HI])
-    cfg = p.sense.s.estimator.config  # type: ignore[union-attr]
-    angle = _principal_angle(bp[lo:hi], np.array((out[ek.A_X], out[ek.A_Y])), cfg)
-    E[lk.E_ANGLE_K] = S[lk.NOW]
-    E[lk.E_ANGLE] = math.nan if angle is None else angle
+        estimator.update([_reading(p, row) for row in rows[int(first) : int(first + count)]], t)
 
 
 def _estimator_arrays(p: _Pass, K: Array) -> tuple[Any, ...]:
