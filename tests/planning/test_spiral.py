@@ -11,7 +11,7 @@ import pytest
 
 from polishbot.errors import ParameterError
 from polishbot.planning import shell_inner_wall_path
-from polishbot.planning.spiral import SpiralLimits, plan_spiral
+from polishbot.planning.spiral import SpiralLimits, Table, plan_spiral
 
 ruckig = pytest.importorskip("ruckig")
 
@@ -103,3 +103,51 @@ def test_bad_requests_are_refused_naming_the_value(kwargs: dict, name: str) -> N
     with pytest.raises(ParameterError) as err:
         plan_spiral(**args)
     assert err.value.field == name
+
+
+@pytest.mark.parametrize(
+    "pitch",
+    [Table.constant(0.012), Table(np.linspace(0.0, PATH.length, 37), 0.008 + 0.006 * np.linspace(0, 1, 37))],
+    ids=["constant", "tabulated"],
+)
+def test_the_compiled_plan_equals_the_interpreters_bit_for_bit(pitch: Table) -> None:
+    """Given ρ and the pitch as tables, the plan runs in machine code (np.interp there); given the
+    same as plain functions, in the interpreter: every sample alike."""
+    table = Table(_S, _RHO)
+    fast = plan_spiral(PATH.length, table, pitch, 0.08, LIMITS, DT, start=0.01)
+    ref = plan_spiral(PATH.length, lambda s: table(s), lambda s: pitch(s), 0.08, LIMITS, DT, start=0.01)
+    assert len(fast.t) == len(ref.t) > 1000
+    names = ("t", "phi", "rate", "accel", "s", "feed", "feed_accel", "feed_jerk", "pitch", "surface_speed")
+    for name in names:
+        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
+
+
+def test_a_compiled_plan_longer_than_its_estimate_is_planned_whole(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The kernel's buffer is sized from the bound's estimate; a plan that outgrows it is planned
+    again into the most allowed, the same samples."""
+    from polishbot.planning import spiral
+
+    table = Table(_S, _RHO)
+    whole = plan_spiral(PATH.length, table, Table.constant(0.012), 0.08, LIMITS, DT)
+    real = spiral._steps_kernel
+    sizes: list[int] = []
+
+    def short_first(*args):  # type: ignore[no-untyped-def]
+        out = args[-1]
+        sizes.append(out.shape[1])
+        return real(*args[:-1], out[:, :100] if len(sizes) == 1 else out)
+
+    monkeypatch.setattr(spiral, "_steps_kernel", short_first)
+    again = plan_spiral(PATH.length, table, Table.constant(0.012), 0.08, LIMITS, DT)
+    assert len(sizes) == 2 and sizes[1] == spiral.MAX_SAMPLES + 1
+    np.testing.assert_array_equal(again.s, whole.s)
+
+
+@pytest.mark.parametrize(
+    ("s", "y"),
+    [(np.array([0.0, 1.0]), np.array([1.0])), (np.array([0.0, 0.0]), np.ones(2)),
+     (np.array([0.0, np.nan]), np.ones(2)), (np.array([0.0, 1.0]), np.array([1.0, np.inf]))],
+)  # fmt: skip
+def test_a_table_refuses_nodes_it_cannot_interpolate(s: np.ndarray, y: np.ndarray) -> None:
+    with pytest.raises(ParameterError):
+        Table(s, y)

@@ -23,17 +23,51 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
+from numba.extending import register_jitable
 
 from polishbot.errors import ParameterError
 from polishbot.geometry import Path
 from polishbot.planning.path_planner import PathTrajectory
 
-__all__ = ["SpiralLimits", "SpiralPlan", "plan_spiral"]
+__all__ = ["SpiralLimits", "SpiralPlan", "Table", "plan_spiral"]
 
 Array = npt.NDArray[np.float64]
 #: The longest spiral, in control samples: the loop's log holds every sample (about 1.3 kB each
 #: while it runs), so 5 million take some 7 GB.
 MAX_SAMPLES = 5_000_000
+
+
+@dataclass(frozen=True)
+class Table:
+    """A function of the arc length by its nodes: y(s) linearly interpolated on s (increasing),
+    held at the ends beyond (``np.interp``). :func:`plan_spiral` given ρ and the pitch as tables
+    plans in machine code; given other functions, in the interpreter."""
+
+    s: Array
+    y: Array
+
+    def __post_init__(self) -> None:
+        s = np.ascontiguousarray(self.s, dtype=np.float64)
+        y = np.ascontiguousarray(self.y, dtype=np.float64)
+        if s.ndim != 1 or s.shape != y.shape or len(s) < 1:
+            raise ParameterError("table", f"{s.shape} and {y.shape}", "must be two 1-D arrays of one length")
+        if not (np.all(np.isfinite(s)) and np.all(np.isfinite(y)) and np.all(np.diff(s) > 0.0)):
+            raise ParameterError("table", "its nodes", "must be finite, s increasing")
+        object.__setattr__(self, "s", s)
+        object.__setattr__(self, "y", y)
+
+    @classmethod
+    def constant(cls, value: float) -> Table:
+        """Return the table of a constant."""
+        return cls(np.zeros(1), np.array([float(value)]))
+
+    def __call__(self, s: float) -> float:
+        return float(np.interp(s, self.s, self.y))
+
+    def at(self, s: Array) -> Array:
+        """Return y at every one of the arc lengths ``s`` (the same numbers as calls one by one)."""
+        return np.interp(np.asarray(s, dtype=np.float64), self.s, self.y)
 
 
 @dataclass(frozen=True)
@@ -93,6 +127,7 @@ class SpiralPlan:
         return PathTrajectory(t, s, v, a, j, path.point(s), path.tangent(s), section)
 
 
+@register_jitable
 def _follow(
     w: float, acc: float, target: float, a_max: float, j_max: float, dt: float
 ) -> tuple[float, float, float]:
@@ -147,6 +182,42 @@ def plan_spiral(
             f"{float(p_probe.min()):.4g} m",
             f"the spiral would take about {est * dt:.4g} s in {est:.3g} samples (at most {MAX_SAMPLES:g})",
         )
+    args = (length, surface_speed, w_max, a_max, j_max, dt, start)
+    if isinstance(rho, Table) and isinstance(pitch, Table):
+        cap = min(int(1.5 * est) + 10_000, MAX_SAMPLES + 1)
+        out = np.empty((7, cap))
+        n = _steps_kernel(*args, rho.s, rho.y, pitch.s, pitch.y, out)
+        if n < 0:  # longer than the bound's estimate: the most allowed
+            out = np.empty((7, MAX_SAMPLES + 1))
+            n = _steps_kernel(*args, rho.s, rho.y, pitch.s, pitch.y, out)
+        if n < 0:
+            last = pitch(float(out[4, -1]))
+            raise ParameterError("pitch", last, "the spiral does not end within the samples allowed")
+        t, phi_a, w_a, acc_a, s_a, p_a, r_a = (np.ascontiguousarray(row[:n]) for row in out)
+    else:
+        t, phi_a, w_a, acc_a, s_a, p_a, r_a = _steps(*args, rho, pitch)
+    feed = p_a * w_a / two_pi
+    feed_accel = np.gradient(feed, dt) if len(t) > 1 else np.zeros_like(t)
+    feed_jerk = np.gradient(feed_accel, dt) if len(t) > 1 else np.zeros_like(t)
+    plan = SpiralPlan(t, phi_a, w_a, acc_a, s_a, feed, feed_accel, feed_jerk, p_a, r_a * w_a)
+    for name, value, bound in (
+        ("feed", float(np.max(np.abs(feed))), limits.feed),
+        ("feed_accel", float(np.max(np.abs(feed_accel))), limits.feed_accel),
+        ("feed_jerk", float(np.max(np.abs(feed_jerk))), limits.feed_jerk),
+    ):
+        if value > bound * (1.0 + 1e-9):
+            raise ParameterError(
+                name, f"{value:.4g}", f"the spiral's {name} exceeds the arm's limit {bound:.4g}"
+            )
+    return plan
+
+
+def _steps(
+    length: float, surface_speed: float, w_max: float, a_max: float, j_max: float, dt: float,
+    start: float, rho: Callable[[float], float], pitch: Callable[[float], float],
+) -> tuple[Array, ...]:  # fmt: skip
+    """Return the spiral's samples (t, φ, φ̇, φ̈, s, p, ρ), in the interpreter: the reference of
+    :func:`_steps_kernel`."""
     t_l: list[float] = []
     phi_l: list[float] = []
     w_l: list[float] = []
@@ -154,6 +225,7 @@ def plan_spiral(
     s_l: list[float] = []
     p_l: list[float] = []
     r_l: list[float] = []
+    two_pi = 2.0 * math.pi
     phi, w, acc, s = 0.0, 0.0, 0.0, start
     braking = False
     k = 0
@@ -181,24 +253,36 @@ def plan_spiral(
         k += 1
         if k > MAX_SAMPLES:
             raise ParameterError("pitch", p, "the spiral does not end within the samples allowed")
-    t = np.asarray(t_l)
-    s_a = np.asarray(s_l)
-    w_a = np.asarray(w_l)
-    p_a = np.asarray(p_l)
-    feed = p_a * w_a / two_pi
-    feed_accel = np.gradient(feed, dt) if len(t) > 1 else np.zeros_like(t)
-    feed_jerk = np.gradient(feed_accel, dt) if len(t) > 1 else np.zeros_like(t)
-    plan = SpiralPlan(
-        t, np.asarray(phi_l), w_a, np.asarray(a_l), s_a, feed, feed_accel, feed_jerk, p_a,
-        np.asarray(r_l) * w_a,
-    )  # fmt: skip
-    for name, value, bound in (
-        ("feed", float(np.max(np.abs(feed))), limits.feed),
-        ("feed_accel", float(np.max(np.abs(feed_accel))), limits.feed_accel),
-        ("feed_jerk", float(np.max(np.abs(feed_jerk))), limits.feed_jerk),
-    ):
-        if value > bound * (1.0 + 1e-9):
-            raise ParameterError(
-                name, f"{value:.4g}", f"the spiral's {name} exceeds the arm's limit {bound:.4g}"
-            )
-    return plan
+    return tuple(np.asarray(x, dtype=np.float64) for x in (t_l, phi_l, w_l, a_l, s_l, p_l, r_l))
+
+
+@njit(cache=True, error_model="numpy")
+def _steps_kernel(
+    length: float, surface_speed: float, w_max: float, a_max: float, j_max: float, dt: float,
+    start: float, rho_s: np.ndarray, rho_y: np.ndarray, pitch_s: np.ndarray, pitch_y: np.ndarray,
+    out: np.ndarray,
+) -> int:  # fmt: skip
+    """:func:`_steps` in machine code, ρ and the pitch by their tables, into ``out`` (7, cap):
+    return the samples written, or −1 if they would not fit."""
+    two_pi = 2.0 * math.pi
+    cap = out.shape[1]
+    phi, w, acc, s = 0.0, 0.0, 0.0, start
+    braking = False
+    k = 0
+    while True:
+        p = np.interp(s, pitch_s, pitch_y)
+        r = np.interp(s, rho_s, rho_y)
+        if k >= cap:
+            return -1
+        out[0, k], out[1, k], out[2, k], out[3, k] = k * dt, phi, w, acc
+        out[4, k], out[5, k], out[6, k] = s, p, r
+        if braking and w <= 1e-12:
+            return k + 1
+        stop_turn = w * (w / a_max + a_max / j_max) * 0.5 + w * abs(acc) / a_max
+        if not braking and s + p * stop_turn / two_pi >= length:
+            braking = True
+        target = 0.0 if braking else min(surface_speed / max(r, 1e-12), w_max)
+        w, acc, dphi = _follow(w, acc, target, a_max, j_max, dt)
+        phi += dphi
+        s = min(s + p * dphi / two_pi, length)
+        k += 1

@@ -36,7 +36,7 @@ import numpy.typing as npt
 from polishbot import units
 from polishbot.errors import ParameterError
 from polishbot.planning import Path
-from polishbot.planning.spiral import SpiralPlan
+from polishbot.planning.spiral import SpiralPlan, Table
 from polishbot.sim.coverage import TargetMap
 from polishbot.sim.removal import RemovalGrid, footprint_segments, swept_depth
 from polishbot.sim.scenario import Scenario
@@ -137,7 +137,10 @@ def plan_dwell(
             f"the force would reach {f_hi:g} N, at the supervisor's force_max_N {f_max:g} N",
         )
     coarse = RemovalGrid.regular(
-        path.length, lambda s: np.array([rho_of(x) for x in s]), COARSE_DS, COARSE_DPHI
+        path.length,
+        rho_of.at if isinstance(rho_of, Table) else lambda s: np.array([rho_of(x) for x in s]),
+        COARSE_DS,
+        COARSE_DPHI,
     )
     t_coarse = target.on(coarse)
     # The pitch from the target's mean around each parallel, averaged over the track's width (so
@@ -156,11 +159,8 @@ def plan_dwell(
     else:
         pitch_nodes = np.array([pitch(float(x)) for x in s_nodes])
 
-    def pitch_of(s: float) -> float:
-        return float(np.interp(s, s_nodes, pitch_nodes))
-
-    plan = plan_for(pitch_of)
-    rho = np.abs(np.array([rho_of(x) for x in plan.s]))
+    plan = plan_for(Table(s_nodes, pitch_nodes))
+    rho = np.abs(rho_of.at(plan.s) if isinstance(rho_of, Table) else np.array([rho_of(x) for x in plan.s]))
     force = np.full(len(plan.t), fd)
     # The helix's ripple (period p along s) is no error the force can mend: the prediction is
     # averaged over one pitch along s before it is compared.

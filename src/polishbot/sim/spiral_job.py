@@ -32,7 +32,7 @@ from polishbot import units
 from polishbot.environment import Surface
 from polishbot.errors import ParameterError
 from polishbot.planning import Path
-from polishbot.planning.spiral import SpiralLimits, SpiralPlan, plan_spiral
+from polishbot.planning.spiral import SpiralLimits, SpiralPlan, Table, plan_spiral
 from polishbot.sim.blocks import DeputyBlock
 from polishbot.sim.coverage import MAP_DPHI, MAP_DS, CoverageResult, TargetMap, finish
 from polishbot.sim.dwell import DwellPlan, plan_dwell
@@ -43,11 +43,10 @@ from polishbot.sim.scenario import Scenario
 __all__ = ["plan_coverage_spiral", "run_spiral", "spiral_pitch"]
 
 
-def _rho_of(path: Path) -> Callable[[float], float]:
+def _rho_of(path: Path) -> Table:
     """Return ρ(s) [m] of the drawing's meridian, interpolated on a 1 mm grid."""
     s = np.linspace(0.0, path.length, max(2, math.ceil(path.length / 0.001) + 1))
-    rho = np.abs(path.point(s)[:, 1])
-    return lambda x: float(np.interp(x, s, rho))
+    return Table(s, np.abs(path.point(s)[:, 1]))
 
 
 def spiral_pitch(scenario: Scenario, target: TargetMap | None) -> float:
@@ -89,7 +88,7 @@ def plan_coverage_spiral(
         feed=max(pl.feed_curved_m_s, pl.feed_straight_m_s), feed_accel=pl.amax_m_s2, feed_jerk=pl.jmax_m_s3,
     )  # fmt: skip
     rho = _rho_of(path)
-    pitch_of = pitch if callable(pitch) else (lambda _s: float(pitch))
+    pitch_of = pitch if callable(pitch) else Table.constant(pitch)
     try:
         return plan_spiral(
             path.length, rho, pitch_of, scenario.coverage.surface_speed_m_s, limits,
@@ -116,7 +115,7 @@ def run_spiral(
     dwell: DwellPlan | None = None
     if target is not None and target.source != "uniform":
         rho = _rho_of(path)
-        grid = RemovalGrid.regular(path.length, lambda s: np.array([rho(x) for x in s]), MAP_DS, MAP_DPHI)
+        grid = RemovalGrid.regular(path.length, rho.at, MAP_DS, MAP_DPHI)
         dwell = plan_dwell(
             scenario, path, target, rho, lambda p: plan_coverage_spiral(scenario, path, p), grid
         )
