@@ -227,32 +227,68 @@ def _write_pass(
     vel = np.column_stack([qd[idx, 0], qd[idx, 1], qd[idx, 2] - qd[idx, 1], mount_rate[idx], shell_rate])
     eff = np.column_stack([lg.u[idx], np.zeros(len(idx)), shell_torque])
     by_name = {name: pos[:, i] for i, name in enumerate(JOINT_NAMES)}
-    tfs = [(j, *joint_transforms(j, by_name[j.name])) for j in moving]
+    tfs = [joint_transforms(j, by_name[j.name]) for j in moving]
     wrench = lg.contact_wrench if lg.contact_wrench is not None else np.zeros((n, 3))
-    names = list(JOINT_NAMES)
-    for r, k in enumerate(idx.tolist()):
-        tr = float(t[r])
-        log.write_joint_state("/joint_states", tr, names, pos[r], vel[r], eff[r])
-        log.write_tf("/tf", tr, [(j.parent, j.child, xyz[r], quat[r]) for j, xyz, quat in tfs])
-        fx, fy, mz = wrench[k]
-        log.write_wrench("/tool/wrench", tr, "base_link", (fx, fy, 0.0), (0.0, 0.0, mz))
-    for k, m in enumerate(lg.force_mode):
-        if m != mode:
-            log.write_string("/force_control/mode", m, float(lg.t[k]) + seg.t0)
-            mode = m
-    if lg.readings is not None:
-        for t_taken, t_deliv, sensor, face_x, face_y, ax, ay, value, _ in lg.readings.tolist():
-            i = int(sensor)
-            td = t_deliv + seg.t0
-            log.write_range(f"/rangefinder_{i + 1}/range", td, f"rangefinder_{i + 1}", fov, min_range,
-                            max_range, value, t_taken + seg.t0)  # fmt: skip
-            hit = math.isfinite(value)
-            reach = value if hit else max_range
-            beam = [(face_x, face_y, 0.0), (face_x + reach * ax, face_y + reach * ay, 0.0)]
-            colour = _BEAM_COLOURS[i] if hit else _GREY
-            marker = Ros2Log.marker(td, "base_link", "beam", i, "LINE_STRIP", beam, colour, 0.002)
-            log.write_markers("/rangefinders/beams", td, [marker])
+    m = len(idx)
+    zeros = np.zeros(m)
+    joint_states = log.encode_joint_states(t, JOINT_NAMES, pos, vel, eff)
+    tf_msgs = log.encode_tfs(
+        t, [(j.parent, j.child) for j in moving], np.stack([x for x, _ in tfs], axis=1),
+        np.stack([q for _, q in tfs], axis=1),
+    )  # fmt: skip
+    w = wrench[idx]
+    force = np.column_stack([w[:, 0], w[:, 1], zeros])
+    torque = np.column_stack([zeros, zeros, w[:, 2]])
+    wrenches = log.encode_wrenches(t, "base_link", force, torque)
+    log.add_interleaved(
+        [("/joint_states", "sensor_msgs/JointState", joint_states), ("/tf", "tf2_msgs/TFMessage", tf_msgs),
+         ("/tool/wrench", "geometry_msgs/WrenchStamped", wrenches)],
+        t,
+    )  # fmt: skip
+    # The force controller's mode at each change (from the mode the last pass ended in).
+    names = np.asarray(lg.force_mode)
+    if len(names):
+        changed = np.flatnonzero(np.concatenate([[names[0] != mode], names[1:] != names[:-1]]))
+        encoded = {md: log.encode_string(md) for md in np.unique(names[changed]).tolist()}
+        data = [encoded[md] for md in names[changed].tolist()]
+        log.add_all("/force_control/mode", "std_msgs/String", data, lg.t[changed] + seg.t0)
+        mode = str(names[-1])
+    if lg.readings is not None and len(lg.readings):
+        _write_readings(log, lg.readings, seg.t0, fov, min_range, max_range)
     return mode, float(t[-1])
+
+
+def _ns_list(t: Any) -> list[int]:
+    """Return the times t [s] as the log's integer nanoseconds."""
+    return [int(x) for x in np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)]
+
+
+def _write_readings(
+    log: Ros2Log, readings: np.ndarray, t0: float, fov: float, min_range: float, max_range: float
+) -> None:
+    """Write each reading's Range and its beam (face to echo, grey to the largest range without
+    one), in the log's order, delivered at its delivery time, stamped when taken."""
+    taken, delivered = readings[:, 0] + t0, readings[:, 1] + t0
+    sensor = readings[:, 2].astype(np.int64)
+    value = readings[:, 7]
+    hit = np.isfinite(value)
+    reach = np.where(hit, value, max_range)
+    face, axis = readings[:, 3:5], readings[:, 5:7]
+    end = face + reach[:, None] * axis
+    points = np.zeros((len(readings), 2, 3))
+    points[:, 0, :2], points[:, 1, :2] = face, end
+    colours = np.where(hit[:, None], np.array(_BEAM_COLOURS)[sensor], np.array(_GREY))
+    beams = log.encode_line_markers(delivered, "base_link", "beam", sensor, points, colours, 0.002)
+    ranges: list[bytes] = [b""] * len(readings)
+    for i in range(3):
+        rows = np.flatnonzero(sensor == i)
+        data = log.encode_ranges(taken[rows], f"rangefinder_{i + 1}", fov, min_range, max_range, value[rows])
+        for r, d in zip(rows.tolist(), data, strict=True):
+            ranges[r] = d
+    topics = [f"/rangefinder_{i + 1}/range" for i in range(3)]
+    for i, ns, rng, beam in zip(sensor.tolist(), _ns_list(delivered), ranges, beams, strict=True):
+        log.add(topics[i], "sensor_msgs/Range", rng, ns)
+        log.add("/rangefinders/beams", "visualization_msgs/MarkerArray", beam, ns)
 
 
 def _write_move(log: Ros2Log, move: Any, moving: list[Any], rate_hz: float) -> None:
@@ -264,10 +300,13 @@ def _write_move(log: Ros2Log, move: Any, moving: list[Any], rate_hz: float) -> N
     deputy = next(j for j in moving if j.name == "deputy")
     rate = np.gradient(move.angle, dt)
     xyz, quat = joint_transforms(deputy, move.angle[idx])
-    for r, k in enumerate(idx.tolist()):
-        tr = float(move.t[k])
-        log.write_joint_state("/joint_states", tr, ["deputy"], [move.angle[k]], [rate[k]], [move.torque[k]])
-        log.write_tf("/tf", tr, [(deputy.parent, deputy.child, xyz[r], quat[r])])
+    t = np.asarray(move.t, dtype=np.float64)[idx]
+    col = [np.asarray(v, dtype=np.float64)[idx][:, None] for v in (move.angle, rate, move.torque)]
+    states = log.encode_joint_states(t, ["deputy"], *col)
+    tfs = log.encode_tfs(t, [(deputy.parent, deputy.child)], xyz[:, None, :], quat[:, None, :])
+    log.add_interleaved(
+        [("/joint_states", "sensor_msgs/JointState", states), ("/tf", "tf2_msgs/TFMessage", tfs)], t
+    )
 
 
 def write_run_mcap_file(path: str | os.PathLike[str], result: JobResult | CoverageResult) -> dict[str, int]:
