@@ -13,9 +13,12 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from polishbot.control.example import LoopResult
+from polishbot.report.figures import thinned
 
 __all__ = ["MODE_COLOURS", "plot_phase_plane", "plot_tracking"]
 
+#: The most samples the e–Δe plane draws of a run.
+THIN = 100_000
 MODE_COLOURS = {
     "bang-bang": "tab:red",
     "pid": "tab:blue",
@@ -63,11 +66,14 @@ def plot_phase_plane(
     e = result.e
     de = np.diff(np.concatenate([[0.0], e]))
     modes = np.array(result.mode)
-    ax.plot(e, de, color="0.8", lw=0.6, zorder=1)
+    # A long run drawn from every k-th sample (the counts in the legend are of all of them).
+    few = thinned(len(e), THIN)
+    ax.plot(e[few], de[few], color="0.8", lw=0.6, zorder=1)
     for mode, colour in MODE_COLOURS.items():
         sel = modes == mode
         if sel.any():
-            ax.scatter(e[sel], de[sel], s=6, color=colour, label=f"{mode} ({int(sel.sum())})", zorder=2)
+            drawn = few[sel[few]]
+            ax.scatter(e[drawn], de[drawn], s=6, color=colour, label=f"{mode} ({int(sel.sum())})", zorder=2)
     for k, v in enumerate(e_thresholds):
         for sgn in (1, -1):
             ax.axvline(sgn * v, color="k", lw=0.6, ls=":" if k else "-")

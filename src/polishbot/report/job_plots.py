@@ -18,6 +18,7 @@ from matplotlib.patches import Circle
 from polishbot import units
 from polishbot.control.example import LoopResult
 from polishbot.report.control_plots import plot_phase_plane
+from polishbot.report.figures import envelope
 from polishbot.robot import forward_kinematics
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
@@ -33,15 +34,15 @@ def plot_job(result: JobResult) -> dict[str, Figure]:
     labels = ("d1 [mm]", "θ2 [deg]", "θ3 [deg]")
     conv = (units.m_to_mm, units.rad_to_deg, units.rad_to_deg)
     for k, ax in enumerate(axes):
-        ax.plot(log.t, conv[k](log.q_ref[:, k]), "k--", lw=1, label="reference")
-        ax.plot(log.t, conv[k](log.q[:, k]), lw=1, label="joint")
+        ax.plot(*envelope(log.t, conv[k](log.q_ref[:, k])), "k--", lw=1, label="reference")
+        ax.plot(*envelope(log.t, conv[k](log.q[:, k])), lw=1, label="joint")
         ax.set_ylabel(labels[k])
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("t [s]")
     figs["joints.png"] = fig
     fig, ax = plt.subplots(figsize=(9, 3.5))
-    ax.plot(traj.t, units.m_to_mm(traj.v), lw=1.2)
+    ax.plot(*envelope(traj.t, units.m_to_mm(traj.v)), lw=1.2)
     for tj in result.junction_times:
         ax.axvline(tj, color="0.6", lw=0.8, ls=":")
     ax.set_xlabel("t [s]")
@@ -49,11 +50,11 @@ def plot_job(result: JobResult) -> dict[str, Figure]:
     ax.set_title("S-curve feed along the shell (junctions dotted)")
     figs["feed_speed.png"] = fig
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    a1.plot(log.t, log.normal_force, lw=0.8)
+    a1.plot(*envelope(log.t, log.normal_force), lw=0.8)
     a1.axhline(result.scenario.control.desired_force_N, color="k", ls="--", lw=0.8)
     a1.set_ylabel("contact force F_n [N]")
     pol = log.polishing
-    a2.plot(log.t[pol], units.m_to_mm(log.path_error[pol]), lw=0.8)
+    a2.plot(*envelope(log.t[pol], units.m_to_mm(log.path_error[pol])), lw=0.8)
     a2.set_ylabel("path error [mm]")
     if log.phase is not None:
         for code, colour, name in (
@@ -198,16 +199,16 @@ def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
     if dep is not None:
         log = result.passes[0].log
         fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
-        a1.plot(log.t, dep[:, 2], lw=0.8)
+        a1.plot(*envelope(log.t, dep[:, 2]), lw=0.8)
         a1.set_ylabel("shell rate φ̇ [rad/s]")
-        a2.plot(log.t, units.rad_to_deg(dep[:, 0] - dep[:, 1]) * 3600.0, lw=0.8)
+        a2.plot(*envelope(log.t, units.rad_to_deg(dep[:, 0] - dep[:, 1]) * 3600.0), lw=0.8)
         a2.set_ylabel("tracking error [arcsec]")
-        a3.plot(log.t, dep[:, 3], lw=0.8, label="motor")
-        a3.plot(log.t, dep[:, 4], lw=0.8, label="tool's friction (load)")
+        a3.plot(*envelope(log.t, dep[:, 3]), lw=0.8, label="motor")
+        a3.plot(*envelope(log.t, dep[:, 4]), lw=0.8, label="tool's friction (load)")
         a3.axhline(result.scenario.deputy.torque_max_N_m, color="r", lw=0.8, ls="--", label="limit")
         a3.set_ylabel("torque [N·m]")
         a3.set_xlabel("time [s]")
-        a3.legend(fontsize=8)
+        a3.legend(fontsize=8, loc="upper right")
         a1.set_title(
             f"Deputy body in the spiral: torque peak {metrics['deputy_torque_peak_N_m']:.3g} N·m "
             f"of {result.scenario.deputy.torque_max_N_m:g}"
@@ -219,8 +220,8 @@ def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
         fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
         for mv in result.moves:
             t = mv.t - mv.t[0]
-            a1.plot(t, units.rad_to_deg(mv.angle - mv.reference) * 3600.0, lw=0.8)
-            a2.plot(t, mv.torque, lw=0.8)
+            a1.plot(*envelope(t, units.rad_to_deg(mv.angle - mv.reference) * 3600.0), lw=0.8)
+            a2.plot(*envelope(t, mv.torque), lw=0.8)
         a1.set_ylabel("angle error [arcsec]")
         a2.set_ylabel("deputy torque [N·m]")
         a2.set_xlabel("time into the index move [s]")
