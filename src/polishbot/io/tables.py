@@ -11,12 +11,13 @@ import csv
 import io
 import os
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from polishbot.io.atomic import write_bytes_atomic
+from polishbot.io.atomic import open_atomic, write_bytes_atomic
 
 __all__ = ["read_table_csv", "write_table_csv", "write_table_parquet"]
 
@@ -32,18 +33,40 @@ def _columns(table: Table) -> tuple[list[str], list[np.ndarray], int]:
     return names, cols, lengths.pop() if lengths else 0
 
 
-def write_table_csv(path: str | os.PathLike[str], table: Table, comment: Sequence[str] = ()) -> Path:
+#: Rows per part of a CSV formatted on its own thread.
+CSV_PART_ROWS = 100_000
+
+
+def write_table_csv(
+    path: str | os.PathLike[str], table: Table, comment: Sequence[str] = (), part_rows: int = CSV_PART_ROWS
+) -> Path:
     """Write ``table`` as CSV (a header row of the column names; numbers in their shortest
     exact form), preceded by ``# `` comment lines; return the path. Written by pyarrow's CSV
-    writer (a full-coverage run has millions of rows)."""
+    writer (a full-coverage run has millions of rows), parts of ``part_rows`` rows formatted
+    on as many threads as there are cores and written in order: the bytes of one part."""
     import pyarrow.csv as pcsv
 
     head = "".join(f"# {line}\n" for line in comment) + ",".join(table) + "\n"
-    sink = io.BytesIO()
+    tab = _arrow(table)
     # No quoting: the names and the text columns (controller modes) hold no commas; a value
     # that did would make pyarrow refuse rather than write a broken row.
-    pcsv.write_csv(_arrow(table), sink, pcsv.WriteOptions(include_header=False, quoting_style="none"))
-    return write_bytes_atomic(path, head.encode("utf-8") + sink.getvalue())
+    options = pcsv.WriteOptions(include_header=False, quoting_style="none")
+
+    def formatted(start: int) -> bytes:
+        sink = io.BytesIO()
+        pcsv.write_csv(tab.slice(start, part_rows), sink, options)
+        return sink.getvalue()
+
+    starts = range(0, tab.num_rows, part_rows)
+    with open_atomic(path) as fh:
+        fh.write(head.encode("utf-8"))
+        if len(starts) <= 1:
+            fh.write(formatted(0))
+        else:
+            with ThreadPoolExecutor(min(os.cpu_count() or 1, 4)) as pool:  # pyarrow frees the GIL
+                for part in pool.map(formatted, starts):
+                    fh.write(part)
+    return Path(path)
 
 
 def _arrow(table: Table) -> Any:
