@@ -8,7 +8,7 @@ length (uint32), then its elements. Where every string and sequence length of a 
 messages is the same (the joint names, the frames, a beam's two points), the messages differ
 only in numbers at fixed offsets: :class:`CdrBuffer` lays one message out with named *slots*
 for them, and :meth:`CdrBuffer.fill` writes n messages at once with numpy. Held byte for byte
-against mcap-ros2-support's encoder of the same messages (``tests/io/test_cdr.py``).
+against mcap-ros2-support's encoder of the same messages (``tests/io/test_mcap_log.py``).
 """
 
 from __future__ import annotations

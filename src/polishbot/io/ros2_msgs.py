@@ -1,7 +1,8 @@
 """The ROS 2 message definitions the run's MCAP log uses (those of ROS 2 Humble), each with its
 dependencies in the concatenated form ``ros2 bag`` writes into an MCAP schema: the message's
 own text, then for each type it uses a separator line and ``MSG: package/Type`` with its text.
-No ROS installation is needed to write or read them (mcap-ros2-support encodes CDR from these).
+No ROS installation is needed to write or read them (:mod:`polishbot.io.cdr` encodes the messages;
+mcap-ros2-support, in the tests, decodes them from these).
 """
 
 from __future__ import annotations
