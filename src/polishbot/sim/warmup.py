@@ -8,7 +8,8 @@ the job's kernels take 30–35 s to compile, most of it the estimator's refit an
 rangefinders' cone, the estimator's refit and focus) on a short synthetic scan while this one
 compiles the plant's, the planner's and the loop's; both write the same cache, and the job
 then loads every kernel from it. With every kernel cached already, it only checks the cache
-(milliseconds).
+(milliseconds), then loads the kernels into this process from it (tenths of a second) so that
+a job timed after it does not pay for that.
 
 The cache is inspected through numba's caching internals; where they differ from what this
 module expects, the kernels count as cached and compile at their first call, as without it.
@@ -129,10 +130,11 @@ def warm_sensing() -> None:
     ray_kernel(wall.vertices, 0.5, 0.0, 0.0, 1.0, 1.0)  # the beams' edge rays
 
 
-def warm(parallel: bool = True) -> float:
+def warm(parallel: bool = True, load: bool = True) -> float:
     """Compile whichever of the job's kernels numba has not cached, the sensing's in a second
     process when ``parallel`` and this machine has two cores or more (else they compile at their
-    first call in the job); return the seconds it took."""
+    first call in the job); return the seconds it took. With ``load``, then load them all into
+    this process (not counted)."""
     t0 = time.perf_counter()
     motion, sensing = _dispatchers()
     helper = None
@@ -152,4 +154,9 @@ def warm(parallel: bool = True) -> float:
         except subprocess.TimeoutExpired:
             helper.kill()
             helper.wait()
-    return time.perf_counter() - t0
+    took = time.perf_counter() - t0
+    if load:
+        # Load them into this process too (from the cache: tenths of a second), so that the
+        # job's first samples do not pay for it.
+        warm_motion(loop=True)
+    return took
