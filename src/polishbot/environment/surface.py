@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 from scipy.spatial import cKDTree
 
 from polishbot.errors import ParameterError
@@ -227,24 +228,15 @@ class Surface:
         return np.stack([t[..., 1], -t[..., 0]], axis=-1)
 
     def closest(self, p: Any) -> tuple[Array, Array, Array]:
-        """Return (s, wall point, distance) of the wall point nearest to p [m] (p: (2,) or (n, 2))."""
-        pts = np.atleast_2d(np.asarray(p, dtype=np.float64))
+        """Return (s, wall point, distance) of the wall point nearest to p [m] (p: (2,) or (n, 2)):
+        on the two segments beside the nearest vertex (scipy's KD-tree), compiled
+        (:func:`_closest_on_segments`)."""
+        pts = np.ascontiguousarray(np.atleast_2d(np.asarray(p, dtype=np.float64)))
         _, idx = self._tree.query(pts)
-        v, n = self.vertices, len(self.vertices)
-        best_s = np.empty(len(pts))
-        best_q = np.empty((len(pts), 2))
-        best_d = np.full(len(pts), np.inf)
-        for off in (-1, 0):
-            i0 = np.clip(idx + off, 0, n - 2)
-            a, b = v[i0], v[i0 + 1]
-            ab = b - a
-            u = np.clip(np.einsum("ij,ij->i", pts - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
-            q = a + u[:, None] * ab
-            d = np.linalg.norm(pts - q, axis=1)
-            better = d < best_d
-            best_d = np.where(better, d, best_d)
-            best_q = np.where(better[:, None], q, best_q)
-            best_s = np.where(better, self.s[i0] + u * (self.s[i0 + 1] - self.s[i0]), best_s)
+        best_s, best_q, best_d = np.empty(len(pts)), np.empty((len(pts), 2)), np.empty(len(pts))
+        _closest_on_segments(
+            self.vertices, self.s, pts, np.asarray(idx, dtype=np.int64), best_s, best_q, best_d
+        )
         if np.ndim(p) == 1:
             return best_s[0], best_q[0], best_d[0]
         return best_s, best_q, best_d
@@ -281,3 +273,28 @@ class Surface:
         tk = float(t[k])
         s = float(self.s[k] + u[k] * (self.s[k + 1] - self.s[k]))
         return RayHit(tk, o + tk * d, s)
+
+
+@njit(cache=True, error_model="numpy")
+def _closest_on_segments(
+    v: np.ndarray, s: np.ndarray, pts: np.ndarray, idx: np.ndarray, best_s: np.ndarray,
+    best_q: np.ndarray, best_d: np.ndarray,
+) -> None:  # fmt: skip
+    """For each point, the nearest point of the segments before and after its nearest vertex
+    ``idx`` (the one before on a tie): its arc length, the point and the distance, in place."""
+    n = v.shape[0]
+    for k in range(pts.shape[0]):
+        px, py = pts[k, 0], pts[k, 1]
+        best_d[k] = math.inf
+        for off in (-1, 0):
+            i0 = min(max(idx[k] + off, 0), n - 2)
+            ax, ay = v[i0, 0], v[i0, 1]
+            abx, aby = v[i0 + 1, 0] - ax, v[i0 + 1, 1] - ay
+            u = ((px - ax) * abx + (py - ay) * aby) / (abx * abx + aby * aby)
+            u = min(max(u, 0.0), 1.0)
+            qx, qy = ax + u * abx, ay + u * aby
+            d = math.sqrt((px - qx) * (px - qx) + (py - qy) * (py - qy))
+            if d < best_d[k]:
+                best_d[k] = d
+                best_q[k, 0], best_q[k, 1] = qx, qy
+                best_s[k] = s[i0] + u * (s[i0 + 1] - s[i0])

@@ -28,6 +28,7 @@ __all__ = ["cached", "warm", "warm_loop", "warm_motion", "warm_sensing"]
 
 def _dispatchers() -> tuple[list[Any], list[Any]]:
     """Return the job's kernels: the motion's (this process) and the sensing's (the helper)."""
+    from polishbot.environment import surface
     from polishbot.planning import scurve
     from polishbot.sensing import _cone_kernel, _fit_kernel
     from polishbot.sim import _loop_kernel, _plant_kernel
@@ -35,6 +36,7 @@ def _dispatchers() -> tuple[list[Any], list[Any]]:
     # The joint block's and the supervisor's own kernels are left to compile at their first call:
     # the compiled loop runs their source inside its own (they serve loop = "reference" alone).
     motion = [_plant_kernel.step, _plant_kernel.observe, scurve._plan_kernel, _loop_kernel.run]
+    motion.append(surface._closest_on_segments)
     sensing = [_cone_kernel.cone_range_kernel, _cone_kernel.ray_kernel]
     sensing += [_fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel]
     return motion, sensing
@@ -62,6 +64,7 @@ def warm_motion(loop: bool = True) -> None:
     plant.step_floats(y, (0.0, 0.0, 0.0), 1e-3, 3)
     plant.fast.observe(y)
     plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
+    plant.surface.closest([0.5, 0.1])
     _warm_loop_parts()
     if loop:
         warm_loop()
