@@ -43,6 +43,16 @@ def _reference(messages: list[tuple[str, str, dict[str, Any], float]]) -> bytes:
     return buf.getvalue()
 
 
+def _ros(markers: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Return markers made by Ros2Log.marker as mcap-ros2-support takes them (lists of dicts)."""
+    out = []
+    for mk in markers:
+        pts = [{"x": x, "y": y, "z": z} for x, y, z in mk["points"].tolist()]
+        colours = [{"r": r, "g": g, "b": b, "a": a} for r, g, b, a in mk["colors"].tolist()]
+        out.append({**mk, "points": pts, "colors": colours})
+    return out
+
+
 def _header(t: float, frame: str) -> dict[str, Any]:
     return {"stamp": stamp(t), "frame_id": frame}
 
@@ -96,7 +106,7 @@ def test_every_message_type_encodes_as_mcap_ros2_does() -> None:
         ns = "n" * (1 + k % 5)  # (the points' alignment varies with the strings before them)
         markers = [Ros2Log.marker(t, "workpiece", ns, k, "POINTS", pts, (0.1, 0.2, 0.3, 1.0), 0.004, colours)]
         log.write_markers("/m", t, markers)
-        ref.append(("/m", "visualization_msgs/MarkerArray", {"markers": markers}, t))
+        ref.append(("/m", "visualization_msgs/MarkerArray", {"markers": _ros(markers)}, t))
     log.finish()
     got, want = list(_raw(mine.getvalue())), list(_raw(_reference(ref)))
     assert len(got) == len(want) == 6 * 40

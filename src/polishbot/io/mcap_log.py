@@ -192,7 +192,8 @@ class Ros2Log:
         text: str = "",
     ) -> dict[str, Any]:
         """Return a visualization_msgs/Marker (ADD, forever) of ``kind`` (a :data:`MARKER` name)
-        through ``points`` (n, 3) [m], one ``color`` (r, g, b, a in [0, 1]) or one per point."""
+        through ``points`` (n, 3) [m], one ``color`` (r, g, b, a in [0, 1]) or one per point: the
+        message's fields, its points and colours as arrays (n, 3) and (n, 4)."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
         return {
             "header": {"stamp": stamp(t), "frame_id": frame},
@@ -205,8 +206,10 @@ class Ros2Log:
             "color": _rgba(color),
             "lifetime": {"sec": 0, "nanosec": 0},
             "frame_locked": True,
-            "points": [{"x": x, "y": y, "z": z} for x, y, z in pts.tolist()],
-            "colors": [] if colors is None else [_rgba(c) for c in colors],
+            "points": pts,
+            "colors": np.zeros((0, 4))
+            if colors is None
+            else np.asarray(colors, dtype=np.float64).reshape(-1, 4),
             "text": text,
             "mesh_resource": "",
             "mesh_use_embedded_materials": False,
@@ -304,8 +307,8 @@ def _marker(buf: CdrBuffer, mk: dict[str, Any]) -> None:
     buf.block("d", [pose["position"][c] for c in "xyz"] + [pose["orientation"][c] for c in "xyzw"])
     buf.block("d", [mk["scale"][c] for c in "xyz"]).block("f", [mk["color"][c] for c in "rgba"])
     buf.put("i", mk["lifetime"]["sec"]).put("I", mk["lifetime"]["nanosec"]).put("B", mk["frame_locked"])
-    buf.put("I", len(mk["points"])).block("d", [[p["x"], p["y"], p["z"]] for p in mk["points"]])
-    buf.put("I", len(mk["colors"])).block("f", [[c["r"], c["g"], c["b"], c["a"]] for c in mk["colors"]])
+    buf.put("I", len(mk["points"])).block("d", mk["points"])
+    buf.put("I", len(mk["colors"])).block("f", mk["colors"])
     buf.string(mk["text"]).string(mk["mesh_resource"]).put("B", mk["mesh_use_embedded_materials"])
 
 

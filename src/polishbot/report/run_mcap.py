@@ -151,7 +151,7 @@ def _removal_markers(result: JobResult | CoverageResult, first: JobResult, t: fl
     pts = np.column_stack([xx.ravel(), (rr * np.cos(pp)).ravel(), (rr * np.sin(pp)).ravel()])
     top = float(np.max(value))
     frac = value.ravel() / top if top > 0 else np.zeros(value.size)
-    colours = [(f, 0.3 + 0.5 * f * (1 - f), 1.0 - f, 1.0) for f in frac.tolist()]
+    colours = np.column_stack([frac, 0.3 + 0.5 * frac * (1 - frac), 1.0 - frac, np.ones(len(frac))])
     return [Ros2Log.marker(t, "workpiece", "removal", 0, "POINTS", pts, (1, 1, 1, 1), 0.006, colours)]
 
 
