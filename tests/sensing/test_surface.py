@@ -113,3 +113,26 @@ def test_the_wall_goes_on_past_the_poles_as_its_mirror_image() -> None:
     # A cut profile (a line) ends where it ends.
     line = Surface.from_function(lambda s: np.column_stack([s, np.full_like(s, 0.2)]), 1.0)
     assert line.past_poles(0.15).length == pytest.approx(line.length)
+
+
+@pytest.mark.parametrize(
+    "bad", [[0.5, float("nan")], [[0.5, 0.1], [float("inf"), 0.0]], [0.5, 0.1, 0.2], np.zeros((3, 3))]
+)
+def test_closest_refuses_points_that_are_not_finite_pairs(bad: object) -> None:
+    with pytest.raises(ParameterError) as info:
+        SHELL.closest(bad)
+    assert info.value.field == "p"
+
+
+def test_closest_is_the_nearest_point_of_the_segments_by_brute_force() -> None:
+    rng = np.random.default_rng(12)
+    pts = SHELL.point(rng.uniform(0.0, SHELL.length, 300)) + rng.normal(0.0, 0.01, (300, 2))
+    s, q, d = SHELL.closest(pts)
+    a, b = SHELL.vertices[:-1], SHELL.vertices[1:]
+    ab = b - a
+    for k in range(len(pts)):
+        u = np.clip(np.sum((pts[k] - a) * ab, axis=1) / np.sum(ab * ab, axis=1), 0.0, 1.0)
+        near = np.hypot(*(pts[k] - (a + u[:, None] * ab)).T).min()
+        assert abs(d[k] - near) < 1e-12
+        np.testing.assert_allclose(SHELL.point(s[k]), q[k], atol=1e-12)
+        assert abs(np.hypot(*(pts[k] - q[k])) - d[k]) < 1e-15

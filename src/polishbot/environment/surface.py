@@ -230,8 +230,13 @@ class Surface:
     def closest(self, p: Any) -> tuple[Array, Array, Array]:
         """Return (s, wall point, distance) of the wall point nearest to p [m] (p: (2,) or (n, 2)):
         on the two segments beside the nearest vertex (scipy's KD-tree), compiled
-        (:func:`_closest_on_segments`)."""
+        (:func:`_closest_on_segments`). Raises :class:`ParameterError` for points that are not
+        finite (x, y) pairs."""
         pts = np.ascontiguousarray(np.atleast_2d(np.asarray(p, dtype=np.float64)))
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise ParameterError("p", f"shape {np.shape(p)}", "must be a point (x, y) or points (n, 2) [m]")
+        if not np.all(np.isfinite(pts)):
+            raise ParameterError("p", "NaN or inf", "must be finite [m]")
         _, idx = self._tree.query(pts)
         best_s, best_q, best_d = np.empty(len(pts)), np.empty((len(pts), 2)), np.empty(len(pts))
         _closest_on_segments(
