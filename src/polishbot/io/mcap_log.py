@@ -24,7 +24,7 @@ from polishbot.io.cdr import CdrBuffer
 from polishbot.io.mcap_file import McapFile
 from polishbot.io.ros2_msgs import definition
 
-__all__ = ["MARKER", "Ros2Log", "stamp"]
+__all__ = ["MARKER", "Ros2Log", "nanoseconds", "stamp"]
 
 Array = npt.NDArray[np.float64]
 #: Marker types and actions used here (visualization_msgs/Marker's constants).
@@ -37,13 +37,13 @@ def stamp(t: float) -> dict[str, int]:
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
-def _ns(t: Any) -> npt.NDArray[np.int64]:
+def nanoseconds(t: Any) -> npt.NDArray[np.int64]:
     """Return the times t [s] in nanoseconds (rounded half to even, as :func:`round`)."""
     return np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
 
 
 def _stamps(t: Any) -> dict[str, Any]:
-    ns = _ns(t)
+    ns = nanoseconds(t)
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
@@ -98,7 +98,7 @@ class Ros2Log:
         message of each ``(topic, type, messages)`` in turn."""
         add = self._w.add_message
         channels = [self._channel(topic, type_name) for topic, type_name, _ in streams]
-        times = _ns(t).tolist()
+        times = nanoseconds(t).tolist()
         for topic, _, data in streams:
             if len(data) != len(times):
                 raise ValueError(f"{topic}: {len(data)} messages at {len(times)} times")
@@ -119,7 +119,7 @@ class Ros2Log:
 
     def write_string(self, topic: str, text: str, t: float) -> None:
         """std_msgs/String."""
-        self.add(topic, "std_msgs/String", self.encode_string(text), int(_ns(t)))
+        self.add(topic, "std_msgs/String", self.encode_string(text), int(nanoseconds(t)))
 
     def write_joint_state(
         self,
@@ -176,7 +176,7 @@ class Ros2Log:
         buf = CdrBuffer().put("I", len(markers))
         for mk in markers:
             _marker(buf, mk)
-        self.add(topic, "visualization_msgs/MarkerArray", buf.encoded(), int(_ns(t)))
+        self.add(topic, "visualization_msgs/MarkerArray", buf.encoded(), int(nanoseconds(t)))
 
     @staticmethod
     def marker(

@@ -43,7 +43,7 @@ import numpy as np
 
 from polishbot import __version__
 from polishbot.geometry.revolve import revolve_profile, thin_polyline
-from polishbot.io.mcap_log import Ros2Log
+from polishbot.io.mcap_log import Ros2Log, nanoseconds
 from polishbot.io.urdf import JOINT_NAMES, joint_transforms, urdf_joint_positions, urdf_joints, urdf_text
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
@@ -246,21 +246,16 @@ def _write_pass(
         t,
     )  # fmt: skip
     # The force controller's mode at each change (from the mode the last pass ended in).
-    names = np.asarray(lg.force_mode)
-    if len(names):
-        changed = np.flatnonzero(np.concatenate([[names[0] != mode], names[1:] != names[:-1]]))
-        encoded = {md: log.encode_string(md) for md in np.unique(names[changed]).tolist()}
-        data = [encoded[md] for md in names[changed].tolist()]
+    modes = np.asarray(lg.force_mode)
+    if len(modes):
+        changed = np.flatnonzero(np.concatenate([[modes[0] != mode], modes[1:] != modes[:-1]]))
+        encoded = {md: log.encode_string(md) for md in np.unique(modes[changed]).tolist()}
+        data = [encoded[md] for md in modes[changed].tolist()]
         log.add_all("/force_control/mode", "std_msgs/String", data, lg.t[changed] + seg.t0)
-        mode = str(names[-1])
+        mode = str(modes[-1])
     if lg.readings is not None and len(lg.readings):
         _write_readings(log, lg.readings, seg.t0, fov, min_range, max_range)
     return mode, float(t[-1])
-
-
-def _ns_list(t: Any) -> list[int]:
-    """Return the times t [s] as the log's integer nanoseconds."""
-    return [int(x) for x in np.round(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)]
 
 
 def _write_readings(
@@ -286,7 +281,7 @@ def _write_readings(
         for r, d in zip(rows.tolist(), data, strict=True):
             ranges[r] = d
     topics = [f"/rangefinder_{i + 1}/range" for i in range(3)]
-    for i, ns, rng, beam in zip(sensor.tolist(), _ns_list(delivered), ranges, beams, strict=True):
+    for i, ns, rng, beam in zip(sensor.tolist(), nanoseconds(delivered).tolist(), ranges, beams, strict=True):
         log.add(topics[i], "sensor_msgs/Range", rng, ns)
         log.add("/rangefinders/beams", "visualization_msgs/MarkerArray", beam, ns)
 

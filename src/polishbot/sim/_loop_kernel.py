@@ -418,10 +418,9 @@ R_MIN, R_MAX, R_HALF, R_RATE, R_LAT, R_NOISE, R_QUANT, R_DROP, R_SPIKE, R_SPMIN,
 G_A, G_L0, G_B, G_PSI, G_X1 = range(5)
 # A reading's row (in the queue, then in the log): delivered at (the sample's time, in the log),
 # taken at, the sensor, its face (x, y) and axis (x, y), the range (inf: none), the status (0 ok,
-# 1 dropout, 2 out of range), the face the wall was seen from (x, y), and the four numbers drawn
-# for it.
-Q_DELIV, Q_TAKEN, Q_SENSOR, Q_FX, Q_FY, Q_AX, Q_AY, Q_RANGE, Q_STATUS, Q_SX, Q_SY, Q_DRAWS = range(12)
-Q_SIZE = 15
+# 1 dropout, 2 out of range).
+Q_DELIV, Q_TAKEN, Q_SENSOR, Q_FX, Q_FY, Q_AX, Q_AY, Q_RANGE, Q_STATUS = range(9)
+Q_SIZE = 9
 # An update of the estimator (the readings delivered at a sample, or a query's): the sample, its
 # time, the first of its readings in the log and how many.
 EV_SIZE = 4
@@ -440,8 +439,6 @@ def _measure(
     u_drop, u_spike, extra, noise = rng.random(), rng.random(), rng.random(), rng.standard_normal()
     row[Q_TAKEN], row[Q_SENSOR] = t, i
     row[Q_FX], row[Q_FY], row[Q_AX], row[Q_AY] = fx, fy, ax, ay
-    row[Q_SX], row[Q_SY] = sx, sy
-    row[Q_DRAWS], row[Q_DRAWS + 1], row[Q_DRAWS + 2], row[Q_DRAWS + 3] = u_drop, u_spike, extra, noise
     row[Q_RANGE] = math.inf
     if status == 0 or dist < spec[i, R_MIN]:
         row[Q_STATUS] = 2.0

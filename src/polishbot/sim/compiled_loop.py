@@ -317,7 +317,7 @@ def _array_arrays(p: _Pass, S: Array) -> tuple[Any, ...]:
     return vertices, spec, ageo, blk, arr.rng, queue, rbuf, ev
 
 
-def _reading(p: _Pass, row: list[float]) -> Reading:
+def _reading(row: list[float]) -> Reading:
     """Return the reading of a row of the kernel's."""
     i = int(row[lk.Q_SENSOR])
     face, axis = (row[lk.Q_FX], row[lk.Q_FY]), (row[lk.Q_AX], row[lk.Q_AY])
@@ -351,7 +351,7 @@ def _replay(p: _Pass, S: Array, rbuf: Array, ev: Array) -> None:
     estimator = sense.s.estimator
     rows = rbuf[: int(S[lk.NREAD])].tolist()
     for _, t, first, count in ev[: int(S[lk.NEV])].tolist():
-        estimator.update([_reading(p, row) for row in rows[int(first) : int(first + count)]], t)
+        estimator.update([_reading(row) for row in rows[int(first) : int(first + count)]], t)
 
 
 def _estimator_arrays(p: _Pass, K: Array) -> tuple[Any, ...]:
@@ -412,7 +412,7 @@ def _array_back(p: _Pass, S: Array, queue: Array) -> None:
     arr.next_time = [float(x) for x in S[lk.NEXT_T : lk.NEXT_T + 3]]
     arr.queue.clear()
     for row in queue[: int(S[lk.NQUEUE])].tolist():
-        arr.queue.append((row[lk.Q_DELIV], _reading(p, row)))
+        arr.queue.append((row[lk.Q_DELIV], _reading(row)))
     if p.deputy is not None:
         angle = p.deputy.angle + p.deputy.runout_phase
         arr.wall_shift_y = p.deputy.runout * math.cos(angle)
