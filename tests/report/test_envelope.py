@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from polishbot.report.figures import DPI, envelope, thinned
+from polishbot.report.figures import DPI, distinct_cells, envelope
 
 
 def _pixels(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -49,8 +49,22 @@ def test_a_long_series_looks_the_same_thinned() -> None:
     assert differ.mean() < 0.01
 
 
-def test_thinned_keeps_at_most_the_most() -> None:
-    for n in (0, 1, 99, 100, 101, 1_000_001):
-        idx = thinned(n, 100)
-        assert len(idx) <= 100 and (n == 0 or idx[0] == 0)
-        assert len(idx) == min(n, 100) or n > 100
+def test_distinct_cells_keep_every_kind_in_every_cell() -> None:
+    rng = np.random.default_rng(6)
+    n = 300_000
+    x, y = rng.normal(size=n), rng.normal(size=n)
+    kinds = np.where(rng.uniform(size=n) < 0.5, "pid", "hold")
+    kinds[123_456] = "p"  # a mode seen once
+    x[200_000], y[200_000] = 40.0, -30.0  # a transient far out
+    keep = distinct_cells(x, y, kinds, cells=100)
+    assert np.all(np.diff(keep) > 0) and keep[-1] == n - 1
+    assert 123_456 in keep and 200_000 in keep
+    assert len(keep) < 2 * 100 * 100 + 2
+
+    # Every occupied (kind, cell) has a sample kept.
+    def cells(idx: np.ndarray) -> set[tuple[str, int, int]]:
+        cx = np.floor((x[idx] - x.min()) / (x.max() - x.min()) * 99).astype(int)
+        cy = np.floor((y[idx] - y.min()) / (y.max() - y.min()) * 99).astype(int)
+        return set(zip(kinds[idx].tolist(), cx.tolist(), cy.tolist(), strict=True))
+
+    assert cells(keep) == cells(np.arange(n))

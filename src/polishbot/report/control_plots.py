@@ -13,11 +13,11 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from polishbot.control.example import LoopResult
-from polishbot.report.figures import thinned
+from polishbot.report.figures import distinct_cells
 
 __all__ = ["MODE_COLOURS", "plot_phase_plane", "plot_tracking"]
 
-#: The most samples the e–Δe plane draws of a run.
+#: Runs longer than this are drawn from their distinct points (:func:`distinct_cells`).
 THIN = 100_000
 MODE_COLOURS = {
     "bang-bang": "tab:red",
@@ -66,13 +66,14 @@ def plot_phase_plane(
     e = result.e
     de = np.diff(np.concatenate([[0.0], e]))
     modes = np.array(result.mode)
-    # A long run drawn from every k-th sample (the counts in the legend are of all of them).
-    few = thinned(len(e), THIN)
-    ax.plot(e[few], de[few], color="0.8", lw=0.6, zorder=1)
+    # A long run is drawn from the first sample of each mode in each of a 1000 × 1000 grid's
+    # cells (the same pixels; the counts in the legend are of all the samples).
+    keep = distinct_cells(e, de, modes) if len(e) > THIN else np.arange(len(e))
+    ax.plot(e[keep], de[keep], color="0.8", lw=0.6, zorder=1)
     for mode, colour in MODE_COLOURS.items():
         sel = modes == mode
         if sel.any():
-            drawn = few[sel[few]]
+            drawn = keep[sel[keep]]
             ax.scatter(e[drawn], de[drawn], s=6, color=colour, label=f"{mode} ({int(sel.sum())})", zorder=2)
     for k, v in enumerate(e_thresholds):
         for sgn in (1, -1):

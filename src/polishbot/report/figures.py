@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 
 from polishbot.io import write_bytes_atomic
 
-__all__ = ["envelope", "png_bytes", "save_png", "thinned"]
+__all__ = ["distinct_cells", "envelope", "png_bytes", "save_png"]
 
 DPI = 110
 #: Bins of :func:`envelope`: a figure 9 in wide at DPI is about 1000 pixels.
@@ -42,10 +42,24 @@ def envelope(x: Any, y: Any, bins: int = BINS) -> tuple[np.ndarray, np.ndarray]:
     return xa[keep], ya[keep]
 
 
-def thinned(n: int, most: int) -> np.ndarray:
-    """Return the indices of every k-th of n samples, k the least that keeps at most ``most``
-    (for scatter plots of long runs)."""
-    return np.arange(0, n, max(1, -(-n // most)))
+def distinct_cells(x: Any, y: Any, kinds: Any, cells: int = 1000) -> np.ndarray:
+    """Return, in order, the indices of the first sample of each kind in each cell of a
+    ``cells`` × ``cells`` grid over the points' range, and the last sample (for a scatter plot
+    of a long run: every occupied pixel of every kind drawn, rare kinds and transients kept)."""
+    xa, ya = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    codes = np.unique(np.asarray(kinds), return_inverse=True)[1].ravel()
+
+    def cell(v: np.ndarray) -> np.ndarray:
+        finite = np.isfinite(v)
+        if not finite.any():
+            return np.zeros(len(v), dtype=np.int64)
+        lo, hi = float(v[finite].min()), float(v[finite].max())
+        c = np.floor((np.where(finite, v, lo) - lo) / max(hi - lo, 1e-300) * (cells - 1))
+        return c.astype(np.int64)
+
+    key = (codes.astype(np.int64) * cells + cell(xa)) * cells + cell(ya)
+    first = np.unique(key, return_index=True)[1]
+    return np.union1d(first, [len(xa) - 1]) if len(xa) else first
 
 
 def png_bytes(fig: Figure) -> bytes:
