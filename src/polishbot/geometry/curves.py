@@ -216,14 +216,21 @@ class EllipticalArc:
         return t
 
     def __getstate__(self) -> dict[str, Any]:
-        """Pickle the arc without its last answer (a cache)."""
-        return {k: v for k, v in self.__dict__.items() if k != "_last_parameter"}
+        """Pickle the arc without its last answer and its inverse's table (caches)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_last_parameter", "_inverse")}
 
     def _solve_parameter(self, ss: Array) -> Array:
-        """Return t at the arc lengths ``ss`` by Newton on the incomplete elliptic integral."""
+        """Return t at the arc lengths ``ss`` by Newton on the incomplete elliptic integral, from
+        the inverse interpolated on 257 nodes (two or three steps to machine precision)."""
         sign = self._sign
         target = self._e0 + sign * ss
-        t = self.t_start + sign * ss / self.length * abs(self.t_end - self.t_start)
+        table = self.__dict__.get("_inverse")
+        if table is None:
+            t_nodes = np.linspace(self.t_start, self.t_end, 257)
+            s_nodes = np.maximum.accumulate(sign * (self._arc(t_nodes) - self._e0))
+            table = (s_nodes, t_nodes)
+            object.__setattr__(self, "_inverse", table)
+        t = np.interp(ss, table[0], table[1])
         lo, hi = min(self.t_start, self.t_end), max(self.t_start, self.t_end)
         for _ in range(50):
             err = self._arc(t) - target
