@@ -452,3 +452,22 @@ def test_uniformity_does_not_depend_on_the_scale_of_the_removal(scale: float) ->
     force[TRAJ.s < 0.02] = 2 * FD
     base = build(force).metrics["removal_uniformity"]
     assert build(scale * force).metrics["removal_uniformity"] == pytest.approx(base, rel=1e-9)
+
+
+def test_the_logged_arc_lengths_are_those_of_the_touch_and_the_wanted_point() -> None:
+    """The log keeps the arc lengths on the real wall of the touch and of the planned point
+    carried onto it; the γ metrics read them, and give what searching the wall again gives."""
+    import dataclasses
+
+    from polishbot.sim.job import run_job
+
+    res = run_job(Scenario.from_toml_text("seed = 3\n[planning]\nfeeds_m_s = [0.4, 0.6, 0.4]\n"))
+    log, real = res.log, res.real_wall
+    assert log.touch_s is not None and log.wanted_s is not None and real is not None
+    np.testing.assert_allclose(real.point(log.touch_s), log.touch, atol=1e-12)
+    wanted, _, _ = real.closest(res.trajectory.point[log.plan_index])
+    np.testing.assert_array_equal(log.wanted_s, wanted)
+    again = dataclasses.replace(res, log=dataclasses.replace(log, touch_s=None, wanted_s=None))
+    m, m_again = _metrics(res, res.metrics["polish_time_s"]), _metrics(again, res.metrics["polish_time_s"])
+    for key in ("gamma_estimation_rms_deg", "tool_angle_error_rms_deg"):
+        assert m[key] == pytest.approx(m_again[key], rel=1e-9, abs=1e-12), key

@@ -179,6 +179,11 @@ class LoopLog:
     #: The force loop's set point F_ref at t_k [N] (the landing's ramp, then F_d or the dwell
     #: plan's profile; F_d outside the landing and the polishing).
     force_ref: Array | None = None
+    #: The arc lengths s [m] on the real wall of ``touch`` and of the planned point carried onto
+    #: the real wall (the path error's two ends), at t_k, in the wall's own frame (with the
+    #: deputy, before the runout's shift): where the metrics take the real wall's γ.
+    touch_s: Array | None = None
+    wanted_s: Array | None = None
 
     @property
     def polishing(self) -> npt.NDArray[np.bool_]:
@@ -543,9 +548,9 @@ def _assemble(p: _Pass, raw: LoopRaw, pts: Array, gam: Array) -> LoopLog:
     # frame, then moved back.
     moved = np.column_stack([np.zeros(len(a)), a[:, 36]]) if deputy is not None else np.zeros((len(a), 2))
     s_c, _, _ = wall.closest(centres - moved)
-    _, touch, _ = wall.closest(centres - moved - r * wall.normal(s_c))
+    touch_s, touch, _ = wall.closest(centres - moved - r * wall.normal(s_c))
     touch = touch + moved
-    _, wanted, _ = wall.closest(pts[plan_index] - moved)
+    wanted_s, wanted, _ = wall.closest(pts[plan_index] - moved)
     wanted = wanted + moved
     est = _estimates(raw.idx, raw.est, gam)
     return LoopLog(
@@ -580,6 +585,8 @@ def _assemble(p: _Pass, raw: LoopRaw, pts: Array, gam: Array) -> LoopLog:
         a[:, 28:30].copy(),
         a[:, 30:37].copy() if deputy is not None else None,
         a[:, 37].copy(),
+        touch_s,
+        wanted_s,
     )
 
 

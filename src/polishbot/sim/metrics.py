@@ -127,7 +127,9 @@ def _gamma_errors(res: JobResult) -> tuple[float | None, float | None]:
     pol = log.polishing
     if not pol.any():
         return None, None
-    tool_s, _, _ = real.closest(log.touch[pol])
+    # The real wall's γ where the tool touches it: at the arc length the log found (in the wall's
+    # own frame; a translation leaves γ as it is).
+    tool_s = log.touch_s[pol] if log.touch_s is not None else real.closest(log.touch[pol])[0]
     tool_err = _wrap(log.gamma_cmd[pol] - real.gamma(tool_s))
     tool_rms = units.rad_to_deg(float(np.sqrt(np.mean(tool_err**2))))
     if log.est_index is None or log.est_valid is None or log.est_gamma is None:
@@ -136,7 +138,10 @@ def _gamma_errors(res: JobResult) -> tuple[float | None, float | None]:
     if not used.any():
         return None, tool_rms
     rows = log.est_index[used]
-    s_true, _, _ = real.closest(res.trajectory.point[log.plan_index[rows]])
+    if log.wanted_s is not None:
+        s_true = log.wanted_s[rows]
+    else:
+        s_true = real.closest(res.trajectory.point[log.plan_index[rows]])[0]
     err = _wrap(log.est_gamma[used] - real.gamma(s_true))
     return units.rad_to_deg(float(np.sqrt(np.mean(err**2)))), tool_rms
 
