@@ -155,7 +155,9 @@ def plan_spiral(
     """Return the spiral from arc length ``start`` to ``length`` [m] of the meridian.
 
     ``rho(s)`` is the wall's distance from the axis [m], ``pitch(s)`` the helix's advance per
-    turn [m], ``surface_speed`` v_c [m/s]. Raises :class:`ParameterError` for a limit or speed
+    turn [m], ``surface_speed`` v_c [m/s]. Given both as :class:`Table`, the samples are computed
+    in machine code (``_steps_kernel``), bit for bit as the interpreter's loop over any
+    functions (``_steps``) computes them. Raises :class:`ParameterError` for a limit or speed
     that is not finite and positive, a pitch that is not, or a spiral longer than
     ``MAX_SAMPLES`` samples; the feed's own limits are checked on the result.
     """
