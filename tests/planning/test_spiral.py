@@ -151,3 +151,13 @@ def test_a_compiled_plan_longer_than_its_estimate_is_planned_whole(monkeypatch: 
 def test_a_table_refuses_nodes_it_cannot_interpolate(s: np.ndarray, y: np.ndarray) -> None:
     with pytest.raises(ParameterError):
         Table(s, y)
+
+
+def test_a_tabulated_pitch_with_a_node_at_or_below_zero_is_refused_before_the_work() -> None:
+    """A dip between the bound's 64 probes is still found: every node of a table is checked."""
+    nodes = np.linspace(0.0, PATH.length, 1001)
+    pitch = np.full(len(nodes), 0.012)
+    pitch[500] = 0.0
+    with pytest.raises(ParameterError) as err:
+        plan_spiral(PATH.length, Table(_S, _RHO), Table(nodes, pitch), 0.08, LIMITS, DT)
+    assert err.value.field == "pitch"

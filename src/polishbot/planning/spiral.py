@@ -174,8 +174,10 @@ def plan_spiral(
     # A bound on the samples, before any work: the slowest feed is at the smallest pitch and rate.
     probe = np.linspace(start, length, 64)
     p_probe = np.array([pitch(float(x)) for x in probe])
-    if not (np.all(np.isfinite(p_probe)) and np.all(p_probe > 0.0)):
-        raise ParameterError("pitch", float(p_probe.min()), "must be finite and > 0 along the meridian")
+    # A table's every node, not only the probes: between them it interpolates.
+    checked = np.concatenate([p_probe, pitch.y]) if isinstance(pitch, Table) else p_probe
+    if not (np.all(np.isfinite(checked)) and np.all(checked > 0.0)):
+        raise ParameterError("pitch", float(checked.min()), "must be finite and > 0 along the meridian")
     w_probe = np.array([min(surface_speed / max(rho(float(x)), 1e-12), w_max) for x in probe])
     est = float(np.mean(two_pi / (p_probe * w_probe))) * (length - start) / dt
     if est > MAX_SAMPLES:
