@@ -663,9 +663,8 @@ class _LocalFit:
         if near.sum() < cfg.min_points:
             return None
         r_w = ranges[near]
-        if angle is None:
-            angle = _principal_angle(points, focus, cfg)
-            assert angle is not None  # the readings near the focus are enough, as just checked
+        if angle is None and (angle := _principal_angle(points, focus, cfg)) is None:
+            return None  # (counted by a square root there, by hypot here: a point may sit on the edge)
         model = cls(focus.copy(), float(angle), np.zeros(4), np.zeros((4, 4)), cfg.noise_std, int(near.sum()))
         all_f, all_a = model.local(faces), model._rot(axes)
         # Start: the line through the focus along the frame (c = 0); orient the frame so that the
