@@ -216,6 +216,24 @@ def plan_spiral(
     return plan
 
 
+@register_jitable
+def _advance(
+    length: float, surface_speed: float, w_max: float, a_max: float, j_max: float, dt: float,
+    phi: float, w: float, acc: float, s: float, braking: bool, p: float, r: float,
+) -> tuple[float, float, float, float, bool]:  # fmt: skip
+    """Return the spiral's next sample (φ, φ̇, φ̈, s, braking) from this one at pitch p and
+    radius r: the one source of :func:`_steps` and :func:`_steps_kernel`."""
+    two_pi = 2.0 * math.pi
+    # Brake when the turn needed to stop (α to zero, then ω to zero at α_max, then α back)
+    # carries the feed to the end.
+    stop_turn = w * (w / a_max + a_max / j_max) * 0.5 + w * abs(acc) / a_max
+    if not braking and s + p * stop_turn / two_pi >= length:
+        braking = True
+    target = 0.0 if braking else min(surface_speed / max(r, 1e-12), w_max)
+    w, acc, dphi = _follow(w, acc, target, a_max, j_max, dt)
+    return phi + dphi, w, acc, min(s + p * dphi / two_pi, length), braking
+
+
 def _steps(
     length: float, surface_speed: float, w_max: float, a_max: float, j_max: float, dt: float,
     start: float, rho: Callable[[float], float], pitch: Callable[[float], float],
@@ -229,7 +247,6 @@ def _steps(
     s_l: list[float] = []
     p_l: list[float] = []
     r_l: list[float] = []
-    two_pi = 2.0 * math.pi
     phi, w, acc, s = 0.0, 0.0, 0.0, start
     braking = False
     k = 0
@@ -245,15 +262,9 @@ def _steps(
         r_l.append(r)
         if braking and w <= 1e-12:
             break
-        # Brake when the turn needed to stop (α to zero, then ω to zero at α_max, then α back)
-        # carries the feed to the end.
-        stop_turn = w * (w / a_max + a_max / j_max) * 0.5 + w * abs(acc) / a_max
-        if not braking and s + p * stop_turn / two_pi >= length:
-            braking = True
-        target = 0.0 if braking else min(surface_speed / max(r, 1e-12), w_max)
-        w, acc, dphi = _follow(w, acc, target, a_max, j_max, dt)
-        phi += dphi
-        s = min(s + p * dphi / two_pi, length)
+        phi, w, acc, s, braking = _advance(
+            length, surface_speed, w_max, a_max, j_max, dt, phi, w, acc, s, braking, p, r
+        )
         k += 1
         if k > MAX_SAMPLES:
             raise ParameterError("pitch", p, "the spiral does not end within the samples allowed")
@@ -268,7 +279,6 @@ def _steps_kernel(
 ) -> int:  # fmt: skip
     """:func:`_steps` in machine code, ρ and the pitch by their tables, into ``out`` (7, cap):
     return the samples written, or −1 if they would not fit."""
-    two_pi = 2.0 * math.pi
     cap = out.shape[1]
     phi, w, acc, s = 0.0, 0.0, 0.0, start
     braking = False
@@ -282,11 +292,7 @@ def _steps_kernel(
         out[4, k], out[5, k], out[6, k] = s, p, r
         if braking and w <= 1e-12:
             return k + 1
-        stop_turn = w * (w / a_max + a_max / j_max) * 0.5 + w * abs(acc) / a_max
-        if not braking and s + p * stop_turn / two_pi >= length:
-            braking = True
-        target = 0.0 if braking else min(surface_speed / max(r, 1e-12), w_max)
-        w, acc, dphi = _follow(w, acc, target, a_max, j_max, dt)
-        phi += dphi
-        s = min(s + p * dphi / two_pi, length)
+        phi, w, acc, s, braking = _advance(
+            length, surface_speed, w_max, a_max, j_max, dt, phi, w, acc, s, braking, p, r
+        )
         k += 1
