@@ -68,7 +68,8 @@ class McapFile:
         data = rb.end()  # type: ignore[no-untyped-call]
         self._parts.append(data)
         self._size += len(data)
-        self._maybe_finish_chunk()
+        if self._size > self._chunk_size:
+            self._finish_chunk()
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
         """Return the new schema's id."""
@@ -123,10 +124,6 @@ class McapFile:
         self._n_chunk += 1
         self._n_messages += 1
         self._counts[channel] = self._counts.get(channel, 0) + 1
-        if self._size > self._chunk_size:
-            self._finish_chunk()
-
-    def _maybe_finish_chunk(self) -> None:
         if self._size > self._chunk_size:
             self._finish_chunk()
 

@@ -47,9 +47,9 @@ def _stamps(t: Any) -> dict[str, Any]:
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
-def _header(buf: CdrBuffer, frame: str, name: str = "") -> CdrBuffer:
-    """Lay out std_msgs/Header: its stamp in the slots ``name + "sec"``, ``name + "nanosec"``."""
-    return buf.slot(name + "sec", "i").slot(name + "nanosec", "I").string(frame)
+def _header(buf: CdrBuffer, frame: str) -> CdrBuffer:
+    """Lay out std_msgs/Header: its stamp in the slots "sec" and "nanosec"."""
+    return buf.slot("sec", "i").slot("nanosec", "I").string(frame)
 
 
 class Ros2Log:

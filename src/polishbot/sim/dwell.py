@@ -136,12 +136,8 @@ def plan_dwell(
             cov.force_modulation,
             f"the force would reach {f_hi:g} N, at the supervisor's force_max_N {f_max:g} N",
         )
-    coarse = RemovalGrid.regular(
-        path.length,
-        rho_of.at if isinstance(rho_of, Table) else lambda s: np.array([rho_of(x) for x in s]),
-        COARSE_DS,
-        COARSE_DPHI,
-    )
+    rho_at = rho_of.at if isinstance(rho_of, Table) else lambda s: np.array([rho_of(x) for x in s])
+    coarse = RemovalGrid.regular(path.length, rho_at, COARSE_DS, COARSE_DPHI)
     t_coarse = target.on(coarse)
     # The pitch from the target's mean around each parallel, averaged over the track's width (so
     # that the ripple of a helix, or noise in a measured map, does not set it).
@@ -160,7 +156,7 @@ def plan_dwell(
         pitch_nodes = np.array([pitch(float(x)) for x in s_nodes])
 
     plan = plan_for(Table(s_nodes, pitch_nodes))
-    rho = np.abs(rho_of.at(plan.s) if isinstance(rho_of, Table) else np.array([rho_of(x) for x in plan.s]))
+    rho = np.abs(rho_at(plan.s))
     force = np.full(len(plan.t), fd)
     # The helix's ripple (period p along s) is no error the force can mend: the prediction is
     # averaged over one pitch along s before it is compared.

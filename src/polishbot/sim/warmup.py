@@ -147,8 +147,10 @@ def warm(parallel: bool = True, load: bool = True) -> float:
         code = "from polishbot.sim.warmup import warm_loop, warm_sensing; warm_sensing(); warm_loop()"
         quiet = subprocess.DEVNULL
         helper = subprocess.Popen([sys.executable, "-c", code], stdout=quiet, stderr=quiet)
+    loaded = False
     if not cached(motion):
         warm_motion(loop=helper is None)
+        loaded = helper is None  # (then every kernel is in this process already)
     if helper is not None:
         # What it failed to cache (or had not cached after ten minutes) compiles at its first
         # call in the job.
@@ -158,7 +160,7 @@ def warm(parallel: bool = True, load: bool = True) -> float:
             helper.kill()
             helper.wait()
     took = time.perf_counter() - t0
-    if load:
+    if load and not loaded:
         # Load them into this process too (from the cache: tenths of a second), so that the
         # job's first samples do not pay for it.
         warm_motion(loop=True)
