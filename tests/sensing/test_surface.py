@@ -60,6 +60,19 @@ def test_bumps_step_and_mount_error() -> None:
         Deviations(waviness_amplitude=0.1, waviness_wavelength=0.2)
 
 
+def test_the_narrowest_bumps_and_steps_stay_finite_and_narrower_ones_are_refused() -> None:
+    """At the 0.1 mm floor of the widths, the tallest bumps and step give a finite wall with no
+    floating-point fault; below it the width is refused by name."""
+    narrow = {"bump_width": 1e-4, "step_width": 1e-4}
+    dev = Deviations(bumps=50, bump_height=0.05, step_at=0.8, step_height=0.05, **narrow)
+    with np.errstate(over="raise", invalid="raise", divide="raise"):  # underflow to 0 is fine
+        real = dev.apply(SHELL)
+    assert np.all(np.isfinite(real.vertices)) and np.all(np.isfinite(real.tangents))
+    for key in ("bump_width", "step_width"):
+        with pytest.raises(ValueError, match=key):
+            Deviations(**{key: 9e-5})
+
+
 def test_profile_csv_round_trip(tmp_path: Path) -> None:
     path = write_profile_csv(SHELL, tmp_path / "shell.csv")
     loaded = load_profile_csv(path)

@@ -187,7 +187,9 @@ def test_embedded_scenarios_are_listed_shown_and_load(capsys: pytest.CaptureFixt
 
 
 def test_a_run_killed_midway_leaves_no_folder(tmp_path: Path) -> None:
-    """SIGKILL while the job runs: no run folder (it is only ever renamed into place whole)."""
+    """SIGKILL while the run folder is being written: no folder named ``run`` (it is only ever
+    renamed into place whole). The kill waits for the partial folder to appear rather than for a
+    fixed time, so a fast machine cannot finish the job first."""
     import signal
     import subprocess
     import sys
@@ -199,10 +201,14 @@ def test_a_run_killed_midway_leaves_no_folder(tmp_path: Path) -> None:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    time.sleep(3.0)
-    assert proc.poll() is None, "the job ended before it could be killed"
+    partial: list[Path] = []
+    while proc.poll() is None and not partial:
+        partial = list(tmp_path.glob(".run.partial-*"))
+        time.sleep(0.001)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
+    assert partial, "the job ended before its partial folder was seen"
+    assert proc.returncode == -signal.SIGKILL, "the job ended before it could be killed"
     assert not out.exists()
 
 

@@ -56,10 +56,10 @@ class Deviations(FrozenModel):
     bumps : int
         Number of Gaussian bumps and dents at random arc lengths (half bumps, half dents).
     bump_height, bump_width : float
-        Peak height [m] and standard deviation along the wall [m] of each bump.
+        Peak height [m] and standard deviation along the wall [m] of each bump (at least 0.1 mm).
     step_at, step_height : float
         A step in the wall at arc length ``step_at`` [m] of height ``step_height`` [m] (e.g. a
-        weld seam), spread over ``step_width`` [m]. 0 height: off.
+        weld seam), spread over ``step_width`` [m] (at least 0.1 mm). 0 height: off.
     offset_x, offset_y, tilt : float
         Mounting error: shift [m] and rotation [rad] of the whole part.
     seed : int
@@ -70,10 +70,10 @@ class Deviations(FrozenModel):
     waviness_wavelength: float = Field(0.2, gt=0, le=20.0, allow_inf_nan=False)
     bumps: int = Field(0, ge=0, le=1000)
     bump_height: float = Field(0.002, ge=0, le=0.05, allow_inf_nan=False)
-    bump_width: float = Field(0.01, gt=0, le=1.0, allow_inf_nan=False)
+    bump_width: float = Field(0.01, ge=1e-4, le=1.0, allow_inf_nan=False)
     step_at: float = Field(0.0, ge=0, le=20.0, allow_inf_nan=False)
     step_height: float = Field(0.0, ge=-0.05, le=0.05, allow_inf_nan=False)
-    step_width: float = Field(0.001, gt=0, le=1.0, allow_inf_nan=False)
+    step_width: float = Field(0.001, ge=1e-4, le=1.0, allow_inf_nan=False)
     offset_x: float = Field(0.0, ge=-0.1, le=0.1, allow_inf_nan=False)
     offset_y: float = Field(0.0, ge=-0.1, le=0.1, allow_inf_nan=False)
     tilt: float = Field(0.0, ge=-0.5, le=0.5, allow_inf_nan=False)
@@ -104,7 +104,8 @@ class Deviations(FrozenModel):
             w = self.bump_width
 
             def bumps(s: Array) -> tuple[Array, Array]:
-                z = (s[:, None] - centres[None, :]) / w
+                # Beyond 40 widths exp(-z²/2) is 0 in doubles; clipping there keeps z² finite.
+                z = np.clip((s[:, None] - centres[None, :]) / w, -40.0, 40.0)
                 g = np.exp(-0.5 * z * z) * heights[None, :]
                 return g.sum(axis=1), (-z / w * g).sum(axis=1)
 
