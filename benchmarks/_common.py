@@ -26,6 +26,34 @@ def per_call(fn: Callable[[], object], repeat: int = 5, min_time: float = 0.2) -
     return best
 
 
+def interleaved(
+    fns: dict[str, Callable[[], object]], rounds: int = 9, min_time: float = 0.02
+) -> dict[str, float]:
+    """Return the best time of one call of each of ``fns`` [s], timed in turn, round after
+    round, so that each sees the same machine: this one's speed drifts by tens of per cent
+    within a minute."""
+    counts = {}
+    for name, fn in fns.items():  # calls per timing: enough for ``min_time``
+        n = 1
+        while True:
+            t0 = time.perf_counter()
+            for _ in range(n):
+                fn()
+            if time.perf_counter() - t0 >= min_time:
+                break
+            n *= 2
+        counts[name] = n
+    best = dict.fromkeys(fns, float("inf"))
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            n = counts[name]
+            t0 = time.perf_counter()
+            for _ in range(n):
+                fn()
+            best[name] = min(best[name], (time.perf_counter() - t0) / n)
+    return best
+
+
 def fmt(seconds: float) -> str:
     """Return a duration with a readable unit."""
     if seconds < 1e-6:

@@ -1,8 +1,8 @@
 """Benchmark: inverse and forward dynamics, single call and batched, beside Pinocchio.
 
-Pinocchio's ``rnea`` and ``aba`` run on the same states in the same run (relative joint
-coordinates, the same point-mass chain as tests/robot/test_pinocchio.py). Pinocchio has no
-batched Python call, so the batch rows compare with its single call. Ours run the compiled
+Pinocchio's ``rnea`` and ``aba`` run on the same states in the same run, timed in turn with
+ours (relative joint coordinates, the same point-mass chain as tests/robot/test_pinocchio.py).
+Pinocchio has no batched Python call, so the batch rows compare with its single call. Ours run the compiled
 kernels (numba; a batch on as many threads as cores, from 2048 rows a thread), loaded before the
 clock starts.
 
@@ -14,6 +14,7 @@ Run:  python benchmarks/bench_dynamics.py
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from _common import fmt, per_call
+from _common import fmt, interleaved, per_call
 
 from polishbot.robot import RobotParams, forward_dynamics, inverse_dynamics
 
@@ -46,20 +47,23 @@ def main() -> None:
     q1, qd1, qdd1, tau1 = q[0].copy(), qd[0].copy(), qdd[0].copy(), tau[0].copy()
 
     rows: list[tuple[str, float, float | None]] = []
-    t_id1 = per_call(lambda: inverse_dynamics(p, q1, qd1, qdd1))
-    t_fd1 = per_call(lambda: forward_dynamics(p, q1, qd1, tau1))
-    t_idn = per_call(lambda: inverse_dynamics(p, q, qd, qdd)) / n
-    t_fdn = per_call(lambda: forward_dynamics(p, q, qd, tau)) / n
-
-    ref_id = ref_fd = None
+    singles: dict[str, Callable[[], object]] = {
+        "id": lambda: inverse_dynamics(p, q1, qd1, qdd1),
+        "fd": lambda: forward_dynamics(p, q1, qd1, tau1),
+    }
     if pin is not None:
         model = pinocchio_model(p.replace(c1=0.0, c2=0.0, c3=0.0))
         data = model.createData()
         tinv = np.linalg.inv(T)
         qr, vr, ar = tinv @ q1, tinv @ qd1, tinv @ qdd1
         ur = np.array([tau1[0], tau1[1] + tau1[2], tau1[2]])
-        ref_id = per_call(lambda: pin.rnea(model, data, qr, vr, ar))
-        ref_fd = per_call(lambda: pin.aba(model, data, qr, vr, ur))
+        singles["rnea"] = lambda: pin.rnea(model, data, qr, vr, ar)
+        singles["aba"] = lambda: pin.aba(model, data, qr, vr, ur)
+    best = interleaved(singles)  # ours and Pinocchio's in turn, on the same machine
+    t_id1, t_fd1 = best["id"], best["fd"]
+    ref_id, ref_fd = best.get("rnea"), best.get("aba")
+    t_idn = per_call(lambda: inverse_dynamics(p, q, qd, qdd)) / n
+    t_fdn = per_call(lambda: forward_dynamics(p, q, qd, tau)) / n
 
     rows.append(("inverse_dynamics, single call", t_id1, ref_id))
     rows.append(("forward_dynamics, single call", t_fd1, ref_fd))

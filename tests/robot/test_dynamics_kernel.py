@@ -18,6 +18,7 @@ from polishbot import _threads
 from polishbot.errors import ParameterError
 from polishbot.robot import RobotParams, forward_dynamics, inverse_dynamics
 from polishbot.robot import _dynamics_generated as gen
+from polishbot.robot import _dynamics_kernel as _kernel
 from polishbot.robot._sym3 import solve_sym3
 
 
@@ -71,11 +72,21 @@ def test_layouts_other_than_contiguous_give_the_same_answer() -> None:
     np.testing.assert_array_equal(inverse_dynamics(p, strided, qd[0], acc[0]), one)
     back = forward_dynamics(p, q[:3][::-1], qd[:3][::-1], acc[:3][::-1])
     np.testing.assert_array_equal(back, forward_dynamics(p, q[:3], qd[:3], acc[:3])[::-1])
-    # Lists and read-only arrays take the checked path or their own compiled type, same answer.
+    # Lists, integers and read-only arrays take the checked path, same answer.
     ro = q[0].copy()
     ro.flags.writeable = False
     np.testing.assert_array_equal(inverse_dynamics(p, ro, qd[0], acc[0]), one)
     np.testing.assert_array_equal(inverse_dynamics(p, q[0].tolist(), qd[0].tolist(), acc[0].tolist()), one)
+    whole = np.array([1, 0, 2])
+    np.testing.assert_array_equal(
+        inverse_dynamics(p, whole, qd[0], acc[0]), _ref_inverse(p, 1.0 * whole, qd[0], acc[0])
+    )
+    np.testing.assert_array_equal(
+        forward_dynamics(p, whole, qd[0], acc[0]), _ref_forward(p, 1.0 * whole, qd[0], acc[0])
+    )
+    # None of them made numba compile the single-state kernels for their types: one signature each.
+    assert _kernel.inverse_one.signatures == _kernel.forward_one.signatures
+    assert len(_kernel.inverse_one.signatures) == 1
 
 
 BAD = [math.nan, math.inf, -math.inf]

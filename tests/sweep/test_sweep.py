@@ -164,7 +164,7 @@ def test_an_interrupted_sweep_resumes_without_rerunning_finished_runs(tmp_path: 
     deadline = time.time() + 180
     while not (out / "runs").is_dir() or len(list((out / "runs").glob("*.json"))) < 2:
         assert proc.poll() is None and time.time() < deadline, "the sweep ended or stalled"
-        time.sleep(0.2)
+        time.sleep(0.02)  # the kill must come before the last of the six runs, each a fraction of a second
     os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its cluster, at once
     proc.wait(timeout=30)
     before = {p.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}

@@ -8,9 +8,16 @@ tests hold these kernels against (``tests/robot/test_dynamics_kernel.py``).
 Each kernel checks that its inputs are finite and returns False (a batch: the first row that
 is not) instead of computing; the caller then takes the checked path, which names the argument.
 The batch kernels release the GIL. Cached beside this file like the plant's kernels.
+
+The single-state kernels are compiled for C-contiguous float64 vectors alone, at their first
+use, and then closed to more (:func:`closed`): on arguments of any other type the call raises
+TypeError at once, the caller's cue for its checked path. So the fast path needs no type checks
+in Python.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -18,7 +25,7 @@ from numba import njit
 from polishbot.robot import _dynamics_generated as gen
 from polishbot.robot._sym3 import solve_sym3
 
-__all__ = ["forward_batch", "forward_one", "inverse_batch", "inverse_one"]
+__all__ = ["closed", "forward_batch", "forward_one", "inverse_batch", "inverse_one"]
 
 _inverse_s = njit(cache=True, error_model="numpy")(gen.inverse_dynamics_s)
 _forward_s = njit(cache=True, error_model="numpy")(gen.forward_terms_s)
@@ -59,7 +66,10 @@ def _forward_row(
 
 @njit(cache=True, error_model="numpy")
 def inverse_one(p: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, out: np.ndarray) -> bool:
-    """Fill ``out`` (3,) with τ for one state (each (3,)); False if an input or τ is not finite."""
+    """Fill ``out`` (3,) with τ for one state (each (3,)); False if a shape is not (3,), or an
+    input or τ is not finite."""
+    if q.shape[0] != 3 or qd.shape[0] != 3 or qdd.shape[0] != 3 or out.shape[0] != 3:
+        return False
     s = 0.0
     for k in range(3):
         s += (q[k] - q[k]) + (qd[k] - qd[k]) + (qdd[k] - qdd[k])
@@ -75,7 +85,10 @@ def inverse_one(p: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, o
 
 @njit(cache=True, error_model="numpy")
 def forward_one(p: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, out: np.ndarray) -> bool:
-    """Fill ``out`` (3,) with q̈ for one state (each (3,)); False if an input or q̈ is not finite."""
+    """Fill ``out`` (3,) with q̈ for one state (each (3,)); False if a shape is not (3,), or an
+    input or q̈ is not finite."""
+    if q.shape[0] != 3 or qd.shape[0] != 3 or tau.shape[0] != 3 or out.shape[0] != 3:
+        return False
     s = 0.0
     for k in range(3):
         s += (q[k] - q[k]) + (qd[k] - qd[k]) + (tau[k] - tau[k])
@@ -109,3 +122,17 @@ def forward_batch(p: np.ndarray, q: np.ndarray, qd: np.ndarray, tau: np.ndarray,
             return i
         _forward_row(p, q, qd, tau, i, out)
     return -1
+
+
+#: The one type the single-state kernels take: four C-contiguous float64 vectors (p, and q, q̇
+#: and q̈ or τ, each (3,)) and the output, also (3,).
+ONE_SIGNATURE = "boolean(float64[::1], float64[::1], float64[::1], float64[::1], float64[::1])"
+
+
+def closed(kernel: Any) -> Any:
+    """Return ``kernel`` (:func:`inverse_one` or :func:`forward_one`) compiled, or loaded from
+    the cache, for :data:`ONE_SIGNATURE`, and closed to further compilation: on other argument
+    types it raises TypeError at once."""
+    kernel.compile(ONE_SIGNATURE)
+    kernel.disable_compile()
+    return kernel

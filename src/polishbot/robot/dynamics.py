@@ -21,7 +21,7 @@ import numpy as np
 from polishbot._threads import run_parts
 from polishbot.robot import _dynamics_generated as gen
 from polishbot.robot import _dynamics_kernel as _kernel
-from polishbot.robot._state import _F64, Array, same_batch, split, vector
+from polishbot.robot._state import Array, same_batch, split, vector
 from polishbot.robot._sym3 import solve_sym3
 from polishbot.robot.params import RobotParams
 
@@ -38,6 +38,28 @@ __all__ = [
     "motor_forces",
     "potential_energy",
 ]
+
+
+_empty = np.empty  # (the single-state fast path allocates with one lookup fewer)
+
+
+def _first_inverse(*args: Any) -> bool:
+    """The first single-state call of inverse_dynamics: close its kernel to other argument
+    types (:func:`_kernel.closed`), put it in this stand-in's place, and run it."""
+    global _inverse_one
+    _inverse_one = _kernel.closed(_kernel.inverse_one)
+    return bool(_inverse_one(*args))
+
+
+def _first_forward(*args: Any) -> bool:
+    """The first single-state call of forward_dynamics, as :func:`_first_inverse`."""
+    global _forward_one
+    _forward_one = _kernel.closed(_kernel.forward_one)
+    return bool(_forward_one(*args))
+
+
+_inverse_one: Any = _first_inverse
+_forward_one: Any = _first_forward
 
 
 def _geo(p: RobotParams) -> tuple[float, ...]:
@@ -149,12 +171,15 @@ def inverse_dynamics(params: RobotParams, q: Any, qd: Any, qdd: Any) -> Array:
     >>> bool(np.isclose(tau[2], p.m3 * p.g * p.l3))
     True
     """
-    if _one_state(q, qd, qdd):
-        # Fast path for one state, compiled: the kernel checks the nine inputs and τ finite. On
-        # any failure the checked path below names the offending argument.
-        out = np.empty(3)
-        if _kernel.inverse_one(params.dynamics_array, q, qd, qdd, out):
+    # Fast path, compiled, for one state of float64 vectors: the kernel takes no other types
+    # (TypeError) and checks the shapes, the nine inputs and τ finite (False). On any failure
+    # the checked path below names the offending argument.
+    out = _empty(3)
+    try:
+        if _inverse_one(params.dynamics_array, q, qd, qdd, out):
             return out
+    except TypeError:
+        pass
     bq, *cq = split("q", q)
     bqd, *cqd = split("qd", qd)
     bqdd, *cqdd = split("qdd", qdd)
@@ -179,10 +204,12 @@ def forward_dynamics(params: RobotParams, q: Any, qd: Any, tau: Any) -> Array:
     M is solved in closed form (adjugate over determinant); det M > 0 for every q because each
     mass is positive (M is the Gram matrix of the point masses' velocity Jacobians).
     """
-    if _one_state(q, qd, tau):  # the fast path, as inverse_dynamics's
-        out = np.empty(3)
-        if _kernel.forward_one(params.dynamics_array, q, qd, tau, out):
+    out = _empty(3)
+    try:  # the fast path, as inverse_dynamics's
+        if _forward_one(params.dynamics_array, q, qd, tau, out):
             return out
+    except TypeError:
+        pass
     bq, *cq = split("q", q)
     bqd, *cqd = split("qd", qd)
     bt, *ct = split("tau", tau)
@@ -192,20 +219,6 @@ def forward_dynamics(params: RobotParams, q: Any, qd: Any, tau: Any) -> Array:
     m11, m12, m13, m22, m23, m33, *rhs = gen.forward_terms_s(*params.dynamics_constants, *cq, *cqd)
     b1, b2, b3 = ct[0] - rhs[0], ct[1] - rhs[1], ct[2] - rhs[2]
     return vector(bq, *solve_sym3(m11, m12, m13, m22, m23, m33, b1, b2, b3))
-
-
-def _one_state(a: Any, b: Any, c: Any) -> bool:
-    """Return whether a, b, c are float64 arrays of shape (3,): one state the kernels take as
-    they are."""
-    return (
-        type(a) is np.ndarray
-        and type(b) is np.ndarray
-        and type(c) is np.ndarray
-        and a.shape == b.shape == c.shape == (3,)
-        and a.dtype is _F64
-        and b.dtype is _F64
-        and c.dtype is _F64
-    )
 
 
 def _batch(kernel: Any, params: RobotParams, a: Any, b: Any, c: Any) -> Array:
