@@ -65,18 +65,43 @@ def test_compiled_terms_equal_interpreted_terms_at_the_edges() -> None:
         (1.0, 0.0, 0.0, 1.0, 1e200, 1e300),
     ]
     for row in rows:
-        assert scurve._plan_kernel(*row) == scurve._plan_terms(*row)
+        status, values = scurve._plan_kernel(*row)
+        out = scurve._plan_terms(*row)
+        assert status == out[0] and values == scurve._fields(*row, out[1], out[4:])
 
 
-def test_profile_is_a_full_dataclass() -> None:
+def test_profile_is_a_frozen_record() -> None:
+    """What a frozen dataclass of its fields would be: built from them in order, equal and hashed
+    by them, listed in its repr, immutable, pickled and copied whole."""
+    import copy
+    import pickle
+
     p = plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
     assert isinstance(p, scurve.SCurveProfile)
-    assert p == scurve.SCurveProfile(
+    fields = (
         p.distance, p.v0, p.vf, p.vmax, p.amax, p.jmax, p.phase_durations, p.phase_lengths,
         p.peak_velocity, p.peak_acceleration, p.peak_deceleration,
     )  # fmt: skip
-    with pytest.raises(AttributeError):
-        p.distance = 1.0  # type: ignore[misc]
+    same = scurve.SCurveProfile(*fields)
+    assert p == same and hash(p) == hash(same)
+    assert not p != same  # noqa: SIM202 (the != operator itself)
+    assert p != plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 21.0) and p != fields
+    assert repr(p).startswith("SCurveProfile(distance=0.379, v0=0.0, vf=0.05,")
+    assert repr(p).endswith(f"peak_deceleration={p.peak_deceleration!r})")
+    for attempt in (
+        lambda: setattr(p, "distance", 1.0),
+        lambda: delattr(p, "v0"),
+        lambda: setattr(p, "x", 1),
+    ):
+        with pytest.raises(AttributeError):
+            attempt()
+    p.knots()  # a cached table does not travel or compare
+    for other in (pickle.loads(pickle.dumps(p)), copy.copy(p), copy.deepcopy(p)):
+        assert other == p and other.phase_lengths == p.phase_lengths
+        np.testing.assert_array_equal(other.knots(), p.knots())
+    match p:
+        case scurve.SCurveProfile(distance, v0, vf):
+            assert (distance, v0, vf) == (0.379, 0.0, 0.05)
     pos, vel, _, _ = p.sample(np.array([0.0, p.duration]))
     assert pos[-1] == pytest.approx(0.379, rel=1e-12) and vel[-1] == pytest.approx(0.05, rel=1e-12)
 

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, field
+from dataclasses import FrozenInstanceError
 from typing import Any
 
 import numpy as np
@@ -233,9 +233,17 @@ def _solve_u_single(length: float, v: float, amax: float, jmax: float) -> float:
     return max(u, 0.0)
 
 
-@dataclass(frozen=True)
+_new = object.__new__
+_set = object.__setattr__
+
+
 class SCurveProfile:
     """A planned section: seven phases of constant jerk (immutable; SI units).
+
+    A frozen record, as a frozen dataclass of these fields would be (the constructor takes them
+    in this order, equality and the hash are those of the fields, and the repr lists them), kept
+    as one tuple: :func:`plan_scurve` hands over the tuple its compiled kernel returns, which
+    takes a third of the time of filling eleven attributes.
 
     Attributes
     ----------
@@ -255,18 +263,109 @@ class SCurveProfile:
         The largest acceleration of phases 1-3 and deceleration of phases 5-7 [m/s²], >= 0.
     """
 
-    distance: float
-    v0: float
-    vf: float
-    vmax: float
-    amax: float
-    jmax: float
-    phase_durations: tuple[float, float, float, float, float, float, float]
-    phase_lengths: tuple[float, float, float, float, float, float, float]
-    peak_velocity: float
-    peak_acceleration: float
-    peak_deceleration: float
-    _cache: dict[str, Array] = field(default_factory=dict, init=False, repr=False, compare=False)
+    __slots__ = ("_knots", "_values")
+    #: The fields, in the order of the constructor (and of ``_values``).
+    __match_args__ = (
+        "distance", "v0", "vf", "vmax", "amax", "jmax", "phase_durations", "phase_lengths",
+        "peak_velocity", "peak_acceleration", "peak_deceleration",
+    )  # fmt: skip
+    _values: tuple[Any, ...]  # the fields
+    _knots: Array  # the phase table, once asked for
+
+    def __init__(
+        self,
+        distance: float,
+        v0: float,
+        vf: float,
+        vmax: float,
+        amax: float,
+        jmax: float,
+        phase_durations: tuple[float, float, float, float, float, float, float],
+        phase_lengths: tuple[float, float, float, float, float, float, float],
+        peak_velocity: float,
+        peak_acceleration: float,
+        peak_deceleration: float,
+    ) -> None:
+        values = (distance, v0, vf, vmax, amax, jmax, tuple(phase_durations), tuple(phase_lengths))
+        _set(self, "_values", (*values, peak_velocity, peak_acceleration, peak_deceleration))
+
+    @property
+    def distance(self) -> float:
+        """Section length L [m]."""
+        return self._values[0]  # type: ignore[no-any-return]
+
+    @property
+    def v0(self) -> float:
+        """The speed at the start [m/s]."""
+        return self._values[1]  # type: ignore[no-any-return]
+
+    @property
+    def vf(self) -> float:
+        """The speed at the end [m/s]."""
+        return self._values[2]  # type: ignore[no-any-return]
+
+    @property
+    def vmax(self) -> float:
+        """The speed limit it was planned under [m/s]."""
+        return self._values[3]  # type: ignore[no-any-return]
+
+    @property
+    def amax(self) -> float:
+        """The acceleration limit it was planned under [m/s²]."""
+        return self._values[4]  # type: ignore[no-any-return]
+
+    @property
+    def jmax(self) -> float:
+        """The jerk limit it was planned under [m/s³] (inf for a trapezoid)."""
+        return self._values[5]  # type: ignore[no-any-return]
+
+    @property
+    def phase_durations(self) -> tuple[float, float, float, float, float, float, float]:
+        """T1..T7 [s] as in Fig. 5."""
+        return self._values[6]  # type: ignore[no-any-return]
+
+    @property
+    def phase_lengths(self) -> tuple[float, float, float, float, float, float, float]:
+        """l1..l7 [m], the distance travelled in each phase."""
+        return self._values[7]  # type: ignore[no-any-return]
+
+    @property
+    def peak_velocity(self) -> float:
+        """vp, the cruise speed of phase 4 [m/s]."""
+        return self._values[8]  # type: ignore[no-any-return]
+
+    @property
+    def peak_acceleration(self) -> float:
+        """The largest acceleration of phases 1-3 [m/s²], >= 0."""
+        return self._values[9]  # type: ignore[no-any-return]
+
+    @property
+    def peak_deceleration(self) -> float:
+        """The largest deceleration of phases 5-7 [m/s²], >= 0."""
+        return self._values[10]  # type: ignore[no-any-return]
+
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        return self._values == other._values
+
+    def __hash__(self) -> int:
+        return hash(self._values)
+
+    def __repr__(self) -> str:
+        fields = ", ".join(
+            f"{name}={value!r}" for name, value in zip(self.__match_args__, self._values, strict=True)
+        )
+        return f"{type(self).__name__}({fields})"
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise FrozenInstanceError(f"cannot assign to field {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise FrozenInstanceError(f"cannot delete field {name!r}")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), self._values)
 
     @property
     def duration(self) -> float:
@@ -282,28 +381,31 @@ class SCurveProfile:
         Row k < 7 is the state at the start of phase k+1 and its jerk; row 7 is the end state.
         For a trapezoid (jmax = inf) the acceleration steps at the start of phases 2 and 6.
         """
-        if "knots" not in self._cache:
-            table = np.zeros((8, 5))
-            trapezoid = math.isinf(self.jmax)
-            a_up, a_dn = self.peak_acceleration, self.peak_deceleration
-            if trapezoid:
-                acc = (0.0, a_up, 0.0, 0.0, 0.0, -a_dn, 0.0)
-                jerk = (0.0,) * 7
-            else:
-                acc = (0.0, a_up, a_up, 0.0, 0.0, -a_dn, -a_dn)
-                j = self.jmax
-                jerk = (j, 0.0, -j, 0.0, -j, 0.0, j)
-            t = pos = 0.0
-            v = self.v0
-            for k in range(7):
-                dt = self.phase_durations[k]
-                table[k] = (t, pos, v, acc[k], jerk[k])
-                v += dt * (acc[k] + 0.5 * jerk[k] * dt)
-                pos += self.phase_lengths[k]
-                t += dt
-            table[7] = (t, self.distance, self.vf, 0.0, 0.0)
-            self._cache["knots"] = table
-        return self._cache["knots"]
+        try:
+            return self._knots
+        except AttributeError:
+            pass
+        table = np.zeros((8, 5))
+        trapezoid = math.isinf(self.jmax)
+        a_up, a_dn = self.peak_acceleration, self.peak_deceleration
+        if trapezoid:
+            acc = (0.0, a_up, 0.0, 0.0, 0.0, -a_dn, 0.0)
+            jerk = (0.0,) * 7
+        else:
+            acc = (0.0, a_up, a_up, 0.0, 0.0, -a_dn, -a_dn)
+            j = self.jmax
+            jerk = (j, 0.0, -j, 0.0, -j, 0.0, j)
+        t = pos = 0.0
+        v = self.v0
+        for k in range(7):
+            dt = self.phase_durations[k]
+            table[k] = (t, pos, v, acc[k], jerk[k])
+            v += dt * (acc[k] + 0.5 * jerk[k] * dt)
+            pos += self.phase_lengths[k]
+            t += dt
+        table[7] = (t, self.distance, self.vf, 0.0, 0.0)
+        _set(self, "_knots", table)
+        return table
 
     @property
     def phase_jerks(self) -> tuple[float, ...]:
@@ -460,11 +562,7 @@ def _plan_terms(
     return (status, vp, dv_up, dv_dn) + terms  # noqa: RUF005 (numba builds no starred tuple)
 
 
-_new = object.__new__
-_set = object.__setattr__
-
-
-def _profile(
+def _fields(
     length: float,
     v0: float,
     vf: float,
@@ -473,28 +571,19 @@ def _profile(
     jmax: float,
     vp: float,
     terms: tuple[float, ...],
-) -> SCurveProfile:
-    """Return the profile of :func:`_build_terms`'s ``terms`` (built without the dataclass's
-    ``__init__``, a third of a single call's time; the same fields)."""
+) -> tuple[Any, ...]:
+    """Return the fields of the profile of :func:`_build_terms`'s ``terms``, in the order of
+    the constructor of :class:`SCurveProfile`."""
+    return (length, v0, vf, vmax, amax, jmax, terms[0:7], terms[7:14], vp, terms[14], terms[15])
+
+
+_fields_jit = register_jitable(_fields)
+
+
+def _profile(values: tuple[Any, ...]) -> SCurveProfile:
+    """Return the profile of these fields (:func:`_fields`), without the constructor's copies."""
     prof = _new(SCurveProfile)
-    _set(
-        prof,
-        "__dict__",
-        {
-            "distance": length,
-            "v0": v0,
-            "vf": vf,
-            "vmax": vmax,
-            "amax": amax,
-            "jmax": jmax,
-            "phase_durations": terms[0:7],
-            "phase_lengths": terms[7:14],
-            "peak_velocity": vp,
-            "peak_acceleration": terms[14],
-            "peak_deceleration": terms[15],
-            "_cache": {},
-        },
-    )
+    _set(prof, "_values", values)
     return prof
 
 
@@ -513,7 +602,9 @@ def _build(
     dv_up = vp - v0 if dv_up is None else dv_up
     dv_dn = vp - vf if dv_dn is None else dv_dn
     return _profile(
-        length, v0, vf, vmax, amax, jmax, vp, _build_terms(length, v0, vf, vp, amax, jmax, dv_up, dv_dn)
+        _fields(
+            length, v0, vf, vmax, amax, jmax, vp, _build_terms(length, v0, vf, vp, amax, jmax, dv_up, dv_dn)
+        )
     )
 
 
@@ -523,7 +614,7 @@ def _plan(length: float, v0: float, vf: float, vmax: float, amax: float, jmax: f
     out = _plan_terms(length, v0, vf, vmax, amax, jmax)
     if out[0] != 0.0:
         _raise_unreachable(length, v0, vf, vmax, amax, jmax)
-    return _profile(length, v0, vf, vmax, amax, jmax, out[1], out[4:])
+    return _profile(_fields(length, v0, vf, vmax, amax, jmax, out[1], out[4:]))
 
 
 def _raise_unreachable(length: float, v0: float, vf: float, vmax: float, amax: float, jmax: float) -> None:
@@ -552,10 +643,16 @@ def _raise_unreachable(length: float, v0: float, vf: float, vmax: float, amax: f
 @njit(cache=True, error_model="numpy")
 def _plan_kernel(
     length: float, v0: float, vf: float, vmax: float, amax: float, jmax: float
-) -> tuple[float, ...]:
-    """:func:`_plan_terms` compiled (numba; the interpreter's run of the same source is the
-    reference the tests hold it against)."""
-    return _plan_terms(length, v0, vf, vmax, amax, jmax)
+) -> tuple[float, tuple[Any, ...]]:
+    """Return :func:`_plan_terms`'s status and the profile's fields (:func:`_fields`), compiled
+    (numba; the interpreter's run of the same source is the reference the tests hold it
+    against)."""
+    out = _plan_terms(length, v0, vf, vmax, amax, jmax)
+    terms = (
+        out[4], out[5], out[6], out[7], out[8], out[9], out[10], out[11], out[12], out[13],
+        out[14], out[15], out[16], out[17], out[18], out[19],
+    )  # fmt: skip
+    return out[0], _fields_jit(length, v0, vf, vmax, amax, jmax, out[1], terms)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -645,10 +742,10 @@ def plan_scurve(
         length, s0, sf, vm, am, jm = distance, v0, vf, vmax, amax, jmax
     else:
         length, s0, sf, vm, am, jm = _check_inputs(distance, v0, vf, vmax, amax, jmax, trapezoid=False)
-    out = _plan_kernel(length, s0, sf, vm, am, jm)
-    if out[0] != 0.0:
+    status, values = _plan_kernel(length, s0, sf, vm, am, jm)
+    if status != 0.0:
         _raise_unreachable(length, s0, sf, vm, am, jm)
-    return _profile(length, s0, sf, vm, am, jm, out[1], out[4:])
+    return _profile(values)
 
 
 def plan_trapezoid(distance: float, v0: float, vf: float, vmax: float, amax: float) -> SCurveProfile:
@@ -658,7 +755,7 @@ def plan_trapezoid(distance: float, v0: float, vf: float, vmax: float, amax: flo
     ±amax; ``jmax`` of the result is inf.
     """
     length, s0, sf, vm, am, jm = _check_inputs(distance, v0, vf, vmax, amax, None, trapezoid=True)
-    out = _plan_kernel(length, s0, sf, vm, am, jm)
-    if out[0] != 0.0:
+    status, values = _plan_kernel(length, s0, sf, vm, am, jm)
+    if status != 0.0:
         _raise_unreachable(length, s0, sf, vm, am, jm)
-    return _profile(length, s0, sf, vm, am, jm, out[1], out[4:])
+    return _profile(values)
