@@ -64,6 +64,65 @@ def test_the_same_calls_write_the_same_bytes_as_mcaps_writer(chunk_size: int) ->
     assert mine.getvalue() == theirs.getvalue()
 
 
+def _play_in_runs(target: McapFile, calls: list[tuple], seed: int) -> None:  # type: ignore[type-arg]
+    """Play ``calls`` with the messages between other records sent as ``add_messages`` runs of
+    seeded lengths (one, a few, thousands, all that are left)."""
+    rng = np.random.default_rng(seed)
+    run: list[tuple[int, int, bytes]] = []
+
+    def send() -> None:
+        while run:
+            take = int(rng.choice([1, 3, 50, 2000, len(run)]))
+            part, run[:] = run[:take], run[take:]
+            if rng.random() < 0.1:
+                for channel, t, data in part:
+                    target.add_message(channel, log_time=t, data=data, publish_time=t)
+                continue
+            channels, times, data = zip(*part, strict=True)
+            target.add_messages(np.array(channels), np.array(times), list(data))
+
+    for call in calls:
+        kind, *args = call
+        if kind == "message":
+            run.append(tuple(args))  # type: ignore[arg-type]
+            continue
+        send()
+        getattr(
+            target, {"schema": "register_schema", "channel": "register_channel"}.get(kind, "add_metadata")
+        )(*args)
+    send()
+    target.add_messages([], [], [])
+    target.finish()
+
+
+@pytest.mark.parametrize("chunk_size", [1024 * 1024, 20_000, 300])
+def test_runs_of_messages_write_the_bytes_of_one_message_at_a_time(chunk_size: int) -> None:
+    """add_messages against add_message, byte for byte: chunk boundaries inside and between runs,
+    channels first seen inside a run, times out of order, empty messages."""
+    calls = _calls(chunk_size + 1)
+    one = io.BytesIO()
+    _play(McapFile(one, "ros2", "polishbot test", chunk_size=chunk_size), calls)
+    runs = io.BytesIO()
+    _play_in_runs(McapFile(runs, "ros2", "polishbot test", chunk_size=chunk_size), calls, chunk_size)
+    assert runs.getvalue() == one.getvalue()
+    # A chunk filled to exactly its size stays open (it closes once it is larger).
+    files = []
+    for batched in (False, True):
+        f = McapFile(io.BytesIO(), "ros2", "polishbot test", chunk_size=400)
+        f.register_channel("/a", "cdr", f.register_schema("a/A", "ros2msg", b"int32 x\n"))
+        data = [bytes(400 - f._size - 31), b"x", bytes(400 - 31 - 32), b"", b"yz"]
+        if batched:
+            f.add_messages([1] * 5, [1, 2, 3, 4, 5], data)
+        else:
+            for t, d in enumerate(data, 1):
+                f.add_message(1, log_time=t, data=d, publish_time=t)
+        f.finish()
+        files.append(f._s.getvalue())  # type: ignore[attr-defined]
+    assert files[0] == files[1]
+    with pytest.raises(ValueError, match="2 messages with 1 channels"):
+        McapFile(io.BytesIO(), "ros2", "x").add_messages([1], [0, 1], [b"", b""])
+
+
 def test_its_file_reads_back_through_the_index_with_crcs_checked() -> None:
     calls = _calls(3)
     mine = io.BytesIO()

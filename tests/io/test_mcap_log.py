@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from polishbot.io.mcap_log import Ros2Log, stamp
+from polishbot.io.mcap_log import Ros2Log, nanoseconds, stamp
 from polishbot.io.ros2_msgs import definition
 
 ros2_writer = pytest.importorskip("mcap_ros2.writer")
@@ -134,6 +134,33 @@ def test_many_at_once_equal_one_at_a_time() -> None:
     log.finish()
     singles = [d for _, _, _, d in _raw(one.getvalue())]
     assert singles[0::2] == many and singles[1::2] == beams
+
+
+def test_mixed_topics_at_once_equal_one_at_a_time() -> None:
+    """add_mixed writes what as many add calls write: the same messages in the same order, on
+    channels opened in the order of their first message (none for a topic never used)."""
+    rng = np.random.default_rng(4)
+    topics = [("/a", "std_msgs/String"), ("/never", "std_msgs/String"), ("/b", "sensor_msgs/Range")]
+    which = rng.choice([0, 2], 300)
+    which[0] = 2
+    data = [rng.bytes(int(rng.integers(0, 40))) for _ in range(300)]
+    t = np.cumsum(rng.uniform(0.0, 0.01, 300))
+    files = []
+    for mixed in (False, True):
+        buf = io.BytesIO()
+        log = Ros2Log(buf)
+        if mixed:
+            log.add_mixed(topics, which, data, t)
+        else:
+            for r, (k, d) in enumerate(zip(which.tolist(), data, strict=True)):
+                log.add(*topics[k], d, int(nanoseconds(t[r])))
+        log.finish()
+        files.append((list(_raw(buf.getvalue())), log.counts, log._channels))
+    assert files[0] == files[1] and list(files[1][2]) == ["/b", "/a"]
+    with pytest.raises(ValueError, match="topic numbers"):
+        Ros2Log(io.BytesIO()).add_mixed(topics, [3], [b""], [0.0])
+    with pytest.raises(ValueError, match="2 messages with 1 topic numbers"):
+        Ros2Log(io.BytesIO()).add_mixed(topics, [0], [b"", b""], [0.0, 1.0])
 
 
 def test_a_runs_log_is_what_mcap_ros2_encodes_of_its_own_decoding(tmp_path: Any) -> None:

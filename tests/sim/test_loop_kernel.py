@@ -264,12 +264,15 @@ LINE = plan_path(Path((Line((0.8, 0.313), (0.84, 0.313)),)), [0.02], PathLimits(
 @pytest.mark.slow
 @pytest.mark.parametrize("limits", [False, True], ids=["free", "a force limit"])
 def test_a_pass_without_approach_or_retract_logs_the_references_bits(
-    limits: bool, kernel_runs: list[bool]
+    limits: bool, kernel_runs: list[bool], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The planar study: against the wall from the start, the array and the estimator asked every
     sample (the angle only), on a wavy wall off its drawing, the three sensors at their own rates
     and latencies (one of none: delivered as taken, out of order) through a blackout; a force
-    limit below the set point stops the pass (no retract: the log ends there)."""
+    limit below the set point stops the pass (no retract: the log ends there). Without the limit,
+    the kernel's log is made room for as it fills (no spare rows)."""
+    if not limits:
+        monkeypatch.setattr(compiled_loop, "SPARE_ROWS", 0)
     drawn = Surface.shell(x0=0.5)
     real = Deviations(offset_y=0.0015, waviness_amplitude=3e-4).apply(drawn)
     lim = SupervisorLimits(15.0, 0.003, 0.35, 0.5, (ROBOT.d1_range, ROBOT.theta2_range, ROBOT.theta3_range))

@@ -4,15 +4,17 @@
 fields written one by one, the chunk's index entry); a full-coverage run logs over a million.
 :class:`McapFile` writes the same file: the header, schemas, channels, metadata, chunks, their
 message indexes and the summary as ``mcap``'s Writer lays them out (its record classes write all
-but two), with each Message record packed in one ``struct`` call and each chunk's message index
-from numpy. ``tests/io/test_mcap_file.py`` holds the file against ``mcap``'s Writer's, byte for
-byte, on the same calls.
+but two), with each Message record packed in one ``struct`` call, or a run of them laid out by
+numpy at once, and each chunk's message index from numpy. ``tests/io/test_mcap_file.py`` holds
+the file against ``mcap``'s Writer's, byte for byte, on the same calls, and a run of messages
+against as many single ones.
 """
 
 from __future__ import annotations
 
 import struct
 import zlib
+from collections.abc import Sequence
 from typing import IO, Any
 
 import numpy as np
@@ -23,6 +25,17 @@ _MAGIC = b"\x89MCAP0\r\n"
 _MESSAGE = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log and publish time
 _INDEX = struct.Struct("<BQHI")  # opcode, length, channel, the records' byte length
 _OP_MESSAGE, _OP_MESSAGE_INDEX = 0x05, 0x07
+#: A Message record's head as a packed numpy row, for many at once (the layout of _MESSAGE).
+_MESSAGE_ROW = np.dtype(
+    [
+        ("op", "u1"),
+        ("length", "<u8"),
+        ("channel", "<u2"),
+        ("sequence", "<u4"),
+        ("log", "<u8"),
+        ("publish", "<u8"),
+    ]
+)
 
 
 class McapFile:
@@ -126,6 +139,64 @@ class McapFile:
         self._counts[channel] = self._counts.get(channel, 0) + 1
         if self._size > self._chunk_size:
             self._finish_chunk()
+
+    def add_messages(self, channels: Any, times: Any, data: Sequence[bytes]) -> None:
+        """Add messages in order, message k on ``channels[k]`` at ``times[k]`` [ns] (its log and
+        publish time; sequence 0): the bytes of as many :meth:`add_message` calls, with the
+        records of each chunk laid out by numpy in one go."""
+        n = len(data)
+        ch = np.asarray(channels, dtype=np.int64).reshape(-1)
+        ts = np.asarray(times, dtype=np.int64).reshape(-1)
+        if len(ch) != n or len(ts) != n:
+            raise ValueError(f"{n} messages with {len(ch)} channels and {len(ts)} times")
+        if n == 0:
+            return
+        sizes = np.fromiter(map(len, data), dtype=np.int64, count=n) + 31
+        ends = np.cumsum(sizes)  # the records' bytes up to and with message k
+        i = 0
+        while i < n:
+            # The chunk takes messages until the one after which its size exceeds chunk_size.
+            before = int(ends[i - 1]) if i else 0
+            k = int(np.searchsorted(ends, self._chunk_size - self._size + before, side="right"))
+            j = min(k + 1, n)
+            self._add_run(ch[i:j], ts[i:j], sizes[i:j], ends[i:j] - before, data[i:j])
+            if k < n:
+                self._finish_chunk()
+            i = j
+
+    def _add_run(self, ch: Any, ts: Any, sizes: Any, ends: Any, data: Sequence[bytes]) -> None:
+        """Append messages that all go into the chunk being built (``ends``: their cumulative
+        record sizes from this run's start)."""
+        n = len(data)
+        lo, hi = int(ts.min()), int(ts.max())
+        self._c_min = lo if self._n_chunk == 0 else min(self._c_min, lo)
+        self._c_max = max(self._c_max, hi)
+        self._t_min = lo if self._n_messages == 0 else min(self._t_min, lo)
+        self._t_max = max(self._t_max, hi)
+        starts = ends - sizes  # each record's offset from this run's start
+        offsets = starts + self._size
+        uniq, first = np.unique(ch, return_index=True)
+        for channel in uniq[np.argsort(first)].tolist():  # in the order they first come
+            mask = ch == channel
+            index = self._index.get(channel)
+            if index is None:
+                index = self._index[channel] = ([], [])
+            index[0].extend(ts[mask].tolist())
+            index[1].extend(offsets[mask].tolist())
+            self._counts[channel] = self._counts.get(channel, 0) + int(mask.sum())
+        head = np.zeros(n, dtype=_MESSAGE_ROW)
+        head["op"], head["length"], head["channel"] = _OP_MESSAGE, sizes - 9, ch
+        head["log"] = head["publish"] = ts
+        total = int(ends[-1])
+        out = np.empty(total, dtype=np.uint8)
+        is_head = np.zeros(total, dtype=bool)
+        is_head[(starts[:, None] + np.arange(31)).reshape(-1)] = True
+        out[is_head] = head.view(np.uint8)
+        out[~is_head] = np.frombuffer(b"".join(data), dtype=np.uint8)
+        self._parts.append(out.tobytes())
+        self._size += total
+        self._n_chunk += n
+        self._n_messages += n
 
     def _finish_chunk(self) -> None:
         import zstandard

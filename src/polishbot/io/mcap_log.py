@@ -96,20 +96,35 @@ class Ros2Log:
     def add_interleaved(self, streams: Sequence[tuple[str, str, Sequence[bytes]]], t: Any) -> None:
         """Write the encoded messages of several topics at the times t [s]: at each time, the
         message of each ``(topic, type, messages)`` in turn."""
-        add = self._w.add_message
         channels = [self._channel(topic, type_name) for topic, type_name, _ in streams]
-        times = nanoseconds(t).tolist()
+        times = np.atleast_1d(nanoseconds(t))
         for topic, _, data in streams:
             if len(data) != len(times):
                 raise ValueError(f"{topic}: {len(data)} messages at {len(times)} times")
             self.counts[topic] = self.counts.get(topic, 0) + len(times)
         if len(streams) == 1:
-            for d, ns in zip(streams[0][2], times, strict=True):
-                add(channels[0], log_time=ns, data=d, publish_time=ns)
+            self._w.add_messages(np.full(len(times), channels[0]), times, streams[0][2])
             return
-        for r, ns in enumerate(times):
-            for (_, _, data), channel in zip(streams, channels, strict=True):
-                add(channel, log_time=ns, data=data[r], publish_time=ns)
+        # Row r of each stream in turn: the messages in time order, then stream order.
+        data = [d for row in zip(*(x[2] for x in streams), strict=True) for d in row]
+        self._w.add_messages(np.tile(channels, len(times)), np.repeat(times, len(streams)), data)
+
+    def add_mixed(self, topics: Sequence[tuple[str, str]], which: Any, data: Sequence[bytes], t: Any) -> None:
+        """Write encoded messages in order, message k on the ``(topic, type)`` ``topics[which[k]]``
+        at t[k] [s]; the topics' channels are opened in the order they first come."""
+        which = np.asarray(which, dtype=np.int64).reshape(-1)
+        if len(which) != len(data) or np.ndim(t) != 1 or len(t) != len(data):
+            raise ValueError(f"{len(data)} messages with {len(which)} topic numbers at {np.size(t)} times")
+        if len(which) and not (which.min() >= 0 and which.max() < len(topics)):
+            raise ValueError(f"topic numbers must lie in [0, {len(topics)})")
+        channels = np.zeros(len(topics), dtype=np.int64)
+        used, first = np.unique(which, return_index=True)
+        for k in used[np.argsort(first)].tolist():
+            topic, type_name = topics[k]
+            channels[k] = self._channel(topic, type_name)
+        for k, count in zip(used.tolist(), np.bincount(which)[used].tolist(), strict=True):
+            self.counts[topics[k][0]] = self.counts.get(topics[k][0], 0) + count
+        self._w.add_messages(channels[which], nanoseconds(t), data)
 
     def finish(self) -> None:
         """End the file (the summary and the index)."""

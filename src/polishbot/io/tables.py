@@ -17,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from polishbot.io.atomic import open_atomic, write_bytes_atomic
+from polishbot.io.atomic import open_atomic
 
-__all__ = ["read_table_csv", "write_table_csv", "write_table_parquet"]
+__all__ = ["arrow_table", "read_table_csv", "write_table_csv", "write_table_parquet"]
 
-Table = Mapping[str, Any]
+Table = Mapping[str, Any]  # (or a pyarrow Table, where the writers take one)
 
 
 def _columns(table: Table) -> tuple[list[str], list[np.ndarray], int]:
@@ -46,8 +46,8 @@ def write_table_csv(
     on as many threads as there are cores and written in order: the bytes of one part."""
     import pyarrow.csv as pcsv
 
-    head = "".join(f"# {line}\n" for line in comment) + ",".join(table) + "\n"
-    tab = _arrow(table)
+    tab = arrow_table(table)
+    head = "".join(f"# {line}\n" for line in comment) + ",".join(tab.column_names) + "\n"
     # No quoting: the names and the text columns (controller modes) hold no commas; a value
     # that did would make pyarrow refuse rather than write a broken row.
     options = pcsv.WriteOptions(include_header=False, quoting_style="none")
@@ -69,9 +69,13 @@ def write_table_csv(
     return Path(path)
 
 
-def _arrow(table: Table) -> Any:
+def arrow_table(table: Table | Any) -> Any:
+    """Return ``table`` as a pyarrow Table (as it is if it is one already): what both writers
+    take, so that a caller writing both formats converts the table once."""
     import pyarrow as pa
 
+    if isinstance(table, pa.Table):
+        return table
     names, cols, _ = _columns(table)
     arrays = [pa.array(c.tolist()) if c.dtype.kind in "OUS" else pa.array(c) for c in cols]
     return pa.Table.from_arrays(arrays, names=names)
@@ -100,9 +104,12 @@ def write_table_parquet(
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    tab = _arrow(table)
+    tab = arrow_table(table)
     if metadata:
         tab = tab.replace_schema_metadata({str(k): str(v) for k, v in metadata.items()})
-    sink = pa.BufferOutputStream()
-    pq.write_table(tab, sink, compression="zstd")
-    return write_bytes_atomic(path, sink.getvalue().to_pybytes())
+    # Dictionaries for the text columns (a few modes, repeated) alone: trying them on millions
+    # of distinct floats took half the time and made the file larger.
+    text = [f.name for f in tab.schema if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)]
+    with open_atomic(path) as fh:
+        pq.write_table(tab, fh, compression="zstd", use_dictionary=text)
+    return Path(path)

@@ -19,7 +19,7 @@ import numpy as np
 
 from polishbot import __version__, units
 from polishbot.io import atomic_directory
-from polishbot.io.tables import write_table_csv, write_table_parquet
+from polishbot.io.tables import arrow_table, write_table_csv, write_table_parquet
 from polishbot.report.animation import animation_data, animation_html
 from polishbot.report.figures import png_bytes
 from polishbot.report.html import html_report
@@ -252,10 +252,11 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
             f"polishbot {__version__} time series (seed {scenario.seed}); units in the column names",
             f"time base: {TIME_BASE}",
         ]
-        write_table_csv(tmp / "timeseries.csv", table, comment)
+        columns = arrow_table(table)  # (converted once for both formats)
+        write_table_csv(tmp / "timeseries.csv", columns, comment)
         write_table_parquet(
             tmp / "timeseries.parquet",
-            table,
+            columns,
             {"polishbot_version": __version__, "seed": str(scenario.seed), "time_base": TIME_BASE},
         )
         scan = getattr(result, "scan", None)

@@ -43,7 +43,7 @@ import numpy as np
 
 from polishbot import __version__
 from polishbot.geometry.revolve import revolve_profile, thin_polyline
-from polishbot.io.mcap_log import Ros2Log, nanoseconds
+from polishbot.io.mcap_log import Ros2Log
 from polishbot.io.urdf import JOINT_NAMES, joint_transforms, urdf_joint_positions, urdf_joints, urdf_text
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
@@ -280,10 +280,12 @@ def _write_readings(
         data = log.encode_ranges(taken[rows], f"rangefinder_{i + 1}", fov, min_range, max_range, value[rows])
         for r, d in zip(rows.tolist(), data, strict=True):
             ranges[r] = d
-    topics = [f"/rangefinder_{i + 1}/range" for i in range(3)]
-    for i, ns, rng, beam in zip(sensor.tolist(), nanoseconds(delivered).tolist(), ranges, beams, strict=True):
-        log.add(topics[i], "sensor_msgs/Range", rng, ns)
-        log.add("/rangefinders/beams", "visualization_msgs/MarkerArray", beam, ns)
+    topics = [(f"/rangefinder_{i + 1}/range", "sensor_msgs/Range") for i in range(3)]
+    topics.append(("/rangefinders/beams", "visualization_msgs/MarkerArray"))
+    # Each reading's Range, then its beam, both at its delivery.
+    which = np.column_stack([sensor, np.full(len(sensor), 3)]).reshape(-1)
+    data = [d for pair in zip(ranges, beams, strict=True) for d in pair]
+    log.add_mixed(topics, which, data, np.repeat(delivered, 2))
 
 
 def _write_move(log: Ros2Log, move: Any, moving: list[Any], rate_hz: float) -> None:

@@ -51,6 +51,9 @@ Array = npt.NDArray[np.float64]
 STATUS_NAMES = {code: name for name, code in STATUS_CODES.items()}
 #: Rows of the log per return to Python (and per call of ``progress``).
 CHUNK_ROWS = 1000
+#: Rows of the log made room for beyond the plan's and the retract's, for the approach (more are
+#: added when it takes longer).
+SPARE_ROWS = 4 * CHUNK_ROWS
 
 
 def controller_arrays(controller: Controller) -> tuple[Array, Array] | None:
@@ -215,19 +218,23 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
     E = np.zeros(lk.E_SIZE)
     E[lk.E_K] = -1.0
     A = np.zeros(lk.A_SIZE)
-    rows = np.zeros((CHUNK_ROWS, lk.ROW))
+    # The log: the kernel fills CHUNK_ROWS rows of it per call (every column of each row), in
+    # place; room for the plan, the retract and an approach, and more when that takes longer.
+    log = np.empty((n_traj + len(p.retract_pos) + SPARE_ROWS, lk.ROW))
+    done = 0  # its rows filled
+    rows = log[:CHUNK_ROWS]
     qrows = np.zeros((CHUNK_ROWS + 1, 7))
     aims = np.ascontiguousarray(plan[:, :2])
     rpos = np.asarray(p.retract_pos, dtype=np.float64)
     jc, jg, geo = (np.asarray(x, dtype=np.float64) for x in (p.joints._c, p.joints._g, p.joints._geo))
-    args = (
+    args = [
         K, S, plan, aims, profile, dref, rpos, fast._P, fast._V, fast._T, fast._hint, jc, jg, geo,
         np.asarray(lim, dtype=np.float64), hist, st, cp, cs, tp, ts, held, E, rows, qrows, A,
         *rangefinders, *estimator,
-    )  # fmt: skip
+    ]  # fmt: skip
+    rows_arg = next(i for i, x in enumerate(args) if x is rows)
     in_kernel = K[lk.K_EST] != 0.0
 
-    chunks: list[Array] = []
     queries: list[Array] = []
     readings: list[Array] = []
     while True:
@@ -242,13 +249,16 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
             continue
         if code == lk.FLUSH:
             continue
-        chunks.append(rows[: int(S[lk.NROWS])].copy())
+        done += int(S[lk.NROWS])
         queries.append(qrows[: int(S[lk.NQ])].copy())
         S[lk.NROWS] = S[lk.NQ] = 0.0
         if code == lk.FAULT:
             raise non_finite(p.dt / p.substeps)
         if code == lk.DONE:
             break
+        if done + CHUNK_ROWS > len(log):  # a long approach: a quarter more room
+            log = np.concatenate([log[:done], np.empty((len(log) // 4 + CHUNK_ROWS, lk.ROW))])
+        args[rows_arg] = log[done : done + CHUNK_ROWS]
         if p.progress is not None:
             p.progress(int(S[lk.NOW]))
     fast._observed = int(S[lk.OBSERVED])
@@ -258,7 +268,7 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
         deputy.angle, deputy.rate = float(S[lk.D_ANGLE]), float(S[lk.D_RATE])
         deputy.torque, deputy.saturated = float(S[lk.D_TORQUE]), bool(S[lk.D_SAT])
     _controller_back(force.controller, cs)
-    a = np.concatenate(chunks)
+    a = log[:done]
     q = np.concatenate(queries)
     modes = tuple(np.array(lk.MODE_NAMES)[a[:, 39].astype(np.int64)].tolist())
     faults: dict[str, int] = {}
