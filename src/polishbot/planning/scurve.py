@@ -241,9 +241,9 @@ class SCurveProfile:
     """A planned section: seven phases of constant jerk (immutable; SI units).
 
     A frozen record, as a frozen dataclass of these fields would be (the constructor takes them
-    in this order, equality and the hash are those of the fields, and the repr lists them), kept
-    as one tuple: :func:`plan_scurve` hands over the tuple its compiled kernel returns, which
-    takes a third of the time of filling eleven attributes.
+    in this order, equality and the hash are those of the fields, and the repr lists them), its
+    fields kept in one tuple: :func:`plan_scurve` hands over the tuple its compiled kernel
+    returns as it is (filling eleven attributes took a third of a call's time).
 
     Attributes
     ----------
