@@ -4,10 +4,11 @@ numba compiles each kernel at its first call after an install and caches the mac
 (under ``NUMBA_CACHE_DIR`` when it is set, else beside its source, or in the user's cache folder
 where that is not writable), so only the first run pays. On one core of the development machine
 the job's kernels take 30–35 s to compile, most of it the estimator's refit and the loop.
-:func:`warm` splits that work: a second process compiles the sensing's kernels (the
-rangefinders' cone, the estimator's refit and focus) on a short synthetic scan while this one
-compiles the plant's, the planner's and the loop's; both write the same cache, and the job
-then loads every kernel from it. With every kernel cached already, it only checks the cache
+:func:`warm` splits that work: a second process compiles the estimator's refit and focus on
+synthetic readings, then the loop's kernel, which calls them through the estimator's query (the
+longest chain of callees), while this one compiles the rangefinders' cone and ray kernels, the
+plant's, the planner's and the loop's other parts; both write the same cache, and the job then
+loads every kernel from it. With every kernel cached already, it only checks the cache
 (milliseconds), then loads the kernels into this process from it (tenths of a second) so that
 a job timed after it does not pay for that.
 
@@ -23,7 +24,7 @@ import sys
 import time
 from typing import Any
 
-__all__ = ["cached", "warm", "warm_loop", "warm_motion", "warm_sensing"]
+__all__ = ["cached", "warm", "warm_cone", "warm_loop", "warm_motion", "warm_refit", "warm_sensing"]
 
 
 def _dispatchers() -> tuple[list[Any], list[Any]]:
@@ -121,6 +122,40 @@ def warm_loop() -> None:
     run_closed_loop(robot, plant.surface, line.sample(1e-3), hsic, plant=plant, kernel=True)
 
 
+def warm_refit() -> None:
+    """Compile (or load) the estimator's refit and focus kernels alone: two seconds of synthetic
+    readings of a flat wall, the estimate asked for now and then (the rangefinders' kernels are
+    left to :func:`warm_cone`)."""
+    import math
+
+    from polishbot.sensing.array import Reading
+    from polishbot.sensing.estimator import EstimatorConfig, WallEstimator
+
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), compiled=True)
+    for k in range(200):
+        t, x = 0.01 * k, 0.5 + 0.002 * k
+        readings = []
+        for i, tilt in enumerate((0.0, 0.3, -0.3)):  # the three beams at a wall 0.25 m above
+            ax, ay = -math.sin(tilt), math.cos(tilt)
+            readings.append(
+                Reading(i, t, (x, 0.05), (ax, ay), 0.25 / ay + 1e-4 * math.sin(7.0 * k + i), "ok")
+            )
+        est.update(readings, t)
+        if k % 10 == 9:
+            est.estimate((x, 0.05), (0.0, 1.0))
+
+
+def warm_cone() -> None:
+    """Compile (or load) the rangefinders' kernels: a cone's range and a ray's, on the shell."""
+    from polishbot.environment import Surface
+    from polishbot.sensing._cone_kernel import cone_range_kernel, ray_kernel
+    from polishbot.sensing.array import COARSE
+
+    wall = Surface.shell()
+    cone_range_kernel(wall.vertices, 0.5, 0.05, 0.0, 1.0, 0.1, 0.5, COARSE)
+    ray_kernel(wall.vertices, 0.5, 0.0, 0.0, 1.0, 1.0)  # the beams' edge rays
+
+
 def warm_sensing() -> None:
     """Compile (or load) the rangefinders' and the estimator's kernels: a short scan along the
     shell with the compiled refit."""
@@ -134,19 +169,25 @@ def warm_sensing() -> None:
 
 
 def warm(parallel: bool = True, load: bool = True) -> float:
-    """Compile whichever of the job's kernels numba has not cached, the sensing's in a second
-    process when ``parallel`` and this machine has two cores or more (else they compile at their
-    first call in the job); return the seconds it took. With ``load``, then load them all into
+    """Compile whichever of the job's kernels numba has not cached: with the sensing's not
+    cached, ``parallel`` and two cores or more, the estimator's refit and then the loop in a
+    second process (else the sensing's compile here with the loop, or at their first call in the
+    job); return the seconds it took. With ``load``, then load them all into
     this process (not counted)."""
     t0 = time.perf_counter()
     motion, sensing = _dispatchers()
     helper = None
     if parallel and (os.cpu_count() or 1) > 1 and not cached(sensing):
-        # The helper compiles the sensing's kernels, then the loop's, which calls them; this
-        # process meanwhile compiles the plant's, the planner's and the loop's other parts.
-        code = "from polishbot.sim.warmup import warm_loop, warm_sensing; warm_sensing(); warm_loop()"
+        # The longest chain is the refit, then the estimator's query, which calls it, then the
+        # loop, which calls that: the helper starts on it at once. This process meanwhile
+        # compiles the rangefinders' kernels, the plant's, the planner's and the loop's other
+        # parts. Cold, in turn with the whole sensing in the helper (2026-12-20): 29.8 s
+        # against 33.6 s on average over six runs of each, 27.8–30.2 s against 29.5–32.5 s
+        # over three more.
+        code = "from polishbot.sim.warmup import warm_loop, warm_refit; warm_refit(); warm_loop()"
         quiet = subprocess.DEVNULL
         helper = subprocess.Popen([sys.executable, "-c", code], stdout=quiet, stderr=quiet)
+        warm_cone()
     loaded = False
     if not cached(motion):
         warm_motion(loop=helper is None)
