@@ -125,9 +125,7 @@ class McapFile:
             self._t_min = log_time
         if log_time > self._t_max:
             self._t_max = log_time
-        index = self._index.get(channel)
-        if index is None:
-            index = self._index[channel] = ([], [])
+        index = self._index.setdefault(channel, ([], []))
         index[0].append(log_time)
         index[1].append(self._size)
         head = _MESSAGE.pack(_OP_MESSAGE, 22 + len(data), channel, 0, log_time, publish_time)
@@ -178,9 +176,7 @@ class McapFile:
         uniq, first = np.unique(ch, return_index=True)
         for channel in uniq[np.argsort(first)].tolist():  # in the order they first come
             mask = ch == channel
-            index = self._index.get(channel)
-            if index is None:
-                index = self._index[channel] = ([], [])
+            index = self._index.setdefault(channel, ([], []))
             index[0].extend(ts[mask].tolist())
             index[1].extend(offsets[mask].tolist())
             self._counts[channel] = self._counts.get(channel, 0) + int(mask.sum())

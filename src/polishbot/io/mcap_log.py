@@ -33,8 +33,7 @@ MARKER = {"LINE_STRIP": 4, "LINE_LIST": 5, "POINTS": 8, "TRIANGLE_LIST": 11, "AD
 
 def stamp(t: float) -> dict[str, int]:
     """Return builtin_interfaces/Time for t [s] (t ≥ 0), to the nanosecond."""
-    ns = round(t * 1e9)
-    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+    return {name: int(v) for name, v in _stamps(t).items()}
 
 
 def nanoseconds(t: Any) -> npt.NDArray[np.int64]:
@@ -83,9 +82,7 @@ class Ros2Log:
 
     def add(self, topic: str, type_name: str, data: bytes, t_ns: int) -> None:
         """Write one encoded message on ``topic`` at ``t_ns`` [ns]."""
-        channel = self._channels.get(topic)
-        if channel is None:
-            channel = self._channel(topic, type_name)
+        channel = self._channel(topic, type_name)
         self._w.add_message(channel, log_time=t_ns, data=data, publish_time=t_ns)
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
@@ -96,18 +93,18 @@ class Ros2Log:
     def add_interleaved(self, streams: Sequence[tuple[str, str, Sequence[bytes]]], t: Any) -> None:
         """Write the encoded messages of several topics at the times t [s]: at each time, the
         message of each ``(topic, type, messages)`` in turn."""
-        channels = [self._channel(topic, type_name) for topic, type_name, _ in streams]
-        times = np.atleast_1d(nanoseconds(t))
+        times = np.atleast_1d(np.asarray(t, dtype=np.float64))
         for topic, _, data in streams:
             if len(data) != len(times):
                 raise ValueError(f"{topic}: {len(data)} messages at {len(times)} times")
-            self.counts[topic] = self.counts.get(topic, 0) + len(times)
-        if len(streams) == 1:
-            self._w.add_messages(np.full(len(times), channels[0]), times, streams[0][2])
-            return
+        for topic, type_name, _ in streams:  # opened and counted in their order, even with none
+            self._channel(topic, type_name)
+            self.counts.setdefault(topic, 0)
         # Row r of each stream in turn: the messages in time order, then stream order.
         data = [d for row in zip(*(x[2] for x in streams), strict=True) for d in row]
-        self._w.add_messages(np.tile(channels, len(times)), np.repeat(times, len(streams)), data)
+        which = np.tile(np.arange(len(streams)), len(times))
+        self.add_mixed([(topic, type_name) for topic, type_name, _ in streams], which, data,
+                       np.repeat(times, len(streams)))  # fmt: skip
 
     def add_mixed(self, topics: Sequence[tuple[str, str]], which: Any, data: Sequence[bytes], t: Any) -> None:
         """Write encoded messages in order, message k on the ``(topic, type)`` ``topics[which[k]]``
@@ -118,12 +115,13 @@ class Ros2Log:
         if len(which) and not (which.min() >= 0 and which.max() < len(topics)):
             raise ValueError(f"topic numbers must lie in [0, {len(topics)})")
         channels = np.zeros(len(topics), dtype=np.int64)
-        used, first = np.unique(which, return_index=True)
+        counts = np.bincount(which, minlength=len(topics))
+        used = np.flatnonzero(counts)
+        first = [int(np.argmax(which == k)) for k in used.tolist()]  # (a few topics: no sort)
         for k in used[np.argsort(first)].tolist():
             topic, type_name = topics[k]
             channels[k] = self._channel(topic, type_name)
-        for k, count in zip(used.tolist(), np.bincount(which)[used].tolist(), strict=True):
-            self.counts[topics[k][0]] = self.counts.get(topics[k][0], 0) + count
+            self.counts[topic] = self.counts.get(topic, 0) + int(counts[k])
         self._w.add_messages(channels[which], nanoseconds(t), data)
 
     def finish(self) -> None:
