@@ -12,13 +12,13 @@ Run:  python benchmarks/bench_scurve.py
 from __future__ import annotations
 
 import sys
-import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import fmt, per_call
+from _common import fmt, interleaved, per_call
 
 from polishbot.planning import min_ramp_distance, plan_scurve, plan_scurve_batch
 
@@ -75,20 +75,15 @@ def main() -> None:
                 inp.max_jerk = [jmax]
                 otg.calculate(inp, traj)
 
-    # Five rounds, ours and Ruckig's in turn, the best of each: this machine's speed drifts by
-    # tens of per cent within a minute, and the two sides should see the same machine.
-    single = ref = float("inf")
-    for _ in range(5):
-        t0 = time.perf_counter()
-        ours()
-        single = min(single, (time.perf_counter() - t0) / n)
-        if theirs is not None:
-            t0 = time.perf_counter()
-            theirs()
-            ref = min(ref, (time.perf_counter() - t0) / n)
-    if theirs is None:
-        ref = None  # type: ignore[assignment]
-    else:
+    # Ours and Ruckig's in turn, round after round, the best of each: this machine's speed
+    # drifts by tens of per cent within a minute, and the two sides should see the same machine.
+    sides: dict[str, Callable[[], object]] = {"ours": ours}
+    if theirs is not None:
+        sides["theirs"] = theirs
+    best = interleaved(sides, rounds=5)
+    single = best["ours"] / n
+    ref = best["theirs"] / n if theirs is not None else None
+    if theirs is not None:
         bare = per_call(lambda: otg.calculate(inp, traj))
     paper = per_call(lambda: plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0))
     batch = per_call(lambda: plan_scurve_batch(*cases.T), repeat=5) / n
