@@ -201,3 +201,91 @@ def test_the_trapezoid_compiled_equals_the_interpreted_one() -> None:
         got = plan_trapezoid(length, v0, vf, vmax, amax)
         assert got == scurve._plan(length, v0, vf, vmax, amax, math.inf)
         assert math.isinf(got.jmax) and got.phase_durations[0] == 0.0
+
+
+def test_cube_root_is_within_an_ulp_over_the_whole_range() -> None:
+    """``_cbrt`` (IEEE arithmetic alone, so that the batch's loops vectorize) against libm's
+    cbrt: subnormals to the largest float, exact cubes, and 0, inf and NaN as they are."""
+    rng = np.random.default_rng(21)
+    spread = 10 ** rng.uniform(-323.6, 308.25, 20_000)
+    ys = np.concatenate([spread, 2.0 ** np.arange(-1074, 1024, 7), [5e-324, 8.0, 27.0, 1e300]])
+    roots = np.array([scurve._cbrt(y) for y in ys.tolist()])
+    exact = np.cbrt(ys)
+    assert np.all(np.abs(roots - exact) <= np.spacing(exact))
+    assert scurve._cbrt(27.0) == 3.0 and scurve._cbrt(0.125) == 0.5
+    assert scurve._cbrt(0.0) == 0.0 and scurve._cbrt(math.inf) == math.inf
+    assert math.isnan(scurve._cbrt(math.nan))
+
+
+def _interpreted(row: list[float]) -> scurve.SCurveProfile:
+    length, v0, vf, vmax, amax, jmax = row
+    return scurve._plan(length, min(v0, vmax), min(vf, vmax), vmax, amax, jmax)
+
+
+@pytest.mark.parametrize("n", [1, 7, scurve.BATCH_BLOCK, 3 * scurve.BATCH_BLOCK + 13])
+def test_vectorized_batch_equals_interpreted_rows_bit_for_bit(n: int) -> None:
+    """Every row of a batch (its passes vectorized over blocks of rows, the Newton iterations
+    masked lane by lane) against the interpreter planning that row alone: batches shorter than
+    a block, of exactly one, and ending in a part block; with the edge rows among them."""
+    cases = _cases(n, 100 + n)
+    edges = np.array(
+        [
+            (0.0, 0.0, 0.0, 1.0, 1.0, 1.0),
+            (5e-324, 0.0, 0.0, 1.0, 1.0, 20.0),
+            (1e-300, 0.3, 0.3, 1.0, 1.0, 20.0),
+            (2.0, 1.0, 1.0, 1.0, 1.0, 20.0),
+            (1e3, 0.0, 0.0, 1e150, 1e-3, 1e-2),
+            (1.0, 0.0, 0.0, 1.0, 1e200, 1e300),
+            (1.0, 1.0 + 1e-13, 0.0, 1.0, 1.0, 20.0),  # v0 above vmax within the tolerance
+        ]
+    )
+    cases[: min(n, len(edges))] = edges[: min(n, len(edges))]
+    b = plan_scurve_batch(*cases.T)
+    for i, row in enumerate(cases.tolist()):
+        ref = _interpreted(row)
+        assert tuple(b.phase_durations[i]) == ref.phase_durations, i
+        assert tuple(b.phase_lengths[i]) == ref.phase_lengths, i
+        assert (b.peak_velocity[i], b.v0[i], b.vf[i]) == (ref.peak_velocity, ref.v0, ref.vf), i
+        assert b.profile(i) == ref, i
+
+
+def test_batch_takes_any_columns_with_one_compiled_kernel() -> None:
+    """Lists, strided and read-only columns, other dtypes and byte orders, broadcast scalars:
+    the same results, and numba holds one machine code for them all (the kernel is closed)."""
+    cases = _cases(600, 31)
+    expected = plan_scurve_batch(*[np.ascontiguousarray(c) for c in cases.T])
+    wide = np.repeat(cases, 2, axis=0)[::2]
+    readonly = cases.T.copy()
+    readonly.flags.writeable = False
+    lists, swapped = [c.tolist() for c in cases.T], [c.astype(">f8") for c in cases.T]
+    for columns in (cases.T, wide.T, readonly, lists, swapped):
+        got = plan_scurve_batch(*columns)
+        np.testing.assert_array_equal(got.phase_durations, expected.phase_durations)
+        np.testing.assert_array_equal(got.peak_velocity, expected.peak_velocity)
+    one = plan_scurve_batch(cases[:, 0], 0.0, 0.0, 1.0, 2.0, 30)
+    assert one.vmax.shape == (600,) and np.all(one.jmax == 30.0)
+    single = plan_scurve(float(cases[5, 0]), 0.0, 0.0, 1.0, 2.0, 30.0)
+    assert tuple(one.phase_durations[5]) == single.phase_durations
+    assert len(scurve._plan_batch_kernel.signatures) == 1
+    with pytest.raises(TypeError):  # closed: any other type is refused at dispatch, not compiled
+        scurve._plan_batch_kernel(*[np.ones(2, np.float32)] * 6, 0, 2, *expected._tables)
+
+
+def test_batch_out_is_filled_in_place_and_checked() -> None:
+    cases = _cases(700, 41)
+    fresh = plan_scurve_batch(*cases.T)
+    other = plan_scurve_batch(*_cases(700, 42).T)
+    got = plan_scurve_batch(*cases.T, out=other)
+    assert got is other
+    for name in ("phase_durations", "phase_lengths", "peak_velocity", "rise_up", "rise_down", "v0", "jmax"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(fresh, name))
+    # Inputs that are the batch's own arrays, even in another order, are planned as given.
+    names = ("distance", "v0", "vf", "vmax", "amax", "jmax")
+    flipped = plan_scurve_batch(*(getattr(fresh, name)[::-1] for name in names))
+    same = plan_scurve_batch(*(getattr(got, name)[::-1] for name in names), out=got)
+    np.testing.assert_array_equal(same.phase_durations, flipped.phase_durations)
+    with pytest.raises(ParameterError, match="must hold the 3 sections planned") as info:
+        plan_scurve_batch([1.0, 1.0, 1.0], 0, 0, 1, 1, 1, out=fresh)
+    assert info.value.field == "out"
+    with pytest.raises(ParameterError, match="must be a batch plan_scurve_batch returned"):
+        plan_scurve_batch([1.0], 0, 0, 1, 1, 1, out=np.empty((6, 1)))  # type: ignore[arg-type]

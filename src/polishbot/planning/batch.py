@@ -1,14 +1,15 @@
 """Batched S-curve planning: many sections at once, the same results as :func:`plan_scurve`.
 
 For users who plan thousands of profiles (tuning, look-ahead, sweeps). The inputs are converted
-and broadcast over numpy arrays; then one compiled loop checks every row and runs the scalar
-planner's own source (:func:`polishbot.planning.scurve._plan_terms`) on it, on as many threads
-as there are cores for a large batch.
+and broadcast as numpy views; then one compiled kernel checks every row and runs the scalar
+planner's own steps (:func:`polishbot.planning.scurve._plan_terms`) on blocks of rows, each step
+a vector loop (:func:`polishbot.planning.scurve._plan_batch_kernel`), on as many threads as
+there are cores for a large batch. ``out=`` plans into an earlier batch's arrays.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -20,7 +21,7 @@ from polishbot.planning.scurve import (
     InfeasibleProfileError,
     SCurveProfile,
     _build,
-    _plan_batch_kernel,
+    batch_kernel,
     plan_scurve,
 )
 
@@ -54,6 +55,9 @@ class SCurveBatch:
     peak_velocity: Array
     rise_up: Array
     rise_down: Array
+    #: The four tables the arrays above are views of (sections, durations, lengths and peaks, as
+    #: :func:`~polishbot.planning.scurve._plan_batch_kernel` fills them), for ``out=``.
+    _tables: tuple[Array, ...] = field(default=(), repr=False, compare=False)
 
     @property
     def duration(self) -> Array:
@@ -78,49 +82,70 @@ class SCurveBatch:
         )
 
 
-def plan_scurve_batch(distance: Any, v0: Any, vf: Any, vmax: Any, amax: Any, jmax: Any) -> SCurveBatch:
+def plan_scurve_batch(
+    distance: Any, v0: Any, vf: Any, vmax: Any, amax: Any, jmax: Any, out: SCurveBatch | None = None
+) -> SCurveBatch:
     """Return the time-optimal profiles of N sections; arguments broadcast to shape (N,) [SI].
 
     The same results as :func:`~polishbot.planning.plan_scurve` row by row, bit for bit (the
     same compiled source). Raises the same errors, for the first offending row; the message
     gives the row's index.
+
+    ``out``, a batch of N sections an earlier call returned, is filled with the results instead
+    of new arrays, and returned: for planning in a loop without taking fresh memory each time
+    (which costs more than the planning where the system maps it page by page). Its arrays are
+    overwritten, and undefined after an error. The inputs may be its own arrays (those are copied
+    first).
     """
     names = ("distance", "v0", "vf", "vmax", "amax", "jmax")
     given = []
     for name, x in zip(names, (distance, v0, vf, vmax, amax, jmax), strict=True):
         try:
-            given.append(np.atleast_1d(np.asarray(x, dtype=np.float64)))
+            a = np.asarray(x, dtype=np.float64)
         except (TypeError, ValueError):
             raise ParameterError(name, x, "must be real numbers") from None
-    try:
-        arrays = np.broadcast_arrays(*given)
-    except ValueError:
+        given.append(a if a.flags.aligned else a.copy())
+    sizes = {a.shape[0] for a in given if a.ndim == 1 and a.shape[0] != 1}
+    if any(a.ndim > 1 for a in given) or len(sizes) > 1:
         shapes = ", ".join(f"{n} {a.shape}" for n, a in zip(names, given, strict=True))
-        raise ParameterError("distance", shapes, "the inputs must broadcast to one shape") from None
-    if arrays[0].ndim != 1:
-        raise ParameterError("distance", f"shape {arrays[0].shape}", "inputs must broadcast to one dimension")
-    n = arrays[0].shape[0]
-    cols = np.empty((6, n))
-    for k in range(6):
-        cols[k] = arrays[k]
-    speeds, durations, lengths, peaks = np.empty((2, n)), np.empty((n, 7)), np.empty((n, 7)), np.empty((3, n))
-    outs = (speeds, durations, lengths, peaks)
-    firsts = run_parts(n, lambda start, stop: _plan_batch_kernel(cols, start, stop, *outs))
+        try:
+            shape = np.broadcast_shapes(*(a.shape for a in given))
+        except ValueError:
+            raise ParameterError("distance", shapes, "the inputs must broadcast to one shape") from None
+        raise ParameterError("distance", f"shape {shape}", "inputs must broadcast to one dimension")
+    n = sizes.pop() if sizes else 1
+    # The columns as they are, or broadcast views (read-only, stride 0): none is copied.
+    columns = [a if a.shape == (n,) else np.broadcast_to(a, (n,)) for a in given]
+    if out is None:
+        tables = (np.empty((6, n)), np.empty((7, n)), np.empty((7, n)), np.empty((3, n)))
+    elif not isinstance(out, SCurveBatch) or len(out._tables) != 4:
+        raise ParameterError("out", type(out).__name__, "must be a batch plan_scurve_batch returned")
+    elif len(out) != n:
+        raise ParameterError("out", f"a batch of {len(out)} sections", f"must hold the {n} sections planned")
+    else:
+        tables = out._tables
+        columns = [c.copy() if any(np.may_share_memory(c, t) for t in tables) else c for c in columns]
+    kernel = batch_kernel()
+    firsts = run_parts(n, lambda start, stop: kernel(*columns, start, stop, *tables))
     bad = [i for i in firsts if i >= 0]
     if bad:
-        _raise_for_row(min(bad), *cols)
+        _raise_for_row(min(bad), *columns)
+    if out is not None:
+        return out
+    sections, durations, lengths, peaks = tables
     return SCurveBatch(
-        cols[0],
-        speeds[0],
-        speeds[1],
-        cols[3],
-        cols[4],
-        cols[5],
-        durations,
-        lengths,
+        sections[0],
+        sections[1],
+        sections[2],
+        sections[3],
+        sections[4],
+        sections[5],
+        durations.T,
+        lengths.T,
         peaks[0],
         peaks[1],
         peaks[2],
+        _tables=tables,
     )
 
 

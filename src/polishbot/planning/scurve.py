@@ -24,6 +24,7 @@ Tolerances: final position within 1e-12 m relative to L; limits hold to 1e-12 re
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 from dataclasses import FrozenInstanceError
@@ -31,7 +32,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
+from numba import njit, types
 from numba.extending import register_jitable
 
 from polishbot._validate import finite_scalar
@@ -101,6 +102,46 @@ def min_ramp_distance(v_start: float, v_end: float, amax: float, jmax: float) ->
 
 
 @register_jitable
+def _cbrt(y: float) -> float:
+    """Return the cube root of y >= 0 (within 1 ulp; 0, inf and NaN as they are).
+
+    Written with IEEE arithmetic alone, branches as conditional expressions, so that the compiler
+    vectorizes it in the batch's loops (libm's ``cbrt`` is a call it cannot), and the interpreter
+    and the compiled code agree bit for bit. y is scaled by 2^−3k into [1, 8) (exactly), its root
+    started by a cubic fit (1.8 % off), refined by two Halley steps (each cubes the error) and
+    rounded by a Newton step.
+    """
+    # Scaled by 2^-e for e = 768, 384, ..., 3 where that leaves z >= 1, then by 2^e where that
+    # leaves z < 8 (the powers are constants to the compiler; the root scales by 2^±e/3, exactly).
+    z, scale = y, 1.0
+    z, scale = (z * 2.0**-768, scale * 2.0**256) if z >= 2.0**768 else (z, scale)
+    z, scale = (z * 2.0**-384, scale * 2.0**128) if z >= 2.0**384 else (z, scale)
+    z, scale = (z * 2.0**-192, scale * 2.0**64) if z >= 2.0**192 else (z, scale)
+    z, scale = (z * 2.0**-96, scale * 2.0**32) if z >= 2.0**96 else (z, scale)
+    z, scale = (z * 2.0**-48, scale * 2.0**16) if z >= 2.0**48 else (z, scale)
+    z, scale = (z * 2.0**-24, scale * 2.0**8) if z >= 2.0**24 else (z, scale)
+    z, scale = (z * 2.0**-12, scale * 2.0**4) if z >= 2.0**12 else (z, scale)
+    z, scale = (z * 2.0**-6, scale * 2.0**2) if z >= 2.0**6 else (z, scale)
+    z, scale = (z * 2.0**-3, scale * 2.0**1) if z >= 2.0**3 else (z, scale)
+    z, scale = (z * 2.0**768, scale * 2.0**-256) if z < 2.0**-765 else (z, scale)
+    z, scale = (z * 2.0**384, scale * 2.0**-128) if z < 2.0**-381 else (z, scale)
+    z, scale = (z * 2.0**192, scale * 2.0**-64) if z < 2.0**-189 else (z, scale)
+    z, scale = (z * 2.0**96, scale * 2.0**-32) if z < 2.0**-93 else (z, scale)
+    z, scale = (z * 2.0**48, scale * 2.0**-16) if z < 2.0**-45 else (z, scale)
+    z, scale = (z * 2.0**24, scale * 2.0**-8) if z < 2.0**-21 else (z, scale)
+    z, scale = (z * 2.0**12, scale * 2.0**-4) if z < 2.0**-9 else (z, scale)
+    z, scale = (z * 2.0**6, scale * 2.0**-2) if z < 2.0**-3 else (z, scale)
+    z, scale = (z * 2.0**3, scale * 2.0**-1) if z < 2.0**0 else (z, scale)
+    r = 0.72148223 + z * (0.32888628 + z * (-0.03472374 + z * 0.00171362))
+    r3 = r * r * r
+    r = r * (r3 + 2.0 * z) / (2.0 * r3 + z)
+    r3 = r * r * r
+    r = r * (r3 + 2.0 * z) / (2.0 * r3 + z)
+    r = r - (r * r * r - z) / (3.0 * r * r)  # a Newton step as a correction: rounds to 1 ulp
+    return r * scale if 0.0 < y < math.inf else y
+
+
+@register_jitable
 def _cubic_root(p: float, q: float) -> float:
     """Return the real root of u³ + p u − q = 0 for p >= 0, q >= 0 (Cardano; one real root).
 
@@ -108,16 +149,17 @@ def _cubic_root(p: float, q: float) -> float:
     dominates (it went negative for p = 1e-200, q = 1e-320); written as q / (B² + BC + C²),
     from B³ − C³ = q and BC = p/3, it has no difference to lose digits in.
     """
-    if q <= 0.0:
-        return 0.0
-    if p == 0.0:
-        return float(q ** (1.0 / 3.0))
+    # One return, the cases chosen by conditional expressions, as the batch's vector loop needs.
     disc = math.sqrt(0.25 * q * q + p * p * p / 27.0)
-    big: float = (0.5 * q + disc) ** (1.0 / 3.0)
-    if big == 0.0:  # q and p so small that the sum underflows: the root is ~0
-        return 0.0
-    small = p / (3.0 * big)
-    return q / (big * big + p / 3.0 + small * small)
+    big = _cbrt(q if p == 0.0 else 0.5 * q + disc)
+    small = p / (3.0 * big) if big > 0.0 else 0.0
+    den = big * big + p / 3.0 + small * small
+    root = q / den if den > 0.0 else 0.0
+    if p == 0.0:
+        root = big
+    elif big == 0.0:  # q and p so small that the sum underflows: the root is ~0
+        root = 0.0
+    return 0.0 if q <= 0.0 else root
 
 
 @register_jitable
@@ -139,45 +181,76 @@ def _peak_newton_start(length: float, vh: float, vl: float, amax: float, jmax: f
 
 
 @register_jitable
+def _trapezoid_peak(length: float, vh: float, vl: float, amax: float, jmax: float) -> float:
+    """Return the peak speed vp at which two trapezoidal ramps (vh ↔ vp, vl ↔ vp) cover the length.
+
+    With both ramps trapezoidal, D(vp) is a quadratic in vp. Its root is the peak speed if it
+    lies in that piece (vp − vh >= a²/j); otherwise the peak lies below the knee, since there the
+    trapezoidal form is an upper bound of D (x/a + a/j >= 2 sqrt(x/j)) that equals D above it.
+    """
+    a_over_j = amax / jmax
+    c = 0.5 * (vh + vl) * a_over_j - 0.5 * (vh * vh + vl * vl) / amax - length
+    # The root's discriminant is >= (a/j − (vh + vl)/a)² + 4 L/a >= 0 but for rounding.
+    return 0.5 * amax * (math.sqrt(max(a_over_j * a_over_j - 4.0 * c / amax, 0.0)) - a_over_j)
+
+
+@register_jitable
+def _newton_from(length: float, vh: float, vl: float, u_hi: float, amax: float, jmax: float) -> float:
+    """Return the start of :func:`_solve_u`'s Newton iteration, where the peak lies below the
+    knee of the ramp vh ↔ vp (see :func:`_trapezoid_peak`): u0 >= the root, u0² <= a²/j."""
+    u = min(u_hi, _peak_newton_start(length, vh, vl, amax, jmax))
+    return min(u, math.sqrt(amax * amax / jmax))
+
+
+@register_jitable
+def _newton_terms(amax: float, jmax: float) -> tuple[float, float, float]:
+    """Return a²/j, a/j and 1/√j, the terms of :func:`_newton_step` fixed for a section."""
+    return amax * amax / jmax, amax / jmax, 1.0 / math.sqrt(jmax)
+
+
+@register_jitable
+def _newton_step(
+    u: float, length: float, vh: float, vl: float, amax: float, knee: float, a_over_j: float, rsj: float
+) -> tuple[float, bool]:
+    """Return one step of :func:`_solve_u`'s Newton iteration from u, and whether to go on
+    (``knee`` = a²/j, ``a_over_j`` = a/j and ``rsj`` = 1/√j, of :func:`_newton_terms`).
+
+    Below the knee (u² < a²/j, which the iteration keeps, u only falling) the ramp between vh
+    and vp is triangular; the one between vl and vp is triangular or trapezoidal. The step is
+    written without branches that a vector loop cannot predicate, so that the batch advances
+    many rows' iterations at once (:func:`_plan_batch_kernel`) with the same operations as here.
+    """
+    xh = u * u
+    xl = xh + (vh - vl)
+    sl = math.sqrt(xl)
+    triangular = xl < knee
+    tl = 2.0 * sl * rsj if triangular else xl / amax + a_over_j
+    dtl = 2.0 * rsj * (u / sl if sl > 0.0 else 1.0) if triangular else 2.0 * u / amax
+    mean_l = 0.5 * (vh + vl + xh)
+    f = (2.0 * vh + xh) * u * rsj + mean_l * tl - length
+    df = (2.0 * vh + 3.0 * xh) * rsj + u * tl + mean_l * dtl
+    if f <= 0.0 or df <= 0.0:
+        return u, False
+    step = f / df
+    u_next = u - step
+    return u_next, not (step <= 4e-16 * u_next)
+
+
+@register_jitable
 def _solve_u(length: float, vh: float, vl: float, u_hi: float, amax: float, jmax: float) -> float:
     """Return u >= 0 with f(u) = D(vh + u²) − length = 0, the peak speed being vp = vh + u².
 
     D is the distance of the two ramps vh ↔ vp and vl ↔ vp (vh >= vl). With x = u², each ramp
     time is 2 sqrt(x/j) (triangular) or x/a + a/j (trapezoidal); the two pieces join with equal
     value and slope at x = a²/j, so f is C¹, increasing and convex in u on [0, ∞). Newton's
-    method from any start where f >= 0 then falls monotonically onto the root.
+    method from any start where f >= 0 then falls monotonically onto the root. For a peak below
+    the knee of the ramp vh ↔ vp (where :func:`_peak_closed` finds none in closed form).
     """
-    knee = amax * amax / jmax
-    delta = vh - vl
-    u = min(u_hi, _peak_newton_start(length, vh, vl, amax, jmax))
-    # With both ramps trapezoidal, f is a quadratic in vp. Its root is f's root if it lies in
-    # that piece (x >= a²/j); otherwise f's root lies below the knee, since there the
-    # trapezoidal form is an upper bound of f (x/a + a/j >= 2 sqrt(x/j)) that equals f above it.
-    a_over_j = amax / jmax
-    c = 0.5 * (vh + vl) * a_over_j - 0.5 * (vh * vh + vl * vl) / amax - length
-    vp_trap = 0.5 * amax * (math.sqrt(a_over_j * a_over_j - 4.0 * c / amax) - a_over_j)
-    if vp_trap - vh >= knee:
-        return math.sqrt(vp_trap - vh)
-    u = min(u, math.sqrt(knee))
-    # From here on u² < a²/j and u only falls: the ramp between vh and vp stays triangular.
-    rsj = 1.0 / math.sqrt(jmax)
+    u = _newton_from(length, vh, vl, u_hi, amax, jmax)
+    knee, a_over_j, rsj = _newton_terms(amax, jmax)
     for _ in range(60):
-        xh = u * u
-        xl = xh + delta
-        if xl < knee:
-            sl = math.sqrt(xl)
-            tl = 2.0 * sl * rsj
-            dtl = 2.0 * rsj * (u / sl if sl > 0.0 else 1.0)
-        else:
-            tl, dtl = xl / amax + a_over_j, 2.0 * u / amax
-        mean_l = 0.5 * (vh + vl + xh)
-        f = (2.0 * vh + xh) * u * rsj + mean_l * tl - length
-        df = (2.0 * vh + 3.0 * xh) * rsj + u * tl + mean_l * dtl
-        if f <= 0.0 or df <= 0.0:
-            break
-        step = f / df
-        u -= step
-        if step <= 4e-16 * u:
+        u, more = _newton_step(u, length, vh, vl, amax, knee, a_over_j, rsj)
+        if not more:
             break
     return max(u, 0.0)
 
@@ -479,16 +552,18 @@ def _check_inputs(
 
 @register_jitable
 def _ramp_phases(dv: float, amax: float, jmax: float) -> tuple[float, float, float]:
-    """Return (T_jerk, T_const, T_jerk) of the time-optimal ramp changing speed by dv >= 0."""
-    if dv <= 0.0:
-        return 0.0, 0.0, 0.0
+    """Return (T_jerk, T_const, T_jerk) of the time-optimal ramp changing speed by dv >= 0.
+
+    One return, its terms chosen by conditional expressions: the form a vector loop predicates.
+    """
+    triangular = dv * jmax < amax * amax
+    t1 = math.sqrt(dv / jmax) if triangular else amax / jmax
+    t2 = 0.0 if triangular else max(dv / amax - t1, 0.0)
     if math.isinf(jmax):
-        return 0.0, dv / amax, 0.0
-    if dv * jmax < amax * amax:
-        t1 = math.sqrt(dv / jmax)
-        return t1, 0.0, t1
-    t1 = amax / jmax
-    return t1, max(dv / amax - t1, 0.0), t1
+        t1, t2 = 0.0, dv / amax
+    if dv <= 0.0:
+        t1, t2 = 0.0, 0.0
+    return t1, t2, t1
 
 
 @register_jitable
@@ -536,6 +611,49 @@ def _build_terms(
     )  # fmt: skip
 
 
+#: What :func:`_peak_closed` finds: the peak speed in closed form, no profile (vf cannot be
+#: reached within the length), or a peak to be solved for by :func:`_solve_u`.
+_PLANNED, _UNREACHABLE, _TO_SOLVE = 0, 1, 2
+
+
+@register_jitable
+def _peak_of(u: float, v0: float, vf: float, vmax: float, vhigh: float) -> tuple[float, float, float]:
+    """Return the peak speed vp = vhigh + u² (within vmax) and the speed changes vp − v0 and
+    vp − vf, formed from the rise u² so as not to round it away [m/s]."""
+    rise = min(u * u, vmax - vhigh)
+    return vhigh + rise, rise + (vhigh - v0), rise + (vhigh - vf)
+
+
+@register_jitable
+def _peak_closed(
+    length: float, v0: float, vf: float, vmax: float, amax: float, jmax: float
+) -> tuple[int, float, float, float]:
+    """Return (kind, vp, vp − v0, vp − vf) of a checked section [m/s]: the peak speed where it
+    has a closed form (no length, the cruise at vmax, a length just enough to change speed, two
+    trapezoidal ramps; kind ``_PLANNED``), else ``_UNREACHABLE`` or ``_TO_SOLVE`` (speeds 0).
+
+    It has no loop and one return, so that the batch runs it in a vector loop over many rows at
+    once (each case's terms are computed in every lane, and the lane's own case chosen).
+    """
+    vlow, vhigh = min(v0, vf), max(v0, vf)
+    d_min = min_ramp_distance(vlow, vhigh, amax, jmax)
+    vp_trap = _trapezoid_peak(length, vhigh, vlow, amax, jmax)
+    if length < d_min * (1.0 - 1e-12):
+        kind, vp, dv_up, dv_dn = _UNREACHABLE, 0.0, 0.0, 0.0
+    elif length == 0.0:
+        kind, vp, dv_up, dv_dn = _PLANNED, vhigh, vhigh - v0, vhigh - vf
+    elif min_ramp_distance(v0, vmax, amax, jmax) + min_ramp_distance(vmax, vf, amax, jmax) <= length:
+        kind, vp, dv_up, dv_dn = _PLANNED, vmax, vmax - v0, vmax - vf
+    elif length <= d_min:
+        kind, vp, dv_up, dv_dn = _PLANNED, vhigh, vhigh - v0, vhigh - vf
+    elif vp_trap - vhigh >= amax * amax / jmax:
+        vp, dv_up, dv_dn = _peak_of(math.sqrt(max(vp_trap - vhigh, 0.0)), v0, vf, vmax, vhigh)
+        kind = _PLANNED
+    else:
+        kind, vp, dv_up, dv_dn = _TO_SOLVE, 0.0, 0.0, 0.0
+    return kind, vp, dv_up, dv_dn
+
+
 @register_jitable
 def _plan_terms(
     length: float, v0: float, vf: float, vmax: float, amax: float, jmax: float
@@ -543,23 +661,15 @@ def _plan_terms(
     """Return the plan of one checked section as floats: a status (0: planned; 1: vf cannot be
     reached within the length), the peak speed vp and the speed changes vp − v0 and vp − vf
     [m/s], then :func:`_build_terms`'s 16 terms (zeros when not planned)."""
-    vlow, vhigh = min(v0, vf), max(v0, vf)
-    d_min = min_ramp_distance(vlow, vhigh, amax, jmax)
-    status = 0.0
-    if length < d_min * (1.0 - 1e-12):
-        status, vp, dv_up, dv_dn = 1.0, 0.0, 0.0, 0.0
-    elif length == 0.0:
-        vp, dv_up, dv_dn = vhigh, vhigh - v0, vhigh - vf
-    elif min_ramp_distance(v0, vmax, amax, jmax) + min_ramp_distance(vmax, vf, amax, jmax) <= length:
-        vp, dv_up, dv_dn = vmax, vmax - v0, vmax - vf
-    elif length <= d_min:
-        vp, dv_up, dv_dn = vhigh, vhigh - v0, vhigh - vf
-    else:
+    kind, vp, dv_up, dv_dn = _peak_closed(length, v0, vf, vmax, amax, jmax)
+    if kind == _TO_SOLVE:
+        vlow, vhigh = min(v0, vf), max(v0, vf)
         u = _solve_u(length, vhigh, vlow, math.sqrt(vmax - vhigh), amax, jmax)
-        rise = min(u * u, vmax - vhigh)
-        vp, dv_up, dv_dn = vhigh + rise, rise + (vhigh - v0), rise + (vhigh - vf)
-    terms = (0.0,) * 16 if status != 0.0 else _build_terms(length, v0, vf, vp, amax, jmax, dv_up, dv_dn)
-    return (status, vp, dv_up, dv_dn) + terms  # noqa: RUF005 (numba builds no starred tuple)
+        vp, dv_up, dv_dn = _peak_of(u, v0, vf, vmax, vhigh)
+    if kind == _UNREACHABLE:
+        return (1.0, vp, dv_up, dv_dn) + (0.0,) * 16
+    terms = _build_terms(length, v0, vf, vp, amax, jmax, dv_up, dv_dn)
+    return (0.0, vp, dv_up, dv_dn) + terms  # noqa: RUF005 (numba builds no starred tuple)
 
 
 def _fields(
@@ -655,38 +765,149 @@ def _plan_kernel(
     return out[0], _fields_jit(length, v0, vf, vmax, amax, jmax, out[1], terms)
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+#: The rows :func:`_plan_batch_kernel` takes through its passes at a time.
+BATCH_BLOCK = 256
+
+
+@njit(cache=True, error_model="numpy", nogil=True, forceinline=True)
 def _plan_batch_kernel(
-    cols: Array, start: int, stop: int, speeds: Array, durations: Array, lengths: Array, peaks: Array
+    length: Array,
+    v0: Array,
+    vf: Array,
+    vmax: Array,
+    amax: Array,
+    jmax: Array,
+    start: int,
+    stop: int,
+    sections: Array,
+    durations: Array,
+    lengths: Array,
+    peaks: Array,
 ) -> int:
-    """Plan rows ``start`` to ``stop`` of the sections ``cols`` (6, N: L, v0, vf, vmax, amax,
-    jmax): ``speeds`` (2, N) the speeds v0, vf met (within vmax), ``durations`` and ``lengths``
-    (N, 7), ``peaks`` (3, N) vp, vp − v0, vp − vf (:func:`_plan_terms`, row by row). Return the
-    first row that is refused (the checks of :func:`_check_inputs`) or cannot be planned (−1:
-    none), at which it stops. It releases the GIL, so that threads plan parts of one batch."""
-    for i in range(start, stop):
-        length, v0, vf = cols[0, i], cols[1, i], cols[2, i]
-        vmax, amax, jmax = cols[3, i], cols[4, i], cols[5, i]
-        vm_tol = vmax * (1.0 + 1e-12)
-        if not (
-            0.0 <= length <= _FMAX
-            and 0.0 < vmax <= _FMAX
-            and 0.0 < amax <= _FMAX
-            and 0.0 < jmax <= _FMAX
-            and 0.0 <= v0 <= vm_tol
-            and 0.0 <= vf <= vm_tol
-        ):
-            return i
-        v0, vf = min(v0, vmax), min(vf, vmax)
-        terms = _plan_terms(length, v0, vf, vmax, amax, jmax)
-        if terms[0] != 0.0:
-            return i
-        speeds[0, i], speeds[1, i] = v0, vf
-        peaks[0, i], peaks[1, i], peaks[2, i] = terms[1], terms[2], terms[3]
-        for k in range(7):
-            durations[i, k] = terms[4 + k]
-            lengths[i, k] = terms[11 + k]
+    """Plan rows ``start`` to ``stop`` of the sections (L, v0, vf, vmax, amax, jmax; six columns
+    of N, any strides): ``sections`` (6, N) the sections met (v0, vf within vmax), ``durations``
+    and ``lengths`` (7, N) T1..T7 and l1..l7, ``peaks`` (3, N) vp, vp − v0, vp − vf
+    (:func:`_plan_terms`, row by row). Return the first row that is refused (the checks of
+    :func:`_check_inputs`) or cannot be planned (−1: none). It releases the GIL, so that threads
+    plan parts of one batch.
+
+    :func:`_plan_terms`'s steps, taken a block of rows at a time so that the compiler turns each
+    pass over the block into a vector loop (a row a lane, the branches predicated): the checks
+    and the closed forms (:func:`_peak_closed`); the Newton iterations of the rows that need
+    them, each row's last step kept once it stops (:func:`_newton_step`); the profile's terms
+    (:func:`_build_terms`). Each row sees the same operations as in a call of its own, so the
+    results are the same bits. The passes work on the block's own arrays, copied in and out
+    (on the callers' arrays, which might overlap, the compiler does not vectorize them), and
+    the functions they call are compiled inline (``forceinline``, which they inherit).
+    """
+    block = BATCH_BLOCK
+    x = np.empty((6, block))  # the block's sections: L, v0, vf (within vmax), vmax, amax, jmax
+    pk = np.empty((3, block))  # vp, vp − v0, vp − vf
+    kind = np.empty(block, np.int64)
+    terms = np.empty((14, block))  # T1..T7, l1..l7
+    rows = np.empty(block, np.int64)  # the block's rows to solve for, and their ...
+    sol = np.empty((7, block))  # ... L, vhigh, vlow, amax, jmax, vmax (then a²/j, a/j, 1/√j),
+    u = np.empty(block)  # ... Newton iterates
+    going = np.empty(block, np.bool_)  # ... and whether each goes on
+    for b0 in range(start, stop, block):
+        nb = min(block, stop - b0)
+        for j in range(nb):
+            i = b0 + j
+            x[0, j], x[1, j], x[2, j] = length[i], v0[i], vf[i]
+            x[3, j], x[4, j], x[5, j] = vmax[i], amax[i], jmax[i]
+        refused = 0
+        for j in range(nb):
+            L, s0, sf, vm, am, jm = x[0, j], x[1, j], x[2, j], x[3, j], x[4, j], x[5, j]
+            vm_tol = vm * (1.0 + 1e-12)
+            ok = (
+                (L >= 0.0) & (L <= _FMAX) & (vm > 0.0) & (vm <= _FMAX)
+                & (am > 0.0) & (am <= _FMAX) & (jm > 0.0) & (jm <= _FMAX)
+                & (s0 >= 0.0) & (s0 <= vm_tol) & (sf >= 0.0) & (sf <= vm_tol)
+            )  # fmt: skip
+            s0, sf = min(s0, vm), min(sf, vm)
+            x[1, j], x[2, j] = s0, sf
+            k, pk[0, j], pk[1, j], pk[2, j] = _peak_closed(L, s0, sf, vm, am, jm)
+            kind[j] = k
+            refused += 0 if ok and k != _UNREACHABLE else 1
+        if refused:
+            for j in range(nb):
+                i = b0 + j
+                L, vm, am, jm = length[i], vmax[i], amax[i], jmax[i]
+                vm_tol = vm * (1.0 + 1e-12)
+                if (
+                    not (
+                        0.0 <= L <= _FMAX
+                        and 0.0 < vm <= _FMAX
+                        and 0.0 < am <= _FMAX
+                        and 0.0 < jm <= _FMAX
+                        and 0.0 <= v0[i] <= vm_tol
+                        and 0.0 <= vf[i] <= vm_tol
+                    )
+                    or kind[j] == _UNREACHABLE
+                ):
+                    return i
+        m = 0
+        for j in range(nb):  # the rows to solve for, listed without a branch to mispredict
+            rows[m] = j
+            m += 1 if kind[j] == _TO_SOLVE else 0
+        for k in range(m):  # gathered apart from the arithmetic, which then vectorizes
+            j = rows[k]
+            s0, sf = x[1, j], x[2, j]
+            sol[0, k], sol[1, k], sol[2, k] = x[0, j], max(s0, sf), min(s0, sf)
+            sol[3, k], sol[4, k], sol[5, k] = x[4, j], x[5, j], x[3, j]
+        for k in range(m):
+            vhigh, am, jm = sol[1, k], sol[3, k], sol[4, k]
+            u[k] = _newton_from(sol[0, k], vhigh, sol[2, k], math.sqrt(sol[5, k] - vhigh), am, jm)
+            sol[4, k], sol[5, k], sol[6, k] = _newton_terms(am, jm)
+            going[k] = True
+        for _ in range(60):
+            moving = 0
+            for k in range(m):
+                step_u, more = _newton_step(
+                    u[k], sol[0, k], sol[1, k], sol[2, k], sol[3, k], sol[4, k], sol[5, k], sol[6, k]
+                )
+                go = going[k]
+                u[k] = step_u if go else u[k]
+                going[k] = go and more
+                moving += 1 if go and more else 0
+            if moving == 0:
+                break
+        for k in range(m):
+            j = rows[k]
+            s0, sf = x[1, j], x[2, j]
+            pk[0, j], pk[1, j], pk[2, j] = _peak_of(max(u[k], 0.0), s0, sf, x[3, j], max(s0, sf))
+        for j in range(nb):
+            t = _build_terms(x[0, j], x[1, j], x[2, j], pk[0, j], x[4, j], x[5, j], pk[1, j], pk[2, j])
+            for r in range(14):
+                terms[r, j] = t[r]
+        for r in range(6):
+            for j in range(nb):
+                sections[r, b0 + j] = x[r, j]
+        for r in range(3):
+            for j in range(nb):
+                peaks[r, b0 + j] = pk[r, j]
+        for r in range(7):
+            for j in range(nb):
+                durations[r, b0 + j] = terms[r, j]
+                lengths[r, b0 + j] = terms[7 + r, j]
     return -1
+
+
+_COLUMN = types.Array(types.float64, 1, "A", readonly=True)
+_TABLE = types.Array(types.float64, 2, "C")
+#: The one type the batch kernel takes: six read-only float64 columns of any strides (a
+#: broadcast scalar's stride is 0), the rows' span, and four C-contiguous tables for the results.
+BATCH_SIGNATURE = types.int64(*(_COLUMN,) * 6, types.int64, types.int64, *(_TABLE,) * 4)
+
+
+@functools.cache
+def batch_kernel() -> Any:
+    """Return :func:`_plan_batch_kernel` compiled, or loaded from the cache, for
+    :data:`BATCH_SIGNATURE`, and closed to further compilation (one machine code for any
+    strides and any writeability of the inputs)."""
+    _plan_batch_kernel.compile(BATCH_SIGNATURE)
+    _plan_batch_kernel.disable_compile()
+    return _plan_batch_kernel
 
 
 #: The largest finite float.
