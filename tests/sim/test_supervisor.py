@@ -58,7 +58,11 @@ def test_each_limit_retracts_and_exits_3_with_the_folder_written(
     assert len(lines) == 1 and summary["abort_reason"]["message"] in lines[0]
     for name in ("summary.json", "timeseries.parquet", "report.html", "scenario.toml"):
         assert (out / name).exists()
-    assert "ABORTED" in (out / "report.html").read_text()
+    report = (out / "report.html").read_text()
+    assert "ABORTED" in report
+    # The summary's row gives the reason's fields by name, not a Python dict's repr.
+    assert f"<th>abort_reason</th><td class='num'>what: {what}; message: " in report
+    assert "{&#x27;" not in report
     import pyarrow.parquet as pq
 
     ts = pq.read_table(out / "timeseries.parquet").to_pydict()

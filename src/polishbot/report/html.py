@@ -30,6 +30,8 @@ def _value(v: Any) -> str:
         return f"{v:.6g}"
     if isinstance(v, list):
         return ", ".join(_value(x) for x in v)
+    if isinstance(v, Mapping):  # e.g. the abort's reason: its fields, each with its key
+        return "; ".join(f"{k}: {_value(x)}" for k, x in v.items())
     if v is None:
         return "—"
     return str(v)

@@ -25,6 +25,8 @@ import numpy as np
 from numba import njit
 from numba.extending import register_jitable
 
+from polishbot import units
+
 __all__ = ["AbortReason", "Supervisor", "SupervisorLimits", "supervise"]
 
 
@@ -64,9 +66,9 @@ class AbortReason:
             "what": self.what,
             "message": self.message,
             "t_s": self.t,
-            "x_mm": self.x * 1e3,
-            "y_mm": self.y * 1e3,
-            "s_mm": self.s * 1e3,
+            "x_mm": units.m_to_mm(self.x),
+            "y_mm": units.m_to_mm(self.y),
+            "s_mm": units.m_to_mm(self.s),
         }
 
 
