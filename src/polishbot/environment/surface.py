@@ -26,6 +26,7 @@ import numpy.typing as npt
 from numba import njit
 from scipy.spatial import cKDTree
 
+from polishbot._threads import PART_ROWS, workers
 from polishbot.errors import ParameterError
 from polishbot.geometry import Path, shell_inner_wall_path
 
@@ -229,15 +230,16 @@ class Surface:
 
     def closest(self, p: Any) -> tuple[Array, Array, Array]:
         """Return (s, wall point, distance) of the wall point nearest to p [m] (p: (2,) or (n, 2)):
-        on the two segments beside the nearest vertex (scipy's KD-tree), compiled
-        (:func:`_closest_on_segments`). Raises :class:`ParameterError` for points that are not
-        finite (x, y) pairs."""
+        on the two segments beside the nearest vertex (scipy's KD-tree, on every core for many
+        points), compiled (:func:`_closest_on_segments`). Raises :class:`ParameterError` for
+        points that are not finite (x, y) pairs."""
         pts = np.ascontiguousarray(np.atleast_2d(np.asarray(p, dtype=np.float64)))
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise ParameterError("p", f"shape {np.shape(p)}", "must be a point (x, y) or points (n, 2) [m]")
         if not np.all(np.isfinite(pts)):
             raise ParameterError("p", "NaN or inf", "must be finite [m]")
-        _, idx = self._tree.query(pts)
+        # A large query on every core this process may use (scipy's threads; the same answers).
+        _, idx = self._tree.query(pts, workers=workers() if len(pts) >= 2 * PART_ROWS else 1)
         best_s, best_q, best_d = np.empty(len(pts)), np.empty((len(pts), 2)), np.empty(len(pts))
         _closest_on_segments(
             self.vertices, self.s, pts, np.asarray(idx, dtype=np.int64), best_s, best_q, best_d
