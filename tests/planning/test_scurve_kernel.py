@@ -289,3 +289,11 @@ def test_batch_out_is_filled_in_place_and_checked() -> None:
     assert info.value.field == "out"
     with pytest.raises(ParameterError, match="must be a batch plan_scurve_batch returned"):
         plan_scurve_batch([1.0], 0, 0, 1, 1, 1, out=np.empty((6, 1)))  # type: ignore[arg-type]
+    # A copy (pickled, as to a worker) keeps its arrays, not the tables they viewed: not an out=.
+    import copy
+    import pickle
+
+    for other_copy in (pickle.loads(pickle.dumps(fresh)), copy.deepcopy(fresh)):
+        np.testing.assert_array_equal(other_copy.phase_lengths, fresh.phase_lengths)
+        with pytest.raises(ParameterError, match="must be a batch plan_scurve_batch returned"):
+            plan_scurve_batch(*cases.T, out=other_copy)

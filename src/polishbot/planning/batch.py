@@ -9,7 +9,7 @@ there are cores for a large batch. ``out=`` plans into an earlier batch's arrays
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -58,6 +58,11 @@ class SCurveBatch:
     #: The four tables the arrays above are views of (sections, durations, lengths and peaks, as
     #: :func:`~polishbot.planning.scurve._plan_batch_kernel` fills them), for ``out=``.
     _tables: tuple[Array, ...] = field(default=(), repr=False, compare=False)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle and copy the arrays without the tables: a copy's arrays are no longer views of
+        them, so a copy is not taken as ``out=``."""
+        return (SCurveBatch, tuple(getattr(self, f.name) for f in fields(self) if f.name != "_tables"))
 
     @property
     def duration(self) -> Array:
