@@ -24,7 +24,6 @@ Tolerances: final position within 1e-12 m relative to L; limits hold to 1e-12 re
 
 from __future__ import annotations
 
-import functools
 import math
 import sys
 from dataclasses import FrozenInstanceError
@@ -35,6 +34,7 @@ import numpy.typing as npt
 from numba import njit, types
 from numba.extending import register_jitable
 
+from polishbot._closed import closed
 from polishbot._validate import finite_scalar
 from polishbot.errors import ParameterError, PolishbotError
 
@@ -900,14 +900,11 @@ _TABLE = types.Array(types.float64, 2, "C")
 BATCH_SIGNATURE = types.int64(*(_COLUMN,) * 6, types.int64, types.int64, *(_TABLE,) * 4)
 
 
-@functools.cache
 def batch_kernel() -> Any:
     """Return :func:`_plan_batch_kernel` compiled, or loaded from the cache, for
     :data:`BATCH_SIGNATURE`, and closed to further compilation (one machine code for any
-    strides and any writeability of the inputs)."""
-    _plan_batch_kernel.compile(BATCH_SIGNATURE)
-    _plan_batch_kernel.disable_compile()
-    return _plan_batch_kernel
+    strides and any writeability of the inputs; :func:`polishbot._closed.closed`)."""
+    return closed(_plan_batch_kernel, BATCH_SIGNATURE)
 
 
 #: The largest finite float.

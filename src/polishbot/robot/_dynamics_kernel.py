@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from polishbot import _closed
 from polishbot.robot import _dynamics_generated as gen
 from polishbot.robot._sym3 import solve_sym3
 
@@ -132,7 +133,5 @@ ONE_SIGNATURE = "boolean(float64[::1], float64[::1], float64[::1], float64[::1],
 def closed(kernel: Any) -> Any:
     """Return ``kernel`` (:func:`inverse_one` or :func:`forward_one`) compiled, or loaded from
     the cache, for :data:`ONE_SIGNATURE`, and closed to further compilation: on other argument
-    types it raises TypeError at once."""
-    kernel.compile(ONE_SIGNATURE)
-    kernel.disable_compile()
-    return kernel
+    types it raises TypeError at once (:func:`polishbot._closed.closed`)."""
+    return _closed.closed(kernel, ONE_SIGNATURE)
