@@ -827,25 +827,12 @@ def _plan_batch_kernel(
             s0, sf = min(s0, vm), min(sf, vm)
             x[1, j], x[2, j] = s0, sf
             k, pk[0, j], pk[1, j], pk[2, j] = _peak_closed(L, s0, sf, vm, am, jm)
-            kind[j] = k
-            refused += 0 if ok and k != _UNREACHABLE else 1
+            kind[j] = k if ok else _UNREACHABLE  # a refused row stops the batch as an unplannable one
+            refused += 1 if kind[j] == _UNREACHABLE else 0
         if refused:
             for j in range(nb):
-                i = b0 + j
-                L, vm, am, jm = length[i], vmax[i], amax[i], jmax[i]
-                vm_tol = vm * (1.0 + 1e-12)
-                if (
-                    not (
-                        0.0 <= L <= _FMAX
-                        and 0.0 < vm <= _FMAX
-                        and 0.0 < am <= _FMAX
-                        and 0.0 < jm <= _FMAX
-                        and 0.0 <= v0[i] <= vm_tol
-                        and 0.0 <= vf[i] <= vm_tol
-                    )
-                    or kind[j] == _UNREACHABLE
-                ):
-                    return i
+                if kind[j] == _UNREACHABLE:
+                    return b0 + j
         m = 0
         for j in range(nb):  # the rows to solve for, listed without a branch to mispredict
             rows[m] = j
