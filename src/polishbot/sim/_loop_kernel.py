@@ -559,6 +559,7 @@ def run(
     y = np.empty(8)
     for i in range(8):
         y[i] = S[Y0 + i]
+    obs, work, scratch = np.zeros(plant.OBS_SIZE), np.empty((plant.WORK_ROWS, 8)), np.zeros(plant.OBS_SIZE)
     while True:
         for i in range(8):
             S[Y0 + i] = y[i]
@@ -613,7 +614,7 @@ def run(
             P[12] = S[D_RATE]
             P[13], P[14] = shift0, shift1
         S[OBSERVED] += 1.0
-        obs = plant.observe(y, P, V, T, hint, int(S[OBSERVED]) % int(K[K_RESYNC]) == 0)
+        plant.observe_into(y, P, V, T, hint, int(S[OBSERVED]) % int(K[K_RESYNC]) == 0, obs)
         fn, penetration, slip_in, nxc, nyc, cx, cy = obs[0], obs[1], obs[2], obs[3], obs[4], obs[5], obs[6]
         load = obs[12]
         d_phi = d_ref = d_rate = 0.0
@@ -824,7 +825,7 @@ def run(
         S[PHASE] = phase
         # 6. The plant: RK4 over the period.
         u[0], u[1], u[2] = s1, s2, s3
-        y = plant.step(y, u, dt, substeps, P, V, T, hint)
+        plant.advance(y, u, dt, substeps, P, V, T, hint, work, scratch)
         S[NOW] = k + 1
         total = 0.0
         for i in range(8):

@@ -10,6 +10,14 @@ numba compiles on the first call after an install and caches the machine code be
 (``__pycache__``), or, where that folder is not writable, in ``NUMBA_CACHE_DIR`` (numba's own
 rule: it falls back to a folder under the user's cache directory).
 
+The step's functions, which neither allocate nor return arrays, are compiled without numba's
+reference counting (``_nrt=False``, as numba compiles its own string and sort helpers): their
+arrays are borrowed from the caller for the call, and the counting's atomic increment and
+decrement of every array argument, at every entry and exit, cost more than the contact itself
+(the step and observation in 1.0–1.3 µs against 3.6 µs). numba refuses, at compile time, an
+allocation in such a function. The right-hand side, the contact and the nearest-point walk are
+inlined (``forceinline``), the right-hand side once: RK4's four stages are one loop around it.
+
 The parameters travel as one float array ``P`` (see :func:`pack`); the state of the walk (the
 hint) as a one-element integer array. Overflow gives inf or NaN (numpy's error model), which the
 caller turns into :class:`~polishbot.sim.plant.IntegrationError`.
@@ -26,12 +34,14 @@ from numba import njit
 from polishbot.robot import _dynamics_generated as gen
 from polishbot.robot._sym3 import solve_sym3
 
-__all__ = ["OBS_SIZE", "observe", "pack", "step"]
+__all__ = ["OBS_SIZE", "WORK_ROWS", "advance", "observe", "observe_into", "pack", "step"]
 
 #: Longest walk along the wall's segments before the brute-force restart (as the reference).
 MAX_WALK = 64
 #: The observation's entries: F_n, δ, slip, n̂x, n̂y, px, py, F_x, F_y, moment, v_z, F_z, shell torque.
 OBS_SIZE = 13
+#: The rows of :func:`advance`'s scratch: the four stages' derivatives, then the stage's state.
+WORK_ROWS = 5
 
 # The slots of P.
 _L1, _L2, _L3, _R, _K, _CN, _MU, _VEPS, _KS, _CS, _MS, _WS, _RATE, _DY, _VY = range(15)
@@ -50,7 +60,7 @@ def pack(
     return np.array([*l123r, *contact, *wall, spindle, 0.0, 0.0, 0.0, *consts], dtype=np.float64)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _nearest_vertex(V: np.ndarray, px: float, py: float) -> int:
     best = math.inf
     bi = 0
@@ -70,6 +80,8 @@ def _nearest_vertex(V: np.ndarray, px: float, py: float) -> int:
     "UniTuple(float64, 4)(float64[:, ::1], float64[:, ::1], float64, float64, int64[::1], boolean)",
     cache=True,
     error_model="numpy",
+    forceinline=True,
+    _nrt=False,
 )
 def _nearest(
     V: np.ndarray, T: np.ndarray, px: float, py: float, hint: np.ndarray, exact: bool
@@ -121,6 +133,8 @@ def _nearest(
     " int64[::1], boolean, float64, float64[::1])",
     cache=True,
     error_model="numpy",
+    forceinline=True,
+    _nrt=False,
 )
 def _contact(
     y: np.ndarray, s2: float, c2: float, s3: float, c3: float, P: np.ndarray, V: np.ndarray,
@@ -169,7 +183,7 @@ _forward_terms_s = njit(cache=True, error_model="numpy")(gen.forward_terms_s)
 _solve_sym3 = njit(cache=True, error_model="numpy")(solve_sym3)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
 def _rhs(
     y: np.ndarray, u: np.ndarray, P: np.ndarray, V: np.ndarray, T: np.ndarray, hint: np.ndarray,
     tau: float, obs: np.ndarray, out: np.ndarray,
@@ -195,15 +209,50 @@ def _rhs(
     out[7] = (-P[_KS] * y[6] - P[_CS] * y[7] - fn) / P[_MS]
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def observe_into(
+    y: np.ndarray, P: np.ndarray, V: np.ndarray, T: np.ndarray, hint: np.ndarray, exact: bool,
+    obs: np.ndarray,
+) -> None:  # fmt: skip
+    """Fill ``obs`` (see OBS_SIZE) with the observation at state y, at the step's start."""
+    th2, th3 = y[1], y[2]
+    _contact(y, math.sin(th2), math.cos(th2), math.sin(th3), math.cos(th3), P, V, T, hint, exact, 0.0, obs)
+
+
 @njit(cache=True, error_model="numpy")
 def observe(
     y: np.ndarray, P: np.ndarray, V: np.ndarray, T: np.ndarray, hint: np.ndarray, exact: bool
 ) -> np.ndarray:
     """Return the observation (see OBS_SIZE) at state y, at the step's start."""
     obs = np.zeros(OBS_SIZE)
-    th2, th3 = y[1], y[2]
-    _contact(y, math.sin(th2), math.cos(th2), math.sin(th3), math.cos(th3), P, V, T, hint, exact, 0.0, obs)
+    observe_into(y, P, V, T, hint, exact, obs)
     return obs
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def advance(
+    y: np.ndarray, u: np.ndarray, dt: float, substeps: int, P: np.ndarray, V: np.ndarray,
+    T: np.ndarray, hint: np.ndarray, W: np.ndarray, obs: np.ndarray,
+) -> None:  # fmt: skip
+    """Advance y in place by ``dt`` of RK4 in ``substeps`` steps, u held (FastRHS.step); W
+    (WORK_ROWS × 8) and ``obs`` (OBS_SIZE) are its scratch."""
+    h = dt / substeps
+    tmp = W[4]
+    for i in range(substeps):
+        t0 = i * h
+        for stage in range(4):  # one call of the right-hand side, inlined once
+            if stage == 0:
+                tau = t0
+                for n in range(8):
+                    tmp[n] = y[n]
+            else:
+                w = h if stage == 3 else 0.5 * h
+                for n in range(8):
+                    tmp[n] = y[n] + w * W[stage - 1, n]
+                tau = t0 + w
+            _rhs(tmp, u, P, V, T, hint, tau, obs, W[stage])
+        for n in range(8):
+            y[n] = y[n] + (h / 6.0) * (W[0, n] + 2.0 * W[1, n] + 2.0 * W[2, n] + W[3, n])
 
 
 @njit(cache=True, error_model="numpy")
@@ -212,26 +261,6 @@ def step(
     T: np.ndarray, hint: np.ndarray,
 ) -> np.ndarray:  # fmt: skip
     """Return the state after ``dt`` of RK4 in ``substeps`` steps, u held (FastRHS.step)."""
-    h = dt / substeps
-    obs = np.zeros(OBS_SIZE)
-    k1 = np.empty(8)
-    k2 = np.empty(8)
-    k3 = np.empty(8)
-    k4 = np.empty(8)
-    tmp = np.empty(8)
     y = y.copy()
-    for i in range(substeps):
-        t0 = i * h
-        _rhs(y, u, P, V, T, hint, t0, obs, k1)
-        for n in range(8):
-            tmp[n] = y[n] + 0.5 * h * k1[n]
-        _rhs(tmp, u, P, V, T, hint, t0 + 0.5 * h, obs, k2)
-        for n in range(8):
-            tmp[n] = y[n] + 0.5 * h * k2[n]
-        _rhs(tmp, u, P, V, T, hint, t0 + 0.5 * h, obs, k3)
-        for n in range(8):
-            tmp[n] = y[n] + h * k3[n]
-        _rhs(tmp, u, P, V, T, hint, t0 + h, obs, k4)
-        for n in range(8):
-            y[n] = y[n] + (h / 6.0) * (k1[n] + 2.0 * k2[n] + 2.0 * k3[n] + k4[n])
+    advance(y, u, dt, substeps, P, V, T, hint, np.empty((WORK_ROWS, 8)), np.zeros(OBS_SIZE))
     return y
