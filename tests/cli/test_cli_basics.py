@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import subprocess
 import sys
@@ -57,3 +58,26 @@ def test_console_script_runs() -> None:
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "no such file" in proc.stderr
+
+
+class _Terminal(io.StringIO):
+    """A stderr that says it is a terminal (so that click draws its bar)."""
+
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.mark.parametrize("total", [None, 10])
+def test_the_progress_bar_takes_its_total_from_the_job_or_the_caller(
+    monkeypatch: pytest.MonkeyPatch, total: int | None
+) -> None:
+    from polishbot.cli.simulate_cmd import progress_bar
+
+    err = _Terminal()
+    monkeypatch.setattr(sys, "stderr", err)
+    with progress_bar("simulating", total) as progress:
+        assert err.getvalue() == "" or total is not None  # no bar before the job knows its total
+        progress(5, 10)
+        assert "50%" in err.getvalue()
+        progress(10, 10)
+    assert "100%" in err.getvalue()

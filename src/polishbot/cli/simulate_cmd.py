@@ -11,7 +11,7 @@ import json
 import sys
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -23,17 +23,27 @@ EXIT_ABORTED = 3
 
 
 @contextmanager
-def progress_bar(label: str, total: int) -> Iterator[Callable[[int, int], None]]:
+def progress_bar(label: str, total: int | None) -> Iterator[Callable[[int, int], None]]:
     """Yield a ``progress(done, total)`` callback: a bar on stderr if it is a terminal, else
-    a callback that does nothing."""
+    a callback that does nothing. With ``total`` None the bar starts at the first call, with
+    the total that call gives (a job knows its samples once planned: not planned twice)."""
     if not sys.stderr.isatty():
         yield lambda done, total: None
         return
-    with click.progressbar(length=total, label=label, file=sys.stderr, show_eta=True) as bar:
-        state = {"done": 0}
+    with ExitStack() as stack:
+        state: dict[str, Any] = {"done": 0, "bar": None}
 
-        def update(done: int, _total: int) -> None:
-            bar.update(done - state["done"])
+        def start(length: int) -> Any:
+            bar = click.progressbar(length=length, label=label, file=sys.stderr, show_eta=True)
+            return stack.enter_context(bar)
+
+        if total is not None:
+            state["bar"] = start(total)
+
+        def update(done: int, total_now: int) -> None:
+            if state["bar"] is None:
+                state["bar"] = start(total_now)
+            state["bar"].update(done - state["done"])
             state["done"] = done
 
         yield update
@@ -192,8 +202,7 @@ def simulate(
         for note in result.scan.notes:
             click.echo(f"polishbot: note: {note}", err=True)
     elif passes == 1 and not spiral:
-        plan_samples = _samples(scenario, drawing)
-        with progress_bar("simulating", plan_samples) as progress:
+        with progress_bar("simulating", None) as progress:
             result = run_job(scenario, actual_surface=actual, progress=progress, drawing=drawing)
     else:
         if scenario.workpiece.drawing == "unknown":
@@ -368,15 +377,6 @@ def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any)
         except ParameterError as exc:
             raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
     return scenario, target
-
-
-def _samples(scenario: Any, drawing: Any = None) -> int:
-    """Return the number of control samples of the single job (for the progress bar)."""
-    from polishbot.sim.job import plan_job
-
-    plan, _ = plan_job(scenario, drawing)
-    sim = scenario.simulation
-    return int((plan.cycle_time + sim.settle_s) / sim.control_period_s) + 1
 
 
 @click.group()

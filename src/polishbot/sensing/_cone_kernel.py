@@ -12,18 +12,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from polishbot._borrowing import borrowing
 
 __all__ = ["cone_range_kernel", "edge_rays", "ray_kernel"]
 
 
 # The signature given: called with a literal step of 1 as well, which numba would otherwise
 # compile as a second specialization.
-@njit(
-    "int64(float64[:, ::1], int64, float64, float64, float64, float64, float64, float64)",
-    cache=True,
-    error_model="numpy",
-)
+@borrowing("int64(float64[:, ::1], int64, float64, float64, float64, float64, float64, float64)")
 def _nearest_in_cone(
     V: np.ndarray, step: int, ox: float, oy: float, ux: float, uy: float, cos_a: float, reach: float
 ) -> int:
@@ -38,7 +35,7 @@ def _nearest_in_cone(
     return bi
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def cone_range_kernel(
     V: np.ndarray, ox: float, oy: float, ux: float, uy: float, half_angle: float, max_range: float,
     coarse: int,
@@ -92,7 +89,7 @@ def cone_range_kernel(
     return 1, best, bx, by
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def ray_kernel(
     V: np.ndarray, ox: float, oy: float, dx: float, dy: float, max_distance: float
 ) -> tuple[int, float]:
@@ -114,7 +111,7 @@ def ray_kernel(
     return best_k, best_t
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def edge_rays(
     V: np.ndarray, ox: float, oy: float, ux: float, uy: float, half_angle: float, max_range: float
 ) -> tuple[int, float, float, float]:

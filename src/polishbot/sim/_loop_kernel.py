@@ -29,6 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
+from polishbot._borrowing import borrowing
 from polishbot._jitmath import remainder
 from polishbot.robot.kinematics import ik_core
 from polishbot.sensing._cone_kernel import cone_range_kernel
@@ -51,6 +52,12 @@ from polishbot.sim.closed_loop import _retract_start, _touch_measurement
 from polishbot.sim.deputy import rotor_advance
 
 __all__ = ["run"]
+
+# The inverse kinematics, the joint block's law and the supervisor's checks: their one source (the
+# reference's too) compiled for the loop without reference counting, as its own blocks are.
+_ik_core = borrowing()(ik_core)
+_joint_law = borrowing()(joint_law)
+_supervise = borrowing()(supervise)
 
 # What run returns.
 DONE, CHUNK, SENSE, FAULT, FLUSH = range(5)
@@ -81,14 +88,14 @@ S_EPREV, S_DEPREV, S_INT, S_U, S_N, S_MODE, S_FAULTS, S_DTERM, S_MEM, S_GROW, S_
 CS_SIZE = 12
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def ctrl_reset(cp: np.ndarray, cs: np.ndarray) -> None:
     for i in range(CS_SIZE):
         cs[i] = 0.0
     cs[S_MODE] = M_PID if cp[C_KIND] == 0.0 else M_HOLD
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def _hold_on_fault(cs: np.ndarray) -> float:
     """Count a non-finite error and return the last output, held (SampledController's)."""
     cs[S_FAULTS] += 1.0
@@ -96,7 +103,7 @@ def _hold_on_fault(cs: np.ndarray) -> float:
     return float(cs[S_U])
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def _pid(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
     if not math.isfinite(e):
         return _hold_on_fault(cs)
@@ -122,7 +129,7 @@ def _pid(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
     return float(clamped)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def _hsic(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
     if e - e != 0.0:  # NaN or ±inf
         return _hold_on_fault(cs)
@@ -178,7 +185,7 @@ def _hsic(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
     return u
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def _extended(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
     if e - e != 0.0:  # NaN or ±inf
         return _hold_on_fault(cs)
@@ -218,7 +225,7 @@ def _extended(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
     return float(u)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def ctrl_update(cp: np.ndarray, cs: np.ndarray, e: float) -> float:
     kind = cp[C_KIND]
     if kind == 0.0:
@@ -245,10 +252,8 @@ TS_SIZE = 13
 
 # The signatures of track_update and _touch are given: they are called with a literal True and a
 # literal False, which numba would otherwise compile as two specializations (a second each).
-@njit(
+@borrowing(
     "boolean(float64[::1], float64[::1], float64[:, ::1], float64, float64, float64, boolean)",
-    cache=True,
-    error_model="numpy",
 )
 def track_update(
     tp: np.ndarray, ts: np.ndarray, held: np.ndarray, s: float, z: float, sigma: float, authoritative: bool
@@ -327,7 +332,7 @@ def track_update(
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def track_snap(tp: np.ndarray, ts: np.ndarray, s: float, value: float, sigma: float) -> None:
     """:meth:`Track.snap`."""
     ts[V_VAL], ts[V_SLOPE] = value, 0.0
@@ -340,7 +345,7 @@ def track_snap(tp: np.ndarray, ts: np.ndarray, s: float, value: float, sigma: fl
     ts[V_HELD] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def track_step(tp: np.ndarray, ts: np.ndarray, s: float) -> float:
     """:meth:`Track.step`."""
     goal = ts[V_VAL] + ts[V_SLOPE] * (s - ts[V_SLAST]) if ts[V_HAVE] != 0.0 else 0.0
@@ -388,11 +393,9 @@ E_K, E_OK, E_STALE, E_X, E_Y, E_GAMMA, E_SG, E_SD = range(8)
 E_SIZE = 8
 
 
-@njit(
+@borrowing(
     "void(float64[::1], float64[::1], float64[:, ::1], float64[:, ::1], float64[:, :, ::1], int64, float64,"
     " float64, float64, boolean)",
-    cache=True,
-    error_model="numpy",
 )
 def _touch(
     K: np.ndarray, S: np.ndarray, tp: np.ndarray, ts: np.ndarray, held: np.ndarray, k: int, s: float,
@@ -426,7 +429,7 @@ Q_SIZE = 9
 EV_SIZE = 4
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def _measure(
     i: int, t: float, fx: float, fy: float, ax: float, ay: float, shift: float, spec: np.ndarray,
     blk: np.ndarray, AV: np.ndarray, rng: np.random.Generator, row: np.ndarray,
@@ -463,7 +466,7 @@ def _measure(
     row[Q_RANGE], row[Q_STATUS] = r, 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing()
 def _array_step(
     k: int, t: float, jx: float, mount: float, shift: float, every: int, S: np.ndarray,
     spec: np.ndarray, ageo: np.ndarray, blk: np.ndarray, AV: np.ndarray, rng: np.random.Generator,
@@ -743,7 +746,7 @@ def run(
             S[R_K] = r_k + 1
         # 2. The joint block: the inverse kinematics, then the inner loops.
         ntx, nty = math.sin(g_tool), -math.cos(g_tool)
-        ok_ik, q1r, q2r, q3r = ik_core(
+        ok_ik, q1r, q2r, q3r = _ik_core(
             geo, cx_ref - r * ntx, cy_ref - r * nty, g_tool, S[J_REF2], S[J_REF3], 0.5 * math.pi
         )
         if ok_ik:
@@ -756,7 +759,7 @@ def run(
                 A[5], A[6], A[7] = cx_ref - r * ntx, cy_ref - r * nty, g_tool
                 A[8], A[9] = S[J_REF2], S[J_REF3]
         S[QL0], S[QL0 + 1], S[QL0 + 2] = q1r, q2r, q3r
-        s1, s2, s3, _, _, _, i1, i2, i3, sat = joint_law(
+        s1, s2, s3, _, _, _, i1, i2, i3, sat = _joint_law(
             int(K[K_JMODE]), jc, jg, S[J_INT], S[J_INT + 1], S[J_INT + 2], S[J_SAT] != 0.0,
             y[0], y[1], y[2], y[3], y[4], y[5], q1r, q2r, q3r, qd1, qd2, qd3, qdd1, qdd2, qdd3,
         )  # fmt: skip
@@ -766,7 +769,7 @@ def run(
             gamma_c = math.atan2(nxc, -nyc)
             angle_err = remainder(y[2] - gamma_c - 0.5 * math.pi, 2.0 * math.pi)
             sup_phase = 0 if phase == APPROACH else (2 if phase in (LANDING, POLISH) else 3)
-            code, rise = supervise(
+            code, rise = _supervise(
                 lim, hist, st, t, sup_phase, y[0], y[1], y[2], fn, penetration, angle_err, cx, cy,
                 S[TOUCHED] != 0.0 and phase == POLISH, S[PHASE_T],
             )  # fmt: skip

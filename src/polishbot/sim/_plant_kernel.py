@@ -11,12 +11,9 @@ numba compiles on the first call after an install and caches the machine code be
 rule: it falls back to a folder under the user's cache directory).
 
 The step's functions, which neither allocate nor return arrays, are compiled without numba's
-reference counting (``_nrt=False``, as numba compiles its own string and sort helpers): their
-arrays are borrowed from the caller for the call, and the counting's atomic increment and
-decrement of every array argument, at every entry and exit, cost more than the contact itself
-(the step and observation in 1.0–1.3 µs against 3.6 µs). numba refuses, at compile time, an
-allocation in such a function. The right-hand side, the contact and the nearest-point walk are
-inlined (``forceinline``), the right-hand side once: RK4's four stages are one loop around it.
+reference counting (:func:`polishbot._borrowing.borrowing`). The right-hand side, the contact and
+the nearest-point walk are inlined (``forceinline``), the right-hand side once: RK4's four stages
+are one loop around it.
 
 The parameters travel as one float array ``P`` (see :func:`pack`); the state of the walk (the
 hint) as a one-element integer array. Overflow gives inf or NaN (numpy's error model), which the
@@ -31,6 +28,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from polishbot._borrowing import borrowing
 from polishbot.robot import _dynamics_generated as gen
 from polishbot.robot._sym3 import solve_sym3
 
@@ -60,7 +58,7 @@ def pack(
     return np.array([*l123r, *contact, *wall, spindle, 0.0, 0.0, 0.0, *consts], dtype=np.float64)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@borrowing()
 def _nearest_vertex(V: np.ndarray, px: float, py: float) -> int:
     best = math.inf
     bi = 0
@@ -76,12 +74,9 @@ def _nearest_vertex(V: np.ndarray, px: float, py: float) -> int:
 
 # The signatures of _nearest and _contact are given: they are called with a literal False as
 # well, which numba would otherwise compile as a second specialization (seconds of compilation).
-@njit(
+@borrowing(
     "UniTuple(float64, 4)(float64[:, ::1], float64[:, ::1], float64, float64, int64[::1], boolean)",
-    cache=True,
-    error_model="numpy",
     forceinline=True,
-    _nrt=False,
 )
 def _nearest(
     V: np.ndarray, T: np.ndarray, px: float, py: float, hint: np.ndarray, exact: bool
@@ -128,13 +123,10 @@ def _nearest(
     return ax + bu * (bx - ax), ay + bu * (by - ay), ty, -tx
 
 
-@njit(
+@borrowing(
     "void(float64[::1], float64, float64, float64, float64, float64[::1], float64[:, ::1], float64[:, ::1],"
     " int64[::1], boolean, float64, float64[::1])",
-    cache=True,
-    error_model="numpy",
     forceinline=True,
-    _nrt=False,
 )
 def _contact(
     y: np.ndarray, s2: float, c2: float, s3: float, c3: float, P: np.ndarray, V: np.ndarray,
@@ -183,7 +175,7 @@ _forward_terms_s = njit(cache=True, error_model="numpy")(gen.forward_terms_s)
 _solve_sym3 = njit(cache=True, error_model="numpy")(solve_sym3)
 
 
-@njit(cache=True, error_model="numpy", forceinline=True, _nrt=False)
+@borrowing(forceinline=True)
 def _rhs(
     y: np.ndarray, u: np.ndarray, P: np.ndarray, V: np.ndarray, T: np.ndarray, hint: np.ndarray,
     tau: float, obs: np.ndarray, out: np.ndarray,
@@ -209,7 +201,7 @@ def _rhs(
     out[7] = (-P[_KS] * y[6] - P[_CS] * y[7] - fn) / P[_MS]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@borrowing()
 def observe_into(
     y: np.ndarray, P: np.ndarray, V: np.ndarray, T: np.ndarray, hint: np.ndarray, exact: bool,
     obs: np.ndarray,
@@ -229,7 +221,7 @@ def observe(
     return obs
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@borrowing()
 def advance(
     y: np.ndarray, u: np.ndarray, dt: float, substeps: int, P: np.ndarray, V: np.ndarray,
     T: np.ndarray, hint: np.ndarray, W: np.ndarray, obs: np.ndarray,
