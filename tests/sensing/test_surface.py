@@ -149,3 +149,26 @@ def test_closest_is_the_nearest_point_of_the_segments_by_brute_force() -> None:
         assert abs(d[k] - near) < 1e-12
         np.testing.assert_allclose(SHELL.point(s[k]), q[k], atol=1e-12)
         assert abs(np.hypot(*(pts[k] - q[k])) - d[k]) < 1e-15
+
+
+@pytest.mark.parametrize("n", [4, 8, 9, 16, 17, 100, 1612])
+def test_the_nearest_vertex_is_the_brute_forces_lowest_on_a_tie(n: int) -> None:
+    from polishbot.environment.surface import _nearest_vertices
+
+    rng = np.random.default_rng(n)
+    u = np.linspace(0.0, 1.0, n)
+    v = np.column_stack([u, 0.1 * np.sin(7.0 * u) + 0.01 * rng.normal(size=n)])  # a rough polyline
+    chords = np.hypot(*np.diff(v, axis=0).T)
+    wall = Surface(v, np.concatenate([[0.0], np.cumsum(chords)]), np.gradient(v, axis=0))
+    near = v[rng.integers(0, len(v), 400)] + rng.normal(0.0, 0.002, (400, 2))
+    far = rng.uniform(-2.0, 3.0, (400, 2))
+    ordered = wall.point(np.linspace(0.0, wall.length, 400)) + 0.025 * wall.normal(
+        np.linspace(0.0, wall.length, 400)
+    )
+    # Ties: the midpoints of chords (equidistant from two vertices), and the vertices themselves.
+    ties = 0.5 * (v[:-1] + v[1:])
+    for pts in (near, far, ordered, ties, v.copy(), np.vstack([far, near, ordered])):
+        idx = np.empty(len(pts), dtype=np.int64)
+        _nearest_vertices(v, *wall._tree, np.ascontiguousarray(pts), idx)
+        d2 = ((pts[:, None, :] - v[None, :, :]) ** 2).sum(axis=2)
+        np.testing.assert_array_equal(idx, d2.argmin(axis=1))  # argmin: the first of equals

@@ -24,9 +24,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from numba import njit
-from scipy.spatial import cKDTree
 
-from polishbot._threads import PART_ROWS, workers
 from polishbot.errors import ParameterError
 from polishbot.geometry import Path, shell_inner_wall_path
 
@@ -71,7 +69,7 @@ class Surface:
     s: Array
     tangents: Array
     name: str = "surface"
-    _tree: Any = field(init=False, repr=False)
+    _tree: tuple[Array, Array] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         v = np.ascontiguousarray(self.vertices, dtype=np.float64)
@@ -83,7 +81,7 @@ class Surface:
         t = np.asarray(self.tangents, dtype=np.float64)
         t = t / np.linalg.norm(t, axis=1, keepdims=True)
         object.__setattr__(self, "tangents", t)
-        object.__setattr__(self, "_tree", cKDTree(v))
+        object.__setattr__(self, "_tree", _circle_tree(v))
 
     # -- construction --------------------------------------------------------------------
     @classmethod
@@ -230,20 +228,18 @@ class Surface:
 
     def closest(self, p: Any) -> tuple[Array, Array, Array]:
         """Return (s, wall point, distance) of the wall point nearest to p [m] (p: (2,) or (n, 2)):
-        on the two segments beside the nearest vertex (scipy's KD-tree, on every core for many
-        points), compiled (:func:`_closest_on_segments`). Raises :class:`ParameterError` for
+        on the two segments beside the nearest vertex (:func:`_nearest_vertices`), compiled
+        (:func:`_closest_on_segments`). Raises :class:`ParameterError` for
         points that are not finite (x, y) pairs."""
         pts = np.ascontiguousarray(np.atleast_2d(np.asarray(p, dtype=np.float64)))
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise ParameterError("p", f"shape {np.shape(p)}", "must be a point (x, y) or points (n, 2) [m]")
         if not np.all(np.isfinite(pts)):
             raise ParameterError("p", "NaN or inf", "must be finite [m]")
-        # A large query on every core this process may use (scipy's threads; the same answers).
-        _, idx = self._tree.query(pts, workers=workers() if len(pts) >= 2 * PART_ROWS else 1)
+        idx = np.empty(len(pts), dtype=np.int64)
+        _nearest_vertices(self.vertices, *self._tree, pts, idx)
         best_s, best_q, best_d = np.empty(len(pts)), np.empty((len(pts), 2)), np.empty(len(pts))
-        _closest_on_segments(
-            self.vertices, self.s, pts, np.asarray(idx, dtype=np.int64), best_s, best_q, best_d
-        )
+        _closest_on_segments(self.vertices, self.s, pts, idx, best_s, best_q, best_d)
         if np.ndim(p) == 1:
             return best_s[0], best_q[0], best_d[0]
         return best_s, best_q, best_d
@@ -280,6 +276,89 @@ class Surface:
         tk = float(t[k])
         s = float(self.s[k] + u[k] * (self.s[k + 1] - self.s[k]))
         return RayHit(tk, o + tk * d, s)
+
+
+#: Vertices per leaf of the tree of bounding circles (:func:`_circle_tree`).
+LEAF = 8
+
+
+def _circle_tree(v: Array) -> tuple[Array, Array]:
+    """Return the tree of circles that bound the polyline's vertices, as (centres (2P, 2),
+    radii (2P,)), P the leaves rounded up to a power of two: leaf P + j bounds the vertices
+    LEAF·j … LEAF·j + LEAF − 1, node i its children 2i and 2i + 1 (node 0 unused; a radius of −1
+    marks an empty node). Each radius is widened by 1e-9 of the centre's scale, more than the
+    rounding of a distance computed against it, so that the bound never excludes a vertex."""
+    n = v.shape[0]
+    leaves = -(-n // LEAF)
+    size = 1 << max(leaves - 1, 0).bit_length()
+    centres = np.zeros((2 * size, 2))
+    radii = np.full(2 * size, -1.0)
+    pad = np.concatenate([v, np.repeat(v[-1:], leaves * LEAF - n, axis=0)]).reshape(leaves, LEAF, 2)
+    lo, hi = pad.min(axis=1), pad.max(axis=1)
+    c = 0.5 * (lo + hi)
+    centres[size : size + leaves] = c
+    radii[size : size + leaves] = np.sqrt(((pad - c[:, None, :]) ** 2).sum(axis=2)).max(axis=1)
+    for i in range(size - 1, 0, -1):
+        a, b = 2 * i, 2 * i + 1
+        if radii[a] < 0.0:
+            continue
+        if radii[b] < 0.0:
+            centres[i], radii[i] = centres[a], radii[a]
+            continue
+        lo = np.minimum(centres[a] - radii[a], centres[b] - radii[b])
+        hi = np.maximum(centres[a] + radii[a], centres[b] + radii[b])
+        centres[i] = 0.5 * (lo + hi)
+        radii[i] = max(
+            math.dist(centres[i], centres[a]) + radii[a], math.dist(centres[i], centres[b]) + radii[b]
+        )
+    live = radii >= 0.0
+    radii[live] += 1e-9 * np.maximum(1.0, np.abs(centres[live]).max(axis=1) + radii[live])
+    return centres, radii
+
+
+@njit(cache=True, error_model="numpy")
+def _nearest_vertices(
+    v: np.ndarray, centres: np.ndarray, radii: np.ndarray, pts: np.ndarray, idx: np.ndarray
+) -> None:
+    """For each point, the index of its nearest vertex (the lowest on a tie) into ``idx``: a
+    depth-first search of the circles' tree (:func:`_circle_tree`), nearer child first, that
+    skips a circle whose nearest possible vertex is farther than the best found."""
+    n = v.shape[0]
+    size = centres.shape[0] // 2
+    stack = np.empty(2 * 64, dtype=np.int64)
+    for k in range(pts.shape[0]):
+        px, py = pts[k, 0], pts[k, 1]
+        best, bi = math.inf, -1
+        if k > 0:  # the previous point's vertex bounds the search (the points often follow a path)
+            bi = idx[k - 1]
+            ex, ey = px - v[bi, 0], py - v[bi, 1]
+            best = ex * ex + ey * ey
+        stack[0] = 1
+        top = 1
+        while top > 0:
+            top -= 1
+            node = stack[top]
+            dx, dy = px - centres[node, 0], py - centres[node, 1]
+            bound = math.sqrt(dx * dx + dy * dy) - radii[node]
+            if radii[node] < 0.0 or (bound > 0.0 and bound * bound > best):
+                continue
+            if node >= size:
+                first = (node - size) * LEAF
+                for i in range(first, min(first + LEAF, n)):
+                    ex, ey = px - v[i, 0], py - v[i, 1]
+                    d = ex * ex + ey * ey
+                    if d < best or (d == best and i < bi):
+                        best, bi = d, i
+                continue
+            a, b = 2 * node, 2 * node + 1
+            ax, ay = px - centres[a, 0], py - centres[a, 1]
+            bx, by = px - centres[b, 0], py - centres[b, 1]
+            if ax * ax + ay * ay <= bx * bx + by * by:  # the nearer child on top
+                stack[top], stack[top + 1] = b, a
+            else:
+                stack[top], stack[top + 1] = a, b
+            top += 2
+        idx[k] = bi
 
 
 @njit(cache=True, error_model="numpy")

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 
@@ -74,6 +74,13 @@ class FastRHS:
         return cast("list[list[float]]", self.surface.vertices.tolist())
 
     @cached_property
+    def _kd_tree(self) -> Any:
+        """scipy's k-d tree of the wall's vertices, where the walk restarts."""
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self.surface.vertices)
+
+    @cached_property
     def t(self) -> list[list[float]]:
         """The wall's unit tangents at the vertices, as lists of floats."""
         return cast("list[list[float]]", self.surface.tangents.tolist())
@@ -94,7 +101,7 @@ class FastRHS:
         last = self.n_seg - 1
         i = self.hint
         if i < 0 or exact:
-            _, idx = self.surface._tree.query((px, py))
+            _, idx = self._kd_tree.query((px, py))
             i = min(int(idx), last)
         came = 0
         for _ in range(MAX_WALK):
@@ -109,7 +116,7 @@ class FastRHS:
             else:
                 break  # inside, at an end, or at a convex vertex (the walk would turn back)
         else:
-            _, idx = self.surface._tree.query((px, py))
+            _, idx = self._kd_tree.query((px, py))
             i = min(int(idx), last)
         best = math.inf
         bi, bu = i, 0.0

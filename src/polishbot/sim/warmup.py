@@ -37,7 +37,7 @@ def _dispatchers() -> tuple[list[Any], list[Any]]:
     # The joint block's and the supervisor's own kernels are left to compile at their first call:
     # the compiled loop runs their source inside its own (they serve loop = "reference" alone).
     motion: list[Any] = [_plant_kernel.step, _plant_kernel.observe, scurve._plan_kernel, _loop_kernel.run]
-    motion.append(surface._closest_on_segments)
+    motion += [surface._nearest_vertices, surface._closest_on_segments]
     sensing: list[Any] = [_cone_kernel.cone_range_kernel, _cone_kernel.ray_kernel]
     sensing += [_fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel]
     return motion, sensing
