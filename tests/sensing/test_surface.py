@@ -169,6 +169,6 @@ def test_the_nearest_vertex_is_the_brute_forces_lowest_on_a_tie(n: int) -> None:
     ties = 0.5 * (v[:-1] + v[1:])
     for pts in (near, far, ordered, ties, v.copy(), np.vstack([far, near, ordered])):
         idx = np.empty(len(pts), dtype=np.int64)
-        _nearest_vertices(v, *wall._tree, np.ascontiguousarray(pts), idx)
+        _nearest_vertices(v, *wall.circles(), np.ascontiguousarray(pts), idx)
         d2 = ((pts[:, None, :] - v[None, :, :]) ** 2).sum(axis=2)
         np.testing.assert_array_equal(idx, d2.argmin(axis=1))  # argmin: the first of equals

@@ -69,7 +69,7 @@ class Surface:
     s: Array
     tangents: Array
     name: str = "surface"
-    _tree: tuple[Array, Array] = field(init=False, repr=False)
+    _tree: tuple[Array, Array] | None = field(init=False, repr=False, default=None)
 
     def __post_init__(self) -> None:
         v = np.ascontiguousarray(self.vertices, dtype=np.float64)
@@ -81,7 +81,6 @@ class Surface:
         t = np.asarray(self.tangents, dtype=np.float64)
         t = t / np.linalg.norm(t, axis=1, keepdims=True)
         object.__setattr__(self, "tangents", t)
-        object.__setattr__(self, "_tree", _circle_tree(v))
 
     # -- construction --------------------------------------------------------------------
     @classmethod
@@ -226,6 +225,14 @@ class Surface:
         t = self.tangent(s)
         return np.stack([t[..., 1], -t[..., 0]], axis=-1)
 
+    def circles(self) -> tuple[Array, Array]:
+        """Return the tree of circles bounding the vertices (:func:`_circle_tree`), built at the
+        first nearest-point query."""
+        if self._tree is None:
+            object.__setattr__(self, "_tree", _circle_tree(self.vertices))
+        assert self._tree is not None
+        return self._tree
+
     def closest(self, p: Any) -> tuple[Array, Array, Array]:
         """Return (s, wall point, distance) of the wall point nearest to p [m] (p: (2,) or (n, 2)):
         on the two segments beside the nearest vertex (:func:`_nearest_vertices`), compiled
@@ -237,7 +244,7 @@ class Surface:
         if not np.all(np.isfinite(pts)):
             raise ParameterError("p", "NaN or inf", "must be finite [m]")
         idx = np.empty(len(pts), dtype=np.int64)
-        _nearest_vertices(self.vertices, *self._tree, pts, idx)
+        _nearest_vertices(self.vertices, *self.circles(), pts, idx)
         best_s, best_q, best_d = np.empty(len(pts)), np.empty((len(pts), 2)), np.empty(len(pts))
         _closest_on_segments(self.vertices, self.s, pts, idx, best_s, best_q, best_d)
         if np.ndim(p) == 1:
@@ -298,19 +305,19 @@ def _circle_tree(v: Array) -> tuple[Array, Array]:
     c = 0.5 * (lo + hi)
     centres[size : size + leaves] = c
     radii[size : size + leaves] = np.sqrt(((pad - c[:, None, :]) ** 2).sum(axis=2)).max(axis=1)
-    for i in range(size - 1, 0, -1):
+    level = size // 2
+    while level >= 1:  # each level's nodes from their children's circles
+        i = np.arange(level, 2 * level)
         a, b = 2 * i, 2 * i + 1
-        if radii[a] < 0.0:
-            continue
-        if radii[b] < 0.0:
-            centres[i], radii[i] = centres[a], radii[a]
-            continue
-        lo = np.minimum(centres[a] - radii[a], centres[b] - radii[b])
-        hi = np.maximum(centres[a] + radii[a], centres[b] + radii[b])
-        centres[i] = 0.5 * (lo + hi)
-        radii[i] = max(
-            math.dist(centres[i], centres[a]) + radii[a], math.dist(centres[i], centres[b]) + radii[b]
-        )
+        lo = np.minimum(centres[a] - radii[a, None], centres[b] - radii[b, None])
+        hi = np.maximum(centres[a] + radii[a, None], centres[b] + radii[b, None])
+        c = 0.5 * (lo + hi)
+        r = np.maximum(np.hypot(*(c - centres[a]).T) + radii[a], np.hypot(*(c - centres[b]).T) + radii[b])
+        alone = radii[b] < 0.0  # an empty right child: the left one's circle
+        c[alone], r[alone] = centres[a[alone]], radii[a[alone]]
+        r[radii[a] < 0.0] = -1.0
+        centres[i], radii[i] = c, r
+        level //= 2
     live = radii >= 0.0
     radii[live] += 1e-9 * np.maximum(1.0, np.abs(centres[live]).max(axis=1) + radii[live])
     return centres, radii
