@@ -59,8 +59,8 @@ START = (
 #: Every kernel of the job compiled (or loaded), as ``polishbot simulate`` does before the job.
 WARM_ALL = (
     "import sys, time; t = time.perf_counter()\n"
-    "from polishbot.sim.warmup import warm, warm_motion, warm_sensing\n"
-    "warm() if sys.argv[1] == 'parallel' else (warm_motion(), warm_sensing())\n"
+    "from polishbot.sim.warmup import warm, warm_estimator, warm_motion, warm_sensing\n"
+    "warm() if sys.argv[1] == 'parallel' else (warm_motion(), warm_sensing(), warm_estimator())\n"
     "print(time.perf_counter() - t)\n"
 )
 

@@ -16,12 +16,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
+from polishbot._firstclass import FirstClass
 from polishbot.sensing._fit_kernel import focus_kernel, refit_window_kernel
 from polishbot.sensing.estimator import answer_at, gamma_at_point, principal_angle, ray_hit, world_point
 
-__all__ = ["est_query", "est_update"]
+__all__ = ["QUERY_SIGNATURE", "UPDATE_SIGNATURE", "est_query", "est_update", "loop_functions"]
 
 # The settings (EstimatorConfig, and the beams' half-angle).
 (
@@ -306,3 +307,40 @@ def est_query(
     out[A_VALID], out[A_X], out[A_Y], out[A_GAMMA], out[A_SG], out[A_SD] = (
         1.0 if valid else 0.0, px, py, gamma, sig_g, sig_d,
     )  # fmt: skip
+
+
+# ---- the loop kernel's view of the estimator: first-class functions --------------------------
+_V, _M, _F, _I = types.float64[::1], types.float64[:, ::1], types.float64, types.int64
+#: est_update's and est_query's signatures, for the arrays the loop kernel holds.
+UPDATE_SIGNATURE = types.none(_V, _V, _M, _M, _V, _V, _M, types.boolean[::1], _M, _I, _I, _F)
+QUERY_SIGNATURE = types.none(
+    _V, _V, _V, _M, _M, _V, _M, types.boolean[::1], _V, _V, _M, _V, _V, _M, _V, _F, _F, _F, _F, _V
+)
+
+
+@njit(cache=True, error_model="numpy")
+def _no_update(
+    X: np.ndarray, cfg: np.ndarray, bf: np.ndarray, ba: np.ndarray, br: np.ndarray, bt: np.ndarray,
+    bp: np.ndarray, bfl: np.ndarray, rows: np.ndarray, first: int, count: int, t: float,
+) -> None:  # fmt: skip
+    """est_update's place where the loop kernel does not run the estimator (never called)."""
+
+
+@njit(cache=True, error_model="numpy")
+def _no_query(
+    X: np.ndarray, cfg: np.ndarray, settings: np.ndarray, bf: np.ndarray, ba: np.ndarray, br: np.ndarray,
+    bp: np.ndarray, bfl: np.ndarray, mf: np.ndarray, mc: np.ndarray, mv: np.ndarray, cf: np.ndarray,
+    cc: np.ndarray, cv: np.ndarray, last: np.ndarray, ox: float, oy: float, dx: float, dy: float,
+    out: np.ndarray,
+) -> None:  # fmt: skip
+    """est_query's place where the loop kernel does not run the estimator (never called)."""
+
+
+def loop_functions(in_kernel: bool) -> tuple[FirstClass, FirstClass]:
+    """Return (update, query): est_update and est_query as the loop kernel calls them, through
+    their addresses (:class:`polishbot._firstclass.FirstClass`), so that the loop compiles
+    without them; with ``in_kernel`` False, stand-ins of the same signatures that compile in a
+    fraction of a second (the loop does not call them then)."""
+    if in_kernel:
+        return FirstClass(est_update, UPDATE_SIGNATURE), FirstClass(est_query, QUERY_SIGNATURE)
+    return FirstClass(_no_update, UPDATE_SIGNATURE), FirstClass(_no_query, QUERY_SIGNATURE)

@@ -25,6 +25,7 @@ product in the last bit once in about a thousand values, and LLVM folds ``pow(σ
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -41,8 +42,6 @@ from polishbot.sensing._estimator_kernel import (
     A_VALID,
     A_X,
     A_Y,
-    est_query,
-    est_update,
 )
 from polishbot.sensing.array import COARSE
 from polishbot.sim import _plant_kernel as plant
@@ -534,7 +533,7 @@ def run(
     ev: np.ndarray, X: np.ndarray, ecfg: np.ndarray, esettings: np.ndarray, bf: np.ndarray,
     ba: np.ndarray, br: np.ndarray, bt: np.ndarray, bp: np.ndarray, bfl: np.ndarray, mf: np.ndarray,
     mc: np.ndarray, mv: np.ndarray, cf: np.ndarray, cc: np.ndarray, cv: np.ndarray, elast: np.ndarray,
-    eout: np.ndarray,
+    eout: np.ndarray, update: Any, query: Any,
 ) -> int:  # fmt: skip
     """Advance the loop from sample S[NOW] until it must return (see the module); the return code.
 
@@ -548,7 +547,9 @@ def run(
     generator, the readings on their way); ``rbuf`` and ``ev`` receive the readings delivered
     and the estimator's updates for Python to replay (FLUSH: make room; SENSE: and answer the
     query in E). With K_EST the kernel runs the estimator itself (sensing._estimator_kernel, on
-    X ... eout).
+    X ... eout) through ``update`` and ``query``, its est_update and est_query as first-class
+    functions (:func:`polishbot.sensing._estimator_kernel.loop_functions`): this kernel compiles
+    without the estimator's code.
     """
     dt, r, stiffness = K[K_DT], K[K_R], K[K_STIFF]
     n_traj = int(K[K_NTRAJ])
@@ -595,14 +596,14 @@ def run(
                 while S[EV_DONE] < S[NEV]:  # the estimator's updates, in order
                     e = int(S[EV_DONE])
                     first, count = int(ev[e, 2]), int(ev[e, 3])
-                    est_update(X, ecfg, bf, ba, br, bt, bp, bfl, rbuf, first, count, ev[e, 1])
+                    update(X, ecfg, bf, ba, br, bt, bp, bfl, rbuf, first, count, ev[e, 1])
                     S[EV_DONE] = e + 1
                 if k % every == 0 and E[E_K] != k:
                     # The query from the point corrected so far, along the drawing's normal.
                     off_q = ts[0, V_OUT]
                     qnx, qny = plan[j, 2], plan[j, 3]
                     qx, qy = plan[j, 0] - off_q * qnx, plan[j, 1] - off_q * qny
-                    est_query(
+                    query(
                         X, ecfg, esettings, bf, ba, br, bp, bfl, mf, mc, mv, cf, cc, cv, elast,
                         qx + 0.1 * qnx, qy + 0.1 * qny, -qnx, -qny, eout,
                     )  # fmt: skip

@@ -234,6 +234,7 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
     ]  # fmt: skip
     rows_arg = next(i for i, x in enumerate(args) if x is rows)
     in_kernel = K[lk.K_EST] != 0.0
+    args += ek.loop_functions(in_kernel)
 
     queries: list[Array] = []
     readings: list[Array] = []

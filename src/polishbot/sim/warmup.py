@@ -3,14 +3,16 @@
 numba compiles each kernel at its first call after an install and caches the machine code
 (under ``NUMBA_CACHE_DIR`` when it is set, else beside its source, or in the user's cache folder
 where that is not writable), so only the first run pays. On one core of the development machine
-the job's kernels take 30–35 s to compile, most of it the estimator's refit and the loop.
+the job's kernels take 45–50 s to compile, most of it the estimator's refit and the loop.
 :func:`warm` splits that work: a second process compiles the estimator's refit and focus on
-synthetic readings, then the loop's kernel, which calls them through the estimator's query (the
-longest chain of callees), while this one compiles the rangefinders' cone and ray kernels, the
-plant's, the planner's and the loop's other parts; both write the same cache, and the job then
-loads every kernel from it. With every kernel cached already, it only checks the cache
-(milliseconds), then loads the kernels into this process from it (tenths of a second) so that
-a job timed after it does not pay for that.
+synthetic readings, then its update and query (which call the refit), while this one compiles
+the rangefinders' cone and ray kernels, the plant's, the planner's and the loop's. The loop
+takes the estimator's update and query as first-class functions (called through their
+addresses), so it compiles against their signatures alone, beside the estimator rather than
+after it. Both processes write the same cache, and the job then loads every kernel from it. With
+every kernel cached already, it only checks the cache (milliseconds), then loads the kernels
+into this process from it (tenths of a second) so that a job timed after it does not pay for
+that.
 
 The cache is inspected through numba's caching internals; where they differ from what this
 module expects, the kernels count as cached and compile at their first call, as without it.
@@ -24,7 +26,9 @@ import sys
 import time
 from typing import Any
 
-__all__ = ["cached", "warm", "warm_cone", "warm_loop", "warm_motion", "warm_refit", "warm_sensing"]
+__all__ = [
+    "cached", "warm", "warm_cone", "warm_estimator", "warm_loop", "warm_motion", "warm_refit", "warm_sensing",
+]  # fmt: skip
 
 
 def _dispatchers() -> tuple[list[Any], list[Any]]:
@@ -32,14 +36,15 @@ def _dispatchers() -> tuple[list[Any], list[Any]]:
     from polishbot.environment import surface
     from polishbot.planning import scurve
     from polishbot.sensing import _cone_kernel, _fit_kernel
+    from polishbot.sensing import _estimator_kernel as ek
     from polishbot.sim import _loop_kernel, _plant_kernel
 
     # The joint block's and the supervisor's own kernels are left to compile at their first call:
     # the compiled loop runs their source inside its own (they serve loop = "reference" alone).
     motion: list[Any] = [_plant_kernel.step, _plant_kernel.observe, scurve._plan_kernel, _loop_kernel.run]
-    motion += [surface._nearest_vertices, surface._closest_on_segments]
+    motion += [surface._nearest_vertices, surface._closest_on_segments, ek._no_update, ek._no_query]
     sensing: list[Any] = [_cone_kernel.cone_range_kernel, _cone_kernel.ray_kernel]
-    sensing += [_fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel]
+    sensing += [_fit_kernel.refit_window_kernel, _fit_kernel.focus_kernel, ek.est_update, ek.est_query]
     return motion, sensing
 
 
@@ -78,7 +83,6 @@ def _warm_loop_parts() -> None:
     import numpy as np
 
     from polishbot.control import HSIC
-    from polishbot.sensing import _estimator_kernel as ek
     from polishbot.sim import _loop_kernel as lk
     from polishbot.sim.blocks.tracker import Track, TrackParams
     from polishbot.sim.compiled_loop import _track_arrays, controller_arrays
@@ -98,11 +102,6 @@ def _warm_loop_parts() -> None:
         np.random.default_rng(0), np.zeros((2, lk.Q_SIZE)), rows, np.zeros((2, lk.EV_SIZE)),
         np.zeros((3, 2)), np.zeros((3, 2)),
     )  # fmt: skip
-    cap = 4
-    ek.est_update(
-        np.zeros(ek.X_SIZE), np.zeros(ek.CFG_SIZE), np.zeros((cap, 2)), np.zeros((cap, 2)), np.zeros(cap),
-        np.zeros(cap), np.zeros((cap, 2)), np.zeros(cap, dtype=np.bool_), rows, 0, 0, 0.0,
-    )  # fmt: skip
 
 
 def warm_loop() -> None:
@@ -120,6 +119,15 @@ def warm_loop() -> None:
     line = plan_path(Path((Line((0.8, 0.313), (0.8006, 0.313)),)), [0.02], PathLimits(amax=1.0, jmax=20.0))
     hsic = HSIC(6.5, 165.0, 0.0, 1e-3, 20.0, (8.9, 3.0, 0.9, 0.09), (5.0, 2.0, 0.5, 0.1))
     run_closed_loop(robot, plant.surface, line.sample(1e-3), hsic, plant=plant, kernel=True)
+
+
+def warm_estimator() -> None:
+    """Compile (or load) the estimator's update and query for the loop kernel (they call the
+    refit: after :func:`warm_refit`, they load it from the cache)."""
+    from polishbot.sensing._estimator_kernel import loop_functions
+
+    for function in loop_functions(True):
+        function.__wrapper_address__()
 
 
 def warm_refit() -> None:
@@ -170,29 +178,34 @@ def warm_sensing() -> None:
 
 def warm(parallel: bool = True, load: bool = True) -> float:
     """Compile whichever of the job's kernels numba has not cached: with the sensing's not
-    cached, ``parallel`` and two cores or more, the estimator's refit and then the loop in a
-    second process (else the sensing's compile here with the loop, or at their first call in the
-    job); return the seconds it took. With ``load``, then load them all into
+    cached, ``parallel`` and two cores or more, the estimator's in a second process (else here,
+    after the motion's); return the seconds it took. With ``load``, then load them all into
     this process (not counted)."""
     t0 = time.perf_counter()
     motion, sensing = _dispatchers()
+    if cached(motion) and cached(sensing):
+        took = time.perf_counter() - t0
+        if load:  # from the cache: tenths of a second, so that a job timed after does not pay it
+            warm_cone()
+            warm_motion(loop=True)
+            warm_refit()
+            warm_estimator()
+        return took
     helper = None
     if parallel and (os.cpu_count() or 1) > 1 and not cached(sensing):
-        # The longest chain is the refit, then the estimator's query, which calls it, then the
-        # loop, which calls that: the helper starts on it at once. This process meanwhile
-        # compiles the rangefinders' kernels, the plant's, the planner's and the loop's other
-        # parts. Cold, in turn with the whole sensing in the helper (2026-12-20): 29.8 s
-        # against 33.6 s on average over six runs of each, 27.8–30.2 s against 29.5–32.5 s
-        # over three more.
-        code = "from polishbot.sim.warmup import warm_loop, warm_refit; warm_refit(); warm_loop()"
+        # The estimator's refit, then its update and query, which call it, in the helper; this
+        # process meanwhile compiles the rangefinders' kernels, the plant's, the planner's and
+        # the loop's, which takes the estimator as first-class functions and so compiles
+        # without it.
+        code = "from polishbot.sim.warmup import warm_estimator, warm_refit; warm_refit(); warm_estimator()"
         quiet = subprocess.DEVNULL
         helper = subprocess.Popen([sys.executable, "-c", code], stdout=quiet, stderr=quiet)
-        warm_cone()
-    loaded = False
-    if not cached(motion):
-        warm_motion(loop=helper is None)
-        loaded = helper is None  # (then every kernel is in this process already)
-    if helper is not None:
+    warm_cone()
+    warm_motion(loop=True)
+    if helper is None:
+        warm_refit()
+        warm_estimator()
+    else:
         # What it failed to cache (or had not cached after ten minutes) compiles at its first
         # call in the job.
         try:
@@ -201,8 +214,9 @@ def warm(parallel: bool = True, load: bool = True) -> float:
             helper.kill()
             helper.wait()
     took = time.perf_counter() - t0
-    if load and not loaded:
-        # Load them into this process too (from the cache: tenths of a second), so that the
-        # job's first samples do not pay for it.
-        warm_motion(loop=True)
+    if load and helper is not None:
+        # Load the helper's kernels into this process too (from the cache: tenths of a
+        # second), so that the job's first samples do not pay for it.
+        warm_refit()
+        warm_estimator()
     return took
