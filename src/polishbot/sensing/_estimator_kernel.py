@@ -13,6 +13,7 @@ interpreter's run of the class (``tests/sim/test_loop_kernel.py``).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -336,6 +337,7 @@ def _no_query(
     """est_query's place where the loop kernel does not run the estimator (never called)."""
 
 
+@functools.cache
 def loop_functions(in_kernel: bool) -> tuple[FirstClass, FirstClass]:
     """Return (update, query): est_update and est_query as the loop kernel calls them, through
     their addresses (:class:`polishbot._firstclass.FirstClass`), so that the loop compiles
