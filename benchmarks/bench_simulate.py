@@ -187,7 +187,7 @@ def main() -> None:
     print(f"the plant's kernels, a fresh process: cold (compiling) {cold:.2f} s, warm (cached) {warm:.2f} s")
     print(
         f"every kernel of the job (polishbot.sim.warmup): cold {all_one:.2f} s on one process, "
-        f"{all_two:.2f} s on two (the refit chain in a second one); cached {all_warm:.2f} s"
+        f"{all_two:.2f} s on two (the estimator in a second one); cached {all_warm:.2f} s"
     )
     print("target (issue 13): real-time factor >= 100")
     total, parts = _split(scenario)
