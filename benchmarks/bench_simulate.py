@@ -7,8 +7,9 @@ In one run, on this machine:
   ``estimator`` and ``loop = "compiled"`` (numba), once with the loop's blocks in the
   interpreter (their reference: the same bits), once with the estimator's numpy reference, and
   once with every reference (plain Python);
-- the plant alone over the same number of control samples (a step and an observation each),
-  compiled and reference: the floor of any loop built on it;
+- the plant alone over the same number of control samples (a step and an observation each):
+  compiled, in a compiled loop as the loop kernel runs it (the floor of any loop built on it)
+  and called from Python (numba's dispatch, most of it), and the reference;
 - the kernels' start in a fresh process: the plant's cold (an empty numba cache: compiling)
   and warm (the cache filled); every kernel of the job as ``polishbot simulate`` compiles them
   first (:mod:`polishbot.sim.warmup`), on one process and on two, and cached;
@@ -35,10 +36,11 @@ import time
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from polishbot.environment import Surface
 from polishbot.robot import inverse_kinematics
-from polishbot.sim import _loop_kernel, compiled_loop
+from polishbot.sim import _loop_kernel, _plant_kernel, compiled_loop
 from polishbot.sim.job import run_job
 from polishbot.sim.plant import ArmPlant
 from polishbot.sim.scenario import Scenario, default_scenario_text
@@ -80,6 +82,30 @@ def _best(scenario: Scenario, runs: int) -> tuple[float, object]:
         result = run_job(scenario)
         best = min(best, time.perf_counter() - t0)
     return best, result
+
+
+@njit(cache=False, error_model="numpy")
+def _kernel_steps(y: Any, u: Any, P: Any, V: Any, T: Any, hint: Any, n: int, substeps: int) -> float:
+    """n observations and steps as the loop kernel makes them (in place, on its own scratch)."""
+    obs, scratch = np.zeros(_plant_kernel.OBS_SIZE), np.zeros(_plant_kernel.OBS_SIZE)
+    work = np.empty((_plant_kernel.WORK_ROWS, 8))
+    for _ in range(n):
+        _plant_kernel.observe_into(y, P, V, T, hint, False, obs)
+        _plant_kernel.advance(y, u, 1e-3, substeps, P, V, T, hint, work, scratch)
+    return float(y[0] + obs[0])
+
+
+def _plant_in_kernel(scenario: Scenario, n: int, substeps: int) -> float:
+    """The compiled plant alone as the loop kernel runs it: from compiled code, no dispatch."""
+    plant = ArmPlant(scenario.robot, Surface.shell(x0=scenario.shell.x0_m), compiled=True)
+    q = inverse_kinematics(scenario.robot, 0.9, 0.313, 0.0)
+    fast = plant.fast
+    args = (np.zeros(3), fast._P, fast._V, fast._T, fast._hint)  # type: ignore[attr-defined]
+    _kernel_steps(np.concatenate([q, np.zeros(5)]), *args, 10, substeps)
+    y = np.concatenate([q, np.zeros(5)])
+    t0 = time.perf_counter()
+    _kernel_steps(y, *args, n, substeps)
+    return time.perf_counter() - t0
 
 
 def _plant_alone(scenario: Scenario, n: int, substeps: int, compiled: bool) -> float:
@@ -157,6 +183,7 @@ def main() -> None:
     sim_time, n = float(log.t[-1]), len(log.t)
     substeps = result.steps.substeps if result.steps is not None else 1  # type: ignore[attr-defined]
     plant_c = _plant_alone(scenario, n, substeps, True)
+    plant_k = _plant_in_kernel(scenario, n, substeps)
     plant_r = _plant_alone(scenario, n, substeps, False)
     with tempfile.TemporaryDirectory() as cache:
         cold = _start(cache)
@@ -178,12 +205,13 @@ def main() -> None:
     print(f"  ratio: the compiled job takes {wall / wall_loop:.2f}x the time of the loop's reference blocks")
     print(f"  ratio: the compiled job takes {wall / wall_ref:.2f}x the time of every reference")
     print("plant alone (a step and an observation per sample, same samples):")
-    print(f"  compiled:  {plant_c:6.2f} s ({plant_c / n * 1e6:5.1f} µs per sample)")
+    print(f"  compiled, in a kernel's loop: {plant_k:6.2f} s ({plant_k / n * 1e6:5.1f} µs per sample)")
+    print(f"  compiled, called from Python: {plant_c:6.2f} s ({plant_c / n * 1e6:5.1f} µs per sample)")
     print(
-        f"  reference: {plant_r:6.2f} s ({plant_r / n * 1e6:5.1f} µs per sample), "
-        f"{plant_r / plant_c:.1f}x the compiled"
+        f"  reference:                    {plant_r:6.2f} s ({plant_r / n * 1e6:5.1f} µs per sample), "
+        f"{plant_r / plant_c:.1f}x the compiled called from Python"
     )
-    print(f"  the compiled job takes {wall / plant_c:.1f}x the compiled plant alone")
+    print(f"  the compiled job takes {wall / plant_k:.1f}x the compiled plant alone in a kernel's loop")
     print(f"the plant's kernels, a fresh process: cold (compiling) {cold:.2f} s, warm (cached) {warm:.2f} s")
     print(
         f"every kernel of the job (polishbot.sim.warmup): cold {all_one:.2f} s on one process, "
