@@ -3,8 +3,9 @@ returns an array, compiled without numba's reference counting.
 
 numba counts the references of every array a compiled function receives: an atomic increment at
 its entry and a decrement at each exit, for each array, which LLVM keeps even where it inlines
-the function. On a small per-sample function these cost more than its arithmetic (the plant's
-step and observation took 3.6 µs with them, 1.0–1.3 µs without). Without the counting (numba's
+the function. On a small per-sample function they cost as much as its arithmetic (the plant's
+step and observation, inlined and on their own scratch: 2.1–2.2 µs with them, 1.0–1.3 µs
+without). Without the counting (numba's
 ``_nrt=False``, with which numba compiles its own string and sort helpers) the arrays are the
 caller's for the call's duration, as they are anyway; numba refuses, at compile time, an
 allocation in such a function, so it cannot leak or free what it does not own.
