@@ -236,8 +236,8 @@ class Surface:
     def closest(self, p: Any) -> tuple[Array, Array, Array]:
         """Return (s, wall point, distance) of the wall point nearest to p [m] (p: (2,) or (n, 2)):
         on the two segments beside the nearest vertex (:func:`_nearest_vertices`), compiled
-        (:func:`_closest_on_segments`). Raises :class:`ParameterError` for
-        points that are not finite (x, y) pairs."""
+        (:func:`_closest_on_segments`). Raises :class:`ParameterError` for points that are not
+        finite (x, y) pairs."""
         pts = np.ascontiguousarray(np.atleast_2d(np.asarray(p, dtype=np.float64)))
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise ParameterError("p", f"shape {np.shape(p)}", "must be a point (x, y) or points (n, 2) [m]")

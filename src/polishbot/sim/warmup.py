@@ -57,9 +57,9 @@ def cached(dispatchers: list[Any]) -> bool:
         return True
 
 
-def warm_motion(loop: bool = True) -> None:
-    """Compile (or load) the plant's step and observation, the planner's kernel and, with
-    ``loop``, the loop's (:func:`warm_loop`)."""
+def warm_motion() -> None:
+    """Compile (or load) the plant's step and observation, the planner's kernel, the nearest
+    wall point's and the loop's (:func:`warm_loop`, which compiles its callees with it)."""
     from polishbot.environment import Surface
     from polishbot.planning import plan_scurve
     from polishbot.robot import RobotParams
@@ -71,37 +71,7 @@ def warm_motion(loop: bool = True) -> None:
     plant.fast.observe(y)
     plan_scurve(0.379, 0.0, 0.05, 0.05, 1.0, 20.0)
     plant.surface.closest([0.5, 0.1])
-    _warm_loop_parts()
-    if loop:
-        warm_loop()
-
-
-def _warm_loop_parts() -> None:
-    """Compile the loop kernel's callees that do not call the estimator's refit, on arrays of
-    the types the loop passes them (the controllers, the tracks, the rangefinders' step, the
-    estimator's update), so that they compile beside the helper, not after it."""
-    import numpy as np
-
-    from polishbot.control import HSIC
-    from polishbot.sim import _loop_kernel as lk
-    from polishbot.sim.blocks.tracker import Track, TrackParams
-    from polishbot.sim.compiled_loop import _track_arrays, controller_arrays
-
-    arrays = controller_arrays(HSIC(6.5, 165.0, 0.0, 1e-3, 20.0, (8.9, 3.0, 0.9, 0.09), (5.0, 2.0, 0.5, 0.1)))
-    assert arrays is not None
-    lk.ctrl_reset(*arrays)
-    lk.ctrl_update(*arrays, 1.0)
-    tp, ts, _ = _track_arrays(Track(TrackParams(0.05, 0.5, 5.0, 3e-4), 1e-3))
-    lk.track_snap(tp, ts, 0.0, 0.0, 1e-3)
-    lk.track_step(tp, ts, 0.0)
-    S = np.zeros(lk.S_SIZE)
-    S[lk.NEXT_T : lk.NEXT_T + 3] = 1.0  # no sensor due: the step compiles, takes nothing
-    rows = np.zeros((4, lk.Q_SIZE))
-    lk._array_step(
-        0, 0.0, 0.0, 0.0, 0.0, 1, S, np.zeros((3, 11)), np.zeros(5), np.zeros((0, 2)), np.zeros((2, 2)),
-        np.random.default_rng(0), np.zeros((2, lk.Q_SIZE)), rows, np.zeros((2, lk.EV_SIZE)),
-        np.zeros((3, 2)), np.zeros((3, 2)),
-    )  # fmt: skip
+    warm_loop()
 
 
 def warm_loop() -> None:
@@ -187,7 +157,7 @@ def warm(parallel: bool = True, load: bool = True) -> float:
         took = time.perf_counter() - t0
         if load:  # from the cache: tenths of a second, so that a job timed after does not pay it
             warm_cone()
-            warm_motion(loop=True)
+            warm_motion()
             warm_refit()
             warm_estimator()
         return took
@@ -201,7 +171,7 @@ def warm(parallel: bool = True, load: bool = True) -> float:
         quiet = subprocess.DEVNULL
         helper = subprocess.Popen([sys.executable, "-c", code], stdout=quiet, stderr=quiet)
     warm_cone()
-    warm_motion(loop=True)
+    warm_motion()
     if helper is None:
         warm_refit()
         warm_estimator()
