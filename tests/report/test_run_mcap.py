@@ -237,3 +237,21 @@ def test_a_run_stopped_while_writing_its_mcap_leaves_no_folder(
     with pytest.raises(KeyboardInterrupt):
         rf.write_run_folder(out, job)
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_a_time_series_that_fails_on_its_thread_leaves_no_folder(
+    job: JobResult, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The time series are written on a thread of their own while the figures and the MCAP are
+    made: their failure is raised by write_run_folder, and no folder named --out appears."""
+    import polishbot.report.run_folder as rf
+
+    def half_then_fail(path: Path, table: object, metadata: object = None) -> Path:
+        Path(path).write_bytes(b"PAR1" + b"\0" * 1000)
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(rf, "write_table_parquet", half_then_fail)
+    out = tmp_path / "run"
+    with pytest.raises(OSError, match="No space left"):
+        rf.write_run_folder(out, job)
+    assert not out.exists() and list(tmp_path.iterdir()) == []

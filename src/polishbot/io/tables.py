@@ -8,7 +8,6 @@ array of numbers, or of strings; all columns have the same length. Both formats 
 from __future__ import annotations
 
 import csv
-import io
 import os
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -33,8 +32,10 @@ def _columns(table: Table) -> tuple[list[str], list[np.ndarray], int]:
     return names, cols, lengths.pop() if lengths else 0
 
 
-#: Rows per part of a CSV formatted on its own thread.
-CSV_PART_ROWS = 100_000
+#: Rows per part of a CSV formatted on its own thread: some 10 MB, which pyarrow's memory pool
+#: reuses from part to part (parts of 100 000 rows, each fresh memory, made the kernel fault in
+#: a page for every 4 kB written: a second of a full coverage's CSV in system time).
+CSV_PART_ROWS = 20_000
 
 
 def write_table_csv(
@@ -44,6 +45,7 @@ def write_table_csv(
     exact form), preceded by ``# `` comment lines; return the path. Written by pyarrow's CSV
     writer (a full-coverage run has millions of rows), parts of ``part_rows`` rows formatted
     on as many threads as there are cores and written in order: the bytes of one part."""
+    import pyarrow as pa
     import pyarrow.csv as pcsv
 
     tab = arrow_table(table)
@@ -52,10 +54,10 @@ def write_table_csv(
     # that did would make pyarrow refuse rather than write a broken row.
     options = pcsv.WriteOptions(include_header=False, quoting_style="none")
 
-    def formatted(start: int) -> bytes:
-        sink = io.BytesIO()
+    def formatted(start: int) -> Any:
+        sink = pa.BufferOutputStream()
         pcsv.write_csv(tab.slice(start, part_rows), sink, options)
-        return sink.getvalue()
+        return sink.getvalue()  # (a pyarrow Buffer: written without a copy)
 
     starts = range(0, tab.num_rows, part_rows)
     with open_atomic(path) as fh:

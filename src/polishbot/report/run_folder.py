@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -243,22 +244,21 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
         )
         title += " — ABORTED"
     toml_text = resolved_scenario_toml(scenario)
-    pngs = {name: png_bytes(fig) for name, fig in figures.items()}
     target = Path(out)
-    with atomic_directory(target) as tmp:
+    comment = [
+        f"polishbot {__version__} time series (seed {scenario.seed}); units in the column names",
+        f"time base: {TIME_BASE}",
+    ]
+    meta = {"polishbot_version": __version__, "seed": str(scenario.seed), "time_base": TIME_BASE}
+    columns = arrow_table(table)  # (converted once for both formats)
+    with atomic_directory(target) as tmp, ThreadPoolExecutor(1, "polishbot-tables") as background:
+        # The time series (a full coverage's CSV is most of a gigabyte: bound by the disk, and
+        # pyarrow frees the GIL) are written while this thread draws the figures and the MCAP;
+        # awaited before the folder is renamed into place, their error raised here.
+        tables = background.submit(_write_timeseries, tmp, columns, comment, meta)
         (tmp / "scenario.toml").write_text(toml_text, encoding="utf-8")
         (tmp / "summary.json").write_text(json.dumps(metrics, indent=2), encoding="utf-8")
-        comment = [
-            f"polishbot {__version__} time series (seed {scenario.seed}); units in the column names",
-            f"time base: {TIME_BASE}",
-        ]
-        columns = arrow_table(table)  # (converted once for both formats)
-        write_table_csv(tmp / "timeseries.csv", columns, comment)
-        write_table_parquet(
-            tmp / "timeseries.parquet",
-            columns,
-            {"polishbot_version": __version__, "seed": str(scenario.seed), "time_base": TIME_BASE},
-        )
+        pngs = {name: png_bytes(fig) for name, fig in figures.items()}
         scan = getattr(result, "scan", None)
         if scan is not None:
             write_measured_profile(tmp / "measured_profile.csv", scan.profile.points, scan.profile.sigma)
@@ -274,4 +274,10 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
         extra = {"Passes": pass_table(result)} if isinstance(result, CoverageResult) else None
         report = html_report(title, metrics, pngs, toml_text, notes, CAPTIONS, extra, animation)
         (tmp / "report.html").write_text(report, encoding="utf-8")
+        tables.result()
     return target
+
+
+def _write_timeseries(folder: Path, columns: Any, comment: list[str], meta: dict[str, str]) -> None:
+    write_table_csv(folder / "timeseries.csv", columns, comment)
+    write_table_parquet(folder / "timeseries.parquet", columns, meta)
