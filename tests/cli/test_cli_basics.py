@@ -60,6 +60,29 @@ def test_console_script_runs() -> None:
     assert "Traceback" not in proc.stderr and "no such file" in proc.stderr
 
 
+@pytest.mark.parametrize(("env", "advised"), [(None, False), ("1", True)])
+def test_the_command_turns_numpys_huge_page_advice_off_unless_the_user_chose(
+    env: str | None, advised: bool
+) -> None:
+    """The command's process (and the ones it starts) runs numpy without transparent huge pages
+    (4-6 s of kernel time in the full coverage on this machine); a NUMPY_MADVISE_HUGEPAGE the
+    user set is kept."""
+    import os
+
+    probe = (
+        "import os, polishbot.cli.main, numpy\n"
+        "from numpy._core import multiarray as m\n"
+        "print(os.environ['NUMPY_MADVISE_HUGEPAGE'], m._get_madvise_hugepage())"
+    )
+    environ = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    if env is not None:
+        environ["NUMPY_MADVISE_HUGEPAGE"] = env
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, env=environ
+    ).stdout.split()
+    assert out == [env or "0", str(advised)]
+
+
 class _Terminal(io.StringIO):
     """A stderr that says it is a terminal (so that click draws its bar)."""
 
