@@ -48,11 +48,34 @@ JOB = (
 )
 
 
+EARLY = (
+    "from polishbot.sim.warmup import start_helper, warm\n"
+    "helper = start_helper()\n"
+    "import polishbot.report.run_folder, polishbot.sim.coverage\n"  # (what simulate imports meanwhile)
+    "print(helper is not None)\n"
+    "warm(helper=helper)\n"
+    "print(helper.returncode)\n"
+)
+
+
 @pytest.mark.slow
 def test_after_warm_the_default_job_compiles_nothing(tmp_path: Path) -> None:
     """The helper's kernels (the estimator's) and this process's (the loop's, which takes the
-    estimator's as first-class functions) together are every kernel the job calls."""
+    estimator's as first-class functions) together are every kernel the job calls. The helper
+    is started early, as ``polishbot simulate`` starts it, and warm() waits for it."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
-    subprocess.run([sys.executable, "-c", CHECK], env=env, capture_output=True, check=True)
+    out = subprocess.run([sys.executable, "-c", EARLY], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "0"]
     out = subprocess.run([sys.executable, "-c", JOB], env=env, capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["none"]
+
+
+def test_no_helper_is_started_for_kernels_cached_or_on_one_process(monkeypatch: pytest.MonkeyPatch) -> None:
+    from polishbot.sim import warmup
+
+    monkeypatch.setattr(warmup, "cached", lambda dispatchers: True)
+    assert warmup.start_helper() is None
+    monkeypatch.setattr(warmup, "cached", lambda dispatchers: False)
+    assert warmup.start_helper(parallel=False) is None
+    monkeypatch.setattr(warmup.os, "cpu_count", lambda: 1)
+    assert warmup.start_helper() is None

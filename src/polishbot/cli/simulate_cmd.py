@@ -177,12 +177,14 @@ def simulate(
         if spiral
         else ("the job" if passes == 1 else f"full coverage, {passes} passes")
     )
-    # The work's modules (and the report's, with matplotlib) load only once the input is checked.
+    # The work's modules (and the report's, with matplotlib) load only once the input is
+    # checked, while the kernels' second compiling process, if they need one, starts.
+    helper = start_compiling(scenario)
     from polishbot.report.run_folder import write_run_folder
     from polishbot.sim.coverage import run_coverage
     from polishbot.sim.job import run_job
 
-    warm_kernels(scenario)
+    warm_kernels(scenario, helper)
     click.echo(f"polishbot {__version__}: simulating {what} (seed {scenario.seed}) …", err=True)
     t0 = time.perf_counter()
     result: Any
@@ -278,14 +280,26 @@ def simulate(
         raise click.exceptions.Exit(EXIT_ABORTED)
 
 
-def warm_kernels(scenario: Any) -> None:
-    """Compile the job's kernels that numba has not cached, on two processes, before the work
+def start_compiling(scenario: Any) -> Any:
+    """Start the process that compiles the estimator's kernels if the job needs them and numba
+    has not cached them (:func:`polishbot.sim.warmup.start_helper`); return it, or None."""
+    sim = scenario.simulation
+    if "compiled" not in (sim.plant, sim.estimator):
+        return None
+    from polishbot.sim.warmup import start_helper
+
+    return start_helper()
+
+
+def warm_kernels(scenario: Any, helper: Any = None) -> None:
+    """Compile the job's kernels that numba has not cached, on two processes (the second
+    ``helper``, from :func:`start_compiling`, or started here), before the work
     (:mod:`polishbot.sim.warmup`), saying so when it took a while."""
     sim = scenario.simulation
     if "compiled" in (sim.plant, sim.estimator):
         from polishbot.sim.warmup import warm
 
-        took = warm()
+        took = warm(helper=helper)
         if took > 1.0:
             click.echo(f"polishbot: compiled the kernels in {took:.1f} s (once after an install)", err=True)
 

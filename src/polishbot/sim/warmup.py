@@ -9,10 +9,12 @@ synthetic readings, then its update and query (which call the refit), while this
 the rangefinders' cone and ray kernels, the plant's, the planner's and the loop's. The loop
 takes the estimator's update and query as first-class functions (called through their
 addresses), so it compiles against their signatures alone, beside the estimator rather than
-after it. Both processes write the same cache, and the job then loads every kernel from it. With
-every kernel cached already, it only checks the cache (milliseconds), then loads the kernels
-into this process from it (tenths of a second) so that a job timed after it does not pay for
-that.
+after it. ``polishbot simulate`` starts the second process (:func:`start_helper`) as soon as its
+input is checked, so that its own imports of the job's and the report's modules (2–3 s) overlap
+the helper's work. Both processes write the same cache, and the job then loads every kernel
+from it. With every kernel cached already, it only checks the cache (milliseconds), then loads
+the kernels into this process from it (tenths of a second) so that a job timed after it does not
+pay for that.
 
 The cache is inspected through numba's caching internals; where they differ from what this
 module expects, the kernels count as cached and compile at their first call, as without it.
@@ -27,7 +29,8 @@ import time
 from typing import Any
 
 __all__ = [
-    "cached", "warm", "warm_cone", "warm_estimator", "warm_loop", "warm_motion", "warm_refit", "warm_sensing",
+    "cached", "start_helper", "warm", "warm_cone", "warm_estimator", "warm_loop", "warm_motion",
+    "warm_refit", "warm_sensing",
 ]  # fmt: skip
 
 
@@ -146,14 +149,30 @@ def warm_sensing() -> None:
     ray_kernel(wall.vertices, 0.5, 0.0, 0.0, 1.0, 1.0)  # the beams' edge rays
 
 
-def warm(parallel: bool = True, load: bool = True) -> float:
+def start_helper(parallel: bool = True) -> subprocess.Popen[bytes] | None:
+    """Start the second process of :func:`warm`, which compiles the estimator's kernels, if
+    numba has not cached them, ``parallel`` and the machine has two cores or more; return it
+    (None if not started). A caller that starts it early, before its own imports, then passes
+    it to :func:`warm`: its imports (2–3 s) overlap the helper's."""
+    _, sensing = _dispatchers()
+    if not (parallel and (os.cpu_count() or 1) > 1 and not cached(sensing)):
+        return None
+    # The estimator's refit, then its update and query, which call it; this process meanwhile
+    # compiles the rangefinders' kernels, the plant's, the planner's and the loop's, which takes
+    # the estimator as first-class functions and so compiles without it.
+    code = "from polishbot.sim.warmup import warm_estimator, warm_refit; warm_refit(); warm_estimator()"
+    quiet = subprocess.DEVNULL
+    return subprocess.Popen([sys.executable, "-c", code], stdout=quiet, stderr=quiet)
+
+
+def warm(parallel: bool = True, load: bool = True, helper: subprocess.Popen[bytes] | None = None) -> float:
     """Compile whichever of the job's kernels numba has not cached: with the sensing's not
-    cached, ``parallel`` and two cores or more, the estimator's in a second process (else here,
-    after the motion's); return the seconds it took. With ``load``, then load them all into
-    this process (not counted)."""
+    cached, ``parallel`` and two cores or more, the estimator's in a second process (``helper``,
+    from :func:`start_helper`, or started here), else here, after the motion's; return the
+    seconds it took. With ``load``, then load them all into this process (not counted)."""
     t0 = time.perf_counter()
     motion, sensing = _dispatchers()
-    if cached(motion) and cached(sensing):
+    if helper is None and cached(motion) and cached(sensing):
         took = time.perf_counter() - t0
         if load:  # from the cache: tenths of a second, so that a job timed after does not pay it
             warm_cone()
@@ -161,15 +180,8 @@ def warm(parallel: bool = True, load: bool = True) -> float:
             warm_refit()
             warm_estimator()
         return took
-    helper = None
-    if parallel and (os.cpu_count() or 1) > 1 and not cached(sensing):
-        # The estimator's refit, then its update and query, which call it, in the helper; this
-        # process meanwhile compiles the rangefinders' kernels, the plant's, the planner's and
-        # the loop's, which takes the estimator as first-class functions and so compiles
-        # without it.
-        code = "from polishbot.sim.warmup import warm_estimator, warm_refit; warm_refit(); warm_estimator()"
-        quiet = subprocess.DEVNULL
-        helper = subprocess.Popen([sys.executable, "-c", code], stdout=quiet, stderr=quiet)
+    if helper is None:
+        helper = start_helper(parallel)
     warm_cone()
     warm_motion()
     if helper is None:
