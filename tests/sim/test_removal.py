@@ -142,6 +142,35 @@ def test_the_compiled_sweep_equals_its_numpy_reference(seed: int) -> None:
     np.testing.assert_allclose(got, ref, rtol=0.0, atol=1e-12 * ref.max())
 
 
+def test_a_long_path_swept_in_parts_on_threads_is_the_path_swept_whole() -> None:
+    """A path of more segments than removal.SWEEP_PARTS parts of SWEEP_PART_SEGMENTS is swept in
+    parts on threads and the maps summed: the whole path's map (one kernel call) to 1e-12 of the
+    deepest cell, the segments at the parts' ends included, and the same bits every time."""
+    from polishbot.sim import removal
+    from polishbot.sim._removal_kernel import swept_depth_kernel
+
+    rng = np.random.default_rng(5)
+    grid = RemovalGrid.regular(1.0, lambda s: 0.002 + 0.3 * np.sin(np.pi * s), 0.01, 4 * np.pi / 180)
+    n = removal.SWEEP_PARTS * removal.SWEEP_PART_SEGMENTS + 1
+    s = np.clip(np.cumsum(rng.uniform(0.0, 1.0 / n, n)), 0.0, 1.0)
+    phi = np.cumsum(rng.uniform(-0.01, 0.05, n))
+    work = rng.uniform(0.0, 1.0, n - 1)
+    whole = np.zeros(grid.shape)
+    swept_depth_kernel(grid.s, grid.phi, grid.rho, s, phi, work, A, KP, whole)
+    got = swept_depth(grid, s, phi, work, A, KP)
+    np.testing.assert_allclose(got, whole, rtol=0.0, atol=1e-12 * whole.max())
+    assert np.array_equal(swept_depth(grid, s, phi, work, A, KP), got)
+    # One segment at a part's end alone: its depth is in the parts' sum.
+    lone = np.zeros(n - 1)
+    lone[n // 2 - 1 : n // 2 + 1] = 1.0
+    part_ends = np.zeros(grid.shape)
+    swept_depth_kernel(grid.s, grid.phi, grid.rho, s, phi, lone, A, KP, part_ends)
+    assert part_ends.max() > 0.0
+    np.testing.assert_allclose(
+        swept_depth(grid, s, phi, lone, A, KP), part_ends, rtol=0.0, atol=1e-12 * part_ends.max()
+    )
+
+
 @pytest.mark.parametrize("compiled", [True, False])
 def test_a_sweep_of_bad_input_is_refused_by_name_before_any_work(compiled: bool) -> None:
     """Ends that do not match the work, a NaN or inf anywhere (the compiled sweep would add NaN

@@ -36,13 +36,14 @@ def _antiderivative(u: float, c2: float) -> float:
     return 0.5 * (u * math.sqrt(max(c2 - u * u, 0.0)) + c2 * math.asin(ratio))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def swept_depth_kernel(
     grid_s: np.ndarray, grid_phi: np.ndarray, grid_rho: np.ndarray, s: np.ndarray, phi: np.ndarray,
     work: np.ndarray, a: float, preston: float, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Add to ``out`` (cells along s, along φ) the depth each segment of the footprint's path
-    removes (see :func:`~polishbot.sim.removal.swept_depth`)."""
+    removes (see :func:`~polishbot.sim.removal.swept_depth`). It frees the GIL: parts of a long
+    path are swept on threads of their own, each into its own ``out``."""
     n_s, n_phi = grid_s.shape[0], grid_phi.shape[0]
     two_pi = 2.0 * math.pi
     dphi_cell = two_pi / n_phi

@@ -333,7 +333,7 @@ class LoopRaw:
     rows: Array
     modes: tuple[str, ...]
     idx: list[int]
-    est: list[tuple[bool, bool, float, float, float]]
+    est: Array | list[tuple[bool, bool, float, float, float]]
     taken: npt.NDArray[np.bool_]
     faults: dict[str, int]
     readings: Array | None
@@ -640,12 +640,13 @@ def _touch_measurement(
 
 
 def _estimates(
-    idx: list[int], rows: list[tuple[bool, bool, float, float, float]], gam: Array
+    idx: list[int], rows: Array | list[tuple[bool, bool, float, float, float]], gam: Array
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], Array, Array]:
-    """Return the estimator's answers as arrays, those not valid replaced by the last valid answer
-    (before the first: zeros and the drawing's γ), so that no NaN is logged."""
+    """Return the estimator's answers (rows of valid, stale, x, y, γ: a list, or a table with the
+    flags as 0/1) as arrays, those not valid replaced by the last valid answer (before the first:
+    zeros and the drawing's γ), so that no NaN is logged."""
     index = np.asarray(idx, dtype=np.int64)
-    if not rows:
+    if len(rows) == 0:
         return index, np.zeros(0, dtype=bool), np.zeros(0, dtype=bool), np.zeros((0, 2)), np.zeros(0)
     arr = np.array(rows, dtype=np.float64)
     valid, stale = arr[:, 0] > 0.5, arr[:, 1] > 0.5

@@ -282,7 +282,7 @@ def run_compiled(p: _Pass) -> LoopRaw | None:
             "estimate_rejected": int(ts[0, lk.V_REJ] + ts[1, lk.V_REJ]),
             "track_reset": int(ts[0, lk.V_RESETS] + ts[1, lk.V_RESETS]),
         }
-    est = [(bool(x[1]), bool(x[2]), float(x[3]), float(x[4]), float(x[5])) for x in q]
+    est = np.column_stack([q[:, 1] != 0.0, q[:, 2] != 0.0, q[:, 3:6]])  # (bool() of each flag, as 0/1)
     return LoopRaw(
         a,  # its first 38 columns are the reference's (then the mount angle and the mode)
         modes,

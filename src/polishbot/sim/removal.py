@@ -106,6 +106,12 @@ def footprint_segments(
     return s[ends], phi[ends], np.asarray(seg_work, dtype=np.float64)
 
 
+#: The parts a long footprint path is swept in, on threads (fixed: the depth's sums, and so its
+#: bits, do not depend on the cores), and the least segments a part: below, one sweep.
+SWEEP_PARTS = 2
+SWEEP_PART_SEGMENTS = 5000
+
+
 def swept_depth(
     grid: RemovalGrid,
     s: Array,
@@ -141,10 +147,27 @@ def swept_depth(
     ds_cell = float(grid.s[1] - grid.s[0]) if len(grid.s) > 1 else max(a, 1e-3)
     p_scale = preston * 3.0 / (2.0 * math.pi * a * a)  # k_p·p₀ per newton
     if compiled:
+        from polishbot._threads import pool
         from polishbot.sim._removal_kernel import swept_depth_kernel
 
         gs, gp, gr = (np.ascontiguousarray(x, dtype=np.float64) for x in (grid.s, grid.phi, grid.rho))
-        swept_depth_kernel(gs, gp, gr, s, phi, work, a, float(preston), out)
+        n = len(work)
+        if n < SWEEP_PART_SEGMENTS * SWEEP_PARTS:
+            swept_depth_kernel(gs, gp, gr, s, phi, work, a, float(preston), out)
+            return out
+        # A long path in SWEEP_PARTS parts, each swept into its own map on a thread, the maps
+        # then summed in order: the same bits on any number of cores.
+        ends = [n * k // SWEEP_PARTS for k in range(SWEEP_PARTS + 1)]
+        maps = [out] + [np.zeros(grid.shape) for _ in range(SWEEP_PARTS - 1)]
+
+        def sweep(k: int) -> None:
+            i0, i1 = ends[k], ends[k + 1]
+            part = (s[i0 : i1 + 1], phi[i0 : i1 + 1], work[i0:i1])
+            swept_depth_kernel(gs, gp, gr, *part, a, float(preston), maps[k])
+
+        list(pool().map(sweep, range(SWEEP_PARTS)))
+        for part in maps[1:]:
+            out += part
         return out
     for i in np.flatnonzero(work > 0.0):
         s0, s1 = float(s[i]), float(s[i + 1])
