@@ -79,3 +79,44 @@ def test_no_helper_is_started_for_kernels_cached_or_on_one_process(monkeypatch: 
     assert warmup.start_helper(parallel=False) is None
     monkeypatch.setattr(warmup.os, "cpu_count", lambda: 1)
     assert warmup.start_helper() is None
+
+
+def test_the_early_helper_looks_where_numba_keeps_the_refit(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """likely_cached() finds numba's own cache folder of the refit (its locator's path), with
+    and without NUMBA_CACHE_DIR; an index file there is what it looks for."""
+    from polishbot import _early_compile
+    from polishbot.sensing._fit_kernel import refit_window_kernel
+
+    assert refit_window_kernel._cache._cache_path in {str(f) for f in _early_compile._cache_folders()}
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    (folder,) = _early_compile._cache_folders()
+    sub = refit_window_kernel._cache._impl.locator.get_suitable_cache_subpath(
+        refit_window_kernel.py_func.__code__.co_filename
+    )
+    assert folder == tmp_path / sub
+    assert not _early_compile.likely_cached()
+    folder.mkdir()
+    (folder / "_fit_kernel.refit_window_kernel-451.py311.nbi").write_bytes(b"")
+    assert _early_compile.likely_cached()
+
+
+@pytest.mark.parametrize("how", ["stop", "no go"])
+def test_an_early_helper_not_let_go_compiles_nothing(
+    how: str, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """The helper started before the input is checked imports, then waits: stopped (bad input),
+    or its stdin ended without a go (this process gone), it ends having compiled nothing."""
+    from polishbot._early_compile import EarlyHelper, spawn_helper
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    helper = EarlyHelper(spawn_helper())
+    if how == "stop":
+        helper.stop()
+    else:
+        assert helper.process.stdin is not None
+        helper.process.stdin.close()
+        assert helper.process.wait(timeout=120) == 0
+    assert helper.process.poll() is not None
+    assert list(tmp_path.rglob("*.nbi")) == []

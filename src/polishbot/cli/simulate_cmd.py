@@ -122,6 +122,32 @@ def simulate(
 
     Exit codes: 0 completed, 2 bad input (nothing written), 3 stopped by the supervisor (the
     folder is written, with everything up to the retract; the reason is one line on stderr)."""
+    from polishbot._early_compile import start_early
+
+    early = start_early()  # (at a fresh install's first run: it imports while the input is checked)
+    try:
+        _simulate(
+            early, config_file, embedded, out_dir, seed, planner, controller, actual_file, drawing_opt,
+            jobs, as_json,
+        )  # fmt: skip
+    finally:
+        if early is not None:
+            early.stop()
+
+
+def _simulate(
+    early: Any,
+    config_file: Path | None,
+    embedded: str | None,
+    out_dir: Path | None,
+    seed: int | None,
+    planner: str | None,
+    controller: str | None,
+    actual_file: Path | None,
+    drawing_opt: str | None,
+    jobs: int,
+    as_json: bool,
+) -> None:
     from polishbot import __version__
 
     scenario = load_scenario(config_file, embedded)
@@ -179,7 +205,7 @@ def simulate(
     )
     # The work's modules (and the report's, with matplotlib) load only once the input is
     # checked, while the kernels' second compiling process, if they need one, starts.
-    helper = start_compiling(scenario)
+    helper = start_compiling(scenario, early)
     from polishbot.report.run_folder import write_run_folder
     from polishbot.sim.coverage import run_coverage
     from polishbot.sim.job import run_job
@@ -280,12 +306,15 @@ def simulate(
         raise click.exceptions.Exit(EXIT_ABORTED)
 
 
-def start_compiling(scenario: Any) -> Any:
+def start_compiling(scenario: Any, early: Any = None) -> Any:
     """Start the process that compiles the estimator's kernels if the job needs them and numba
-    has not cached them (:func:`polishbot.sim.warmup.start_helper`); return it, or None."""
+    has not cached them (:func:`polishbot.sim.warmup.start_helper`), or let the one started
+    before the input was checked (``early``) go on; return it, or None."""
     sim = scenario.simulation
     if "compiled" not in (sim.plant, sim.estimator):
         return None
+    if early is not None:
+        return early.go()
     from polishbot.sim.warmup import start_helper
 
     return start_helper()

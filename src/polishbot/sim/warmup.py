@@ -9,12 +9,13 @@ synthetic readings, then its update and query (which call the refit), while this
 the rangefinders' cone and ray kernels, the plant's, the planner's and the loop's. The loop
 takes the estimator's update and query as first-class functions (called through their
 addresses), so it compiles against their signatures alone, beside the estimator rather than
-after it. ``polishbot simulate`` starts the second process (:func:`start_helper`) as soon as its
-input is checked, so that its own imports of the job's and the report's modules (2–3 s) overlap
-the helper's work. Both processes write the same cache, and the job then loads every kernel
-from it. With every kernel cached already, it only checks the cache (milliseconds), then loads
-the kernels into this process from it (tenths of a second) so that a job timed after it does not
-pay for that.
+after it. ``polishbot simulate`` starts the second process before it checks its input, where
+the cache seems empty, to import its modules meanwhile, and lets it compile once the input is
+good (:mod:`polishbot._early_compile`); else as soon as the input is checked
+(:func:`start_helper`), before the job's and the report's modules are imported (2–3 s). Both
+processes write the same cache, and the job then loads every kernel from it. With every kernel
+cached already, it only checks the cache (milliseconds), then loads the kernels into this
+process from it (tenths of a second) so that a job timed after it does not pay for that.
 
 The cache is inspected through numba's caching internals; where they differ from what this
 module expects, the kernels count as cached and compile at their first call, as without it.
@@ -24,7 +25,6 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 import time
 from typing import Any
 
@@ -160,9 +160,9 @@ def start_helper(parallel: bool = True) -> subprocess.Popen[bytes] | None:
     # The estimator's refit, then its update and query, which call it; this process meanwhile
     # compiles the rangefinders' kernels, the plant's, the planner's and the loop's, which takes
     # the estimator as first-class functions and so compiles without it.
-    code = "from polishbot.sim.warmup import warm_estimator, warm_refit; warm_refit(); warm_estimator()"
-    quiet = subprocess.DEVNULL
-    return subprocess.Popen([sys.executable, "-c", code], stdout=quiet, stderr=quiet)
+    from polishbot._early_compile import EarlyHelper, spawn_helper
+
+    return EarlyHelper(spawn_helper()).go()
 
 
 def warm(parallel: bool = True, load: bool = True, helper: subprocess.Popen[bytes] | None = None) -> float:
