@@ -312,6 +312,8 @@ def start_compiling(scenario: Any, early: Any = None) -> Any:
     before the input was checked (``early``) go on; return it, or None."""
     sim = scenario.simulation
     if "compiled" not in (sim.plant, sim.estimator):
+        if early is not None:  # (no kernel wanted: ended now, not idle through the job)
+            early.stop()
         return None
     if early is not None:
         return early.go()

@@ -172,7 +172,9 @@ def warm(parallel: bool = True, load: bool = True, helper: subprocess.Popen[byte
     seconds it took. With ``load``, then load them all into this process (not counted)."""
     t0 = time.perf_counter()
     motion, sensing = _dispatchers()
-    if helper is None and cached(motion) and cached(sensing):
+    if cached(motion) and cached(sensing):
+        if helper is not None:  # (it finds nothing to compile, or has just compiled the last)
+            helper.wait()
         took = time.perf_counter() - t0
         if load:  # from the cache: tenths of a second, so that a job timed after does not pay it
             warm_cone()
