@@ -252,9 +252,9 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
     meta = {"polishbot_version": __version__, "seed": str(scenario.seed), "time_base": TIME_BASE}
     columns = arrow_table(table)  # (converted once for both formats)
     with atomic_directory(target) as tmp, ThreadPoolExecutor(1, "polishbot-tables") as background:
-        # The time series (a full coverage's CSV is most of a gigabyte: bound by the disk, and
-        # pyarrow frees the GIL) are written while this thread draws the figures and the MCAP;
-        # awaited before the folder is renamed into place, their error raised here.
+        # The time series (a full coverage's CSV is 760 MB of numbers that pyarrow formats with
+        # the GIL free) are written while this thread draws the figures and the MCAP; awaited
+        # before the folder is renamed into place, their error raised here.
         tables = background.submit(_write_timeseries, tmp, columns, comment, meta)
         (tmp / "scenario.toml").write_text(toml_text, encoding="utf-8")
         (tmp / "summary.json").write_text(json.dumps(metrics, indent=2), encoding="utf-8")
