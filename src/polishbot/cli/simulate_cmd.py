@@ -125,29 +125,8 @@ def simulate(
     from polishbot._early_compile import start_early
 
     early = start_early()  # (at a fresh install's first run: it imports while the input is checked)
-    try:
-        _simulate(
-            early, config_file, embedded, out_dir, seed, planner, controller, actual_file, drawing_opt,
-            jobs, as_json,
-        )  # fmt: skip
-    finally:
-        if early is not None:
-            early.stop()
-
-
-def _simulate(
-    early: Any,
-    config_file: Path | None,
-    embedded: str | None,
-    out_dir: Path | None,
-    seed: int | None,
-    planner: str | None,
-    controller: str | None,
-    actual_file: Path | None,
-    drawing_opt: str | None,
-    jobs: int,
-    as_json: bool,
-) -> None:
+    if early is not None:  # ended with the command, however it ends (at once if not let go)
+        click.get_current_context().call_on_close(early.stop)
     from polishbot import __version__
 
     scenario = load_scenario(config_file, embedded)
