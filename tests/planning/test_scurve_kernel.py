@@ -9,6 +9,7 @@ operations in the same order (numba compiles without fast-math), so they agree b
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -204,14 +205,18 @@ def test_the_trapezoid_compiled_equals_the_interpreted_one() -> None:
 
 
 def test_cube_root_is_within_an_ulp_over_the_whole_range() -> None:
-    """``_cbrt`` (IEEE arithmetic alone, so that the batch's loops vectorize) against libm's
-    cbrt: subnormals to the largest float, exact cubes, and 0, inf and NaN as they are."""
+    """``_cbrt`` (IEEE arithmetic alone, so that the batch's loops vectorize) within one ulp of
+    the true cube root, decided in exact rational arithmetic (no host's libm is the reference:
+    numpy's cbrt is up to 2.9 ulp off on some x86 machines): subnormals to the largest float,
+    exact cubes, and 0, inf and NaN as they are."""
     rng = np.random.default_rng(21)
     spread = 10 ** rng.uniform(-323.6, 308.25, 20_000)
     ys = np.concatenate([spread, 2.0 ** np.arange(-1074, 1024, 7), [5e-324, 8.0, 27.0, 1e300]])
-    roots = np.array([scurve._cbrt(y) for y in ys.tolist()])
-    exact = np.cbrt(ys)
-    assert np.all(np.abs(roots - exact) <= np.spacing(exact))
+    for y in ys.tolist():
+        r = scurve._cbrt(y)
+        # r is within one ulp of ∛y exactly when ∛y lies between r's neighbours: lo³ ≤ y ≤ hi³.
+        lo, hi = Fraction(math.nextafter(r, 0.0)), Fraction(math.nextafter(r, math.inf))
+        assert lo**3 <= Fraction(y) <= hi**3, (y, r)
     assert scurve._cbrt(27.0) == 3.0 and scurve._cbrt(0.125) == 0.5
     assert scurve._cbrt(0.0) == 0.0 and scurve._cbrt(math.inf) == math.inf
     assert math.isnan(scurve._cbrt(math.nan))
