@@ -47,7 +47,9 @@ def _fast(**sections: dict[str, object]) -> Scenario:
 LOOP_CASES: dict[str, dict[str, dict[str, object]]] = {
     "default": {},
     "pid": {"control": {"controller": "pid"}},
-    "extended-hsic, independent joint PID": {"control": {"controller": "extended-hsic", "joint_control": "pid"}},
+    "extended-hsic, independent joint PID": {
+        "control": {"controller": "extended-hsic", "joint_control": "pid"}
+    },
     "hsic positional, pid+feedforward": {
         "control": {"joint_control": "pid+feedforward"},
         "control.hsic": {"form": "positional"},
@@ -78,12 +80,14 @@ def cases() -> dict[str, Callable[[], dict[str, Any]]]:
     """Return each case's run, giving its summary."""
     out: dict[str, Callable[[], dict[str, Any]]] = {
         "default job": lambda: run_job(_base()).metrics,
-        "full coverage": lambda: run_coverage(
-            Scenario.from_toml_text(embedded_scenario_text("full-coverage"))
-        ).metrics,
-        "unknown wall": lambda: run_job(
-            _base().model_copy(update={"workpiece": _base().workpiece.replace(drawing="unknown")})
-        ).metrics,
+        "full coverage": lambda: (
+            run_coverage(Scenario.from_toml_text(embedded_scenario_text("full-coverage"))).metrics
+        ),
+        "unknown wall": lambda: (
+            run_job(
+                _base().model_copy(update={"workpiece": _base().workpiece.replace(drawing="unknown")})
+            ).metrics
+        ),
     }
     for name, sections in LOOP_CASES.items():
         out[f"loop case: {name}"] = lambda s=sections: run_job(_fast(**s)).metrics  # type: ignore[misc]
@@ -101,7 +105,9 @@ def _differences(a: Any, b: Any, where: str) -> list[str]:
     if isinstance(a, list) and isinstance(b, list):
         if len(a) != len(b):
             return [f"{where}: {len(a)} against {len(b)} values"]
-        return [d for i, (x, y) in enumerate(zip(a, b, strict=True)) for d in _differences(x, y, f"{where}[{i}]")]
+        return [
+            d for i, (x, y) in enumerate(zip(a, b, strict=True)) for d in _differences(x, y, f"{where}[{i}]")
+        ]
     if isinstance(a, float) or isinstance(b, float):
         if a is None or b is None or isinstance(a, str) or isinstance(b, str):
             return [f"{where}: {a!r} against {b!r}"]
