@@ -20,6 +20,9 @@ from polishbot.sensing.estimator import (
     _quadratic_roots,
     _Readings,
     _smallest_positive_root,
+    gamma_at_point,
+    principal_angle,
+    quadratic_roots,
 )
 
 ALPHA = math.radians(8.0)
@@ -821,3 +824,95 @@ def test_a_narrow_beam_is_taken(compiled: bool) -> None:
     est = WallEstimator(compiled=compiled)
     est.update([Reading(0, 0.0, (0.1, 0.1), (0.0, 1.0), 0.2, "ok")], 0.0, 0.1)
     assert est.half_angle == 0.1
+
+
+def _arc_readings(t: float) -> list[Reading]:
+    """Three axial readings, from faces at y = 0.1, of the arc y = 0.8 − √(0.25 − (x − 0.6)²) (a
+    wall of 0.5 m radius curving up), at x spread around 0.52 + 0.1 t: its γ changes along x."""
+    out = []
+    for i in range(3):
+        x = 0.52 + 0.1 * t + 0.01 * (i - 1)
+        out.append(Reading(i, t, (x, 0.1), (0.0, 1.0), 0.7 - math.sqrt(0.25 - (x - 0.6) ** 2), "ok"))
+    return out
+
+
+def test_a_warm_refit_on_a_curved_wall_is_framed_on_the_last_fits_tangent_at_the_focus(
+    compiled: bool,
+) -> None:
+    """On a curved wall the last fit's tangent differs from point to point: the new frame is its
+    γ at the focus (x, y), in closed form a + atan(c1 + 2 c2 u + 3 c3 u²) with u the focus's
+    coordinate along the last fit's frame, clipped to the bandwidth; the frame is then turned by
+    π where the sensors would be on its left."""
+    cfg = EstimatorConfig(noise_std=1e-4)
+    est = WallEstimator(cfg, initial_gamma=0.0, compiled=compiled)
+    checked = 0
+    for k in range(60):
+        t = 0.025 * k
+        est.update(_arc_readings(t), t)
+        prev = est.model
+        o, d = np.array([0.53 + 0.1 * t, 0.1]), np.array([0.0, 1.0])
+        focus = est._focus(o, d)
+        due = est._dirty
+        est.estimate(o, d)
+        if not (due and prev is not None and est.model not in (None, prev) and focus is not None):
+            continue
+        if math.dist(est.model.origin, focus) > 1e-12:  # refitted once more, around its hit
+            continue
+        c1, c2, c3 = prev.coef[1:]
+        u = (focus[0] - prev.origin[0]) * math.cos(prev.angle) + (focus[1] - prev.origin[1]) * math.sin(
+            prev.angle
+        )
+        u = min(max(u, -cfg.bandwidth), cfg.bandwidth)
+        expected = prev.angle + math.atan(c1 + 2.0 * c2 * u + 3.0 * c3 * u * u)
+        assert math.remainder(est.model.angle - expected, math.pi) == pytest.approx(0.0, abs=1e-12)
+        assert abs(focus[0] - focus[1]) > 0.2  # (x, y) and (y, y) lie a bandwidth apart and more
+        checked += 1
+    assert checked >= 5
+
+
+def test_gamma_at_a_point_clips_its_coordinate_at_both_ends_of_the_reach() -> None:
+    """γ = a + atan(c1 + 2 c2 u + 3 c3 u²) at the point's u along the frame, u clipped to ±reach:
+    beyond either end γ is that end's, inside it is the point's own."""
+    x0, y0, a, c1, c2, c3 = 0.4, 0.1, 0.7, 0.3, 1.0, 2.0
+    reach = 0.02
+
+    def closed(u: float) -> float:
+        return a + math.atan(c1 + 2.0 * c2 * u + 3.0 * c3 * u * u)
+
+    for u in (0.05, -0.05, 0.01, -0.015, 0.02, -0.02):
+        x, y = x0 + u * math.cos(a), y0 + u * math.sin(a)
+        expected = closed(min(max(u, -reach), reach))
+        assert gamma_at_point(x0, y0, a, c1, c2, c3, x, y, reach) == pytest.approx(expected, abs=1e-14), u
+    assert closed(reach) != pytest.approx(closed(-reach), abs=1e-3)  # the two ends tell apart
+
+
+def test_the_linear_case_of_the_root_solver_and_its_threshold() -> None:
+    """Where |a| < 1e-12·|b| the equation is a line: one root −c/b. Just above the threshold it is
+    a quadratic: the same root (c/q, the stable one) and a second one near −b/a."""
+    b, c = 2.0, -1.0
+    assert quadratic_roots(0.0, b, c) == (1, 0.5, pytest.approx(math.nan, nan_ok=True))
+    n, r0, r1 = quadratic_roots(0.9e-12 * b, b, c)
+    assert (n, r0) == (1, -c / b) and math.isnan(r1)
+    n, r0, r1 = quadratic_roots(1.1e-12 * b, b, c)
+    assert n == 2
+    assert sorted((r0, r1)) == [pytest.approx(-b / (1.1e-12 * b), rel=1e-9), pytest.approx(0.5, rel=1e-9)]
+    assert quadratic_roots(0.0, 0.0, 1.0)[0] == 0  # neither a line nor a quadratic
+    # The double root at 0 (b = c = 0): one root, exactly 0.
+    n, r0, _ = quadratic_roots(3.0, 0.0, 0.0)
+    assert (n, r0) == (1, 0.0)
+
+
+def test_the_principal_angle_needs_min_points_exactly_and_at_least_two() -> None:
+    """The points within the reach (strictly) count: exactly min_points of them give their line's
+    angle, one fewer gives NaN; a single point has no direction whatever min_points says."""
+    theta = 0.3
+    along = np.array([-0.02, -0.01, 0.0, 0.01, 0.02])
+    pts = np.column_stack([0.5 + along * math.cos(theta), 0.2 + along * math.sin(theta)])
+    far = np.array([[0.5 + 0.5, 0.2]])  # exactly at the reach: not counted
+    points = np.ascontiguousarray(np.vstack([pts, far]))
+    assert principal_angle(points, 0.5, 0.2, 0.5, 5) == pytest.approx(theta, abs=1e-12)
+    assert math.isnan(principal_angle(points, 0.5, 0.2, 0.5, 6))
+    two = np.ascontiguousarray(pts[:2])
+    assert principal_angle(two, 0.5, 0.2, 0.5, 1) == pytest.approx(theta, abs=1e-12)
+    assert math.isnan(principal_angle(np.ascontiguousarray(pts[:1]), 0.5, 0.2, 0.5, 1))
+    assert math.isnan(principal_angle(np.zeros((0, 2)), 0.5, 0.2, 0.5, 0))

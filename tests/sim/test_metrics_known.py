@@ -471,3 +471,33 @@ def test_the_logged_arc_lengths_are_those_of_the_touch_and_the_wanted_point() ->
     m, m_again = _metrics(res, res.metrics["polish_time_s"]), _metrics(again, res.metrics["polish_time_s"])
     for key in ("gamma_estimation_rms_deg", "tool_angle_error_rms_deg"):
         assert m[key] == pytest.approx(m_again[key], rel=1e-9, abs=1e-12), key
+
+
+def test_a_negative_excursion_of_the_wall_is_residual_vibration_too() -> None:
+    """The wall mode swinging 5 µm below its quasi-static part and 2 µm above within the window:
+    the residual vibration is the larger amplitude, 5 µm, whichever its sign."""
+    force = np.full(N, FD)
+    ks = SC.wall_mode.stiffness
+    w = np.concatenate([np.zeros(PRE), -force / ks])
+    j0 = PRE + N // 2
+    w[j0 + 20] -= 5e-6
+    w[j0 + 40] += 2e-6
+    assert build(force, wall_mode=w).metrics["residual_vibration_mm"][0] == pytest.approx(5e-3, rel=1e-9)
+
+
+@pytest.mark.parametrize("missing", ["est_index", "est_valid", "est_gamma"])
+def test_each_estimator_series_missing_on_its_own_gives_no_gamma_error(missing: str) -> None:
+    """The γ error needs the estimates' rows, their validity and their γ: without any one of them
+    (the other two logged) there is no γ error, and the tool's angle error is still reported."""
+    rows = np.arange(0, PRE + N, 10)
+    series = {
+        "est_index": rows,
+        "est_valid": np.ones(len(rows), dtype=bool),
+        "est_gamma": np.full(len(rows), math.radians(1.0)),
+    }
+    full = build(np.full(N, FD), est_point=np.zeros((len(rows), 2)), **series).metrics
+    assert full["gamma_estimation_rms_deg"] == pytest.approx(1.0, rel=1e-9)
+    series[missing] = None  # type: ignore[assignment]
+    m = build(np.full(N, FD), est_point=np.zeros((len(rows), 2)), **series).metrics
+    assert m["gamma_estimation_rms_deg"] is None
+    assert m["tool_angle_error_rms_deg"] == pytest.approx(0.0, abs=1e-12)

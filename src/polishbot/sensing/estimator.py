@@ -919,8 +919,8 @@ def _principal_angle(points: Array, focus: Array, cfg: EstimatorConfig) -> float
 def principal_angle(points: Array, fx: float, fy: float, reach: float, min_points: int) -> float:
     """Return the angle [rad] of the principal axis of the points (n, 2) nearer than ``reach`` to
     (fx, fy), in (−π/2, π/2] (the fit's frame orients it after): the major axis of their
-    scatter, 0.5·atan2(2·s_xy, s_xx − s_yy); NaN if fewer than ``min_points``. The estimator's
-    and the compiled loop's one source."""
+    scatter, 0.5·atan2(2·s_xy, s_xx − s_yy); NaN if fewer than ``min_points``, or than two (a
+    single point has no direction). The estimator's and the compiled loop's one source."""
     n = 0
     sx = sy = 0.0
     for i in range(points.shape[0]):
@@ -929,7 +929,7 @@ def principal_angle(points: Array, fx: float, fy: float, reach: float, min_point
             n += 1
             sx += points[i, 0]
             sy += points[i, 1]
-    if n < min_points or n == 0:
+    if n < min_points or n < 2:
         return math.nan
     mx, my = sx / n, sy / n
     sxx = syy = sxy = 0.0
@@ -1024,7 +1024,7 @@ def quadratic_roots(a: float, b: float, c: float) -> tuple[int, float, float]:
     q = -0.5 * (b + math.copysign(sq, b))
     if q != 0.0:
         return 2, q / a, c / q
-    return 1, q / a, math.nan
+    return 1, 0.0, math.nan  # q = 0: b = 0 and c = 0, the double root 0
 
 
 @register_jitable

@@ -97,8 +97,7 @@ def supervise(
     oldest slot. ``phase``: 0 approach, 2 polish (the landing too), 3 retract. Lists or tuples
     where the interpreter runs it, arrays where numba does.
     """
-    if fn > st[0]:
-        st[0] = fn
+    st[0] = max(st[0], fn)
     size = len(hist)
     held = int(st[3])
     head = int(st[4])
@@ -217,7 +216,7 @@ class Supervisor:
                 f"the tool axis is {math.degrees(abs(tool_angle_error)):.4g}° off the wall's normal "
                 f"(limit {math.degrees(lim.tool_angle_max):.4g}°)"
             )
-        if 4 <= code <= 6:
+        if code <= 6:  # 4, 5, 6: d1, θ2, θ3
             i = code - 4
             lo, hi = lim.joint_ranges[i]
             m = lim.joint_margin[i]
