@@ -21,7 +21,7 @@ from polishbot.report.animation import animation_data, animation_html
 from polishbot.report.run_folder import write_run_folder
 from polishbot.report.run_mcap import write_run_mcap
 from polishbot.sim.job import run_job
-from polishbot.sim.scenario import Scenario, default_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
 
 def best_of(n: int, fn: Callable[[], object]) -> float:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import time
 
 from polishbot.sim.job import run_job
-from polishbot.sim.scenario import Scenario, default_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
 
 def best_of(fn: object, n: int = 3) -> float:

@@ -43,7 +43,7 @@ from polishbot.robot import inverse_kinematics
 from polishbot.sim import _loop_kernel, _plant_kernel, compiled_loop
 from polishbot.sim.job import run_job
 from polishbot.sim.plant import ArmPlant
-from polishbot.sim.scenario import Scenario, default_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
 START = (
     "import time; t = time.perf_counter()\n"

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 
-from polishbot.sim.scenario import Scenario, default_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text
 from polishbot.sweep.engine import client_for, stream_runs
 from polishbot.sweep.spec import sweep_from_mapping
 

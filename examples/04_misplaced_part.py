@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt
 from polishbot import units
 from polishbot.report.figures import save_png
 from polishbot.sim.job import run_job
-from polishbot.sim.scenario import Scenario, default_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
 
 def scenario(correct_distance: bool) -> Scenario:

@@ -11,7 +11,7 @@ def test_the_core_imports_neither_click_nor_matplotlib_nor_pyarrow_nor_ezdxf() -
         "import sys\n"
         "import polishbot.robot, polishbot.geometry, polishbot.planning, polishbot.control\n"
         "import polishbot.environment, polishbot.sensing, polishbot.sim\n"
-        "import polishbot.sim.job, polishbot.sim.coverage, polishbot.sim.compare\n"
+        "import polishbot.sim.job, polishbot.sim.coverage, polishbot.sim.job.compare\n"
         "bad = [m for m in ('click', 'matplotlib', 'pyarrow', 'ezdxf', 'trimesh', 'mcap', 'mcap_ros2',"
         " 'zstandard', 'playwright', 'dask', 'distributed', 'optuna',"
         " 'polishbot.cli', 'polishbot.report', 'polishbot.sweep',"

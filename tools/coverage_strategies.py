@@ -33,7 +33,7 @@ from polishbot.io import load_target_map, write_target_map
 from polishbot.planning import shell_inner_wall_path
 from polishbot.report.job_plots import plot_coverage
 from polishbot.sim.coverage import TargetMap, run_coverage
-from polishbot.sim.scenario import Scenario, embedded_scenario_text
+from polishbot.sim.job.scenario import Scenario, embedded_scenario_text
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "docs" / "data" / "coverage"

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from polishbot.sim.job import run_job
-from polishbot.sim.scenario import Scenario, default_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
 
 def _scenario(changes: dict[str, Any], seed: int) -> Scenario:

@@ -21,7 +21,7 @@ from typing import Any
 
 from polishbot.sim.coverage import run_coverage
 from polishbot.sim.job import run_job
-from polishbot.sim.scenario import Scenario, default_scenario_text, embedded_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text, embedded_scenario_text
 
 RTOL, ATOL = 1e-9, 1e-12
 
@@ -37,13 +37,14 @@ def _fast(**sections: dict[str, object]) -> Scenario:
     d["planning"]["feeds_m_s"] = [0.1, 0.15, 0.1]
     for name, values in sections.items():
         if name == "control.hsic":
-            d["control"]["hsic"] = {**base.control.hsic.model_dump(), **values}
+            d["control"]["hsic"] = {**base.control.gains("hsic").model_dump(), **values}
         else:
             d[name] = {**d[name], **values}
     return Scenario.from_mapping(d)
 
 
-#: test_loop_kernel.CASES, by name (the reference estimator's case replays the numpy refit).
+#: test_loop_kernel.CASES, by name ("interpreted": the same kernels run by Python; it was the
+#: numpy estimator's replay before the one-source redesign, whose metrics were the default's).
 LOOP_CASES: dict[str, dict[str, dict[str, object]]] = {
     "default": {},
     "pid": {"control": {"controller": "pid"}},
@@ -55,7 +56,7 @@ LOOP_CASES: dict[str, dict[str, dict[str, object]]] = {
         "control.hsic": {"form": "positional"},
     },
     "no sensing": {"sensing": {"enabled": False}},
-    "the numpy estimator (replayed in Python)": {"simulation": {"estimator": "reference"}},
+    "interpreted": {"simulation": {"kernels": "interpreted"}},
     "queried every sample, the angle only": {"sensing": {"estimate_every": 1, "correct_distance": False}},
     "a step ridden through": {
         "deviations": {"step_height": 0.0015, "step_at": 0.8},

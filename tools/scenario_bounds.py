@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from importlib.resources import files
 
-from polishbot.sim.scenario import EMBEDDED
-from polishbot.sim.scenario_bounds import annotate_bounds
+from polishbot.sim.job.scenario import EMBEDDED
+from polishbot.sim.job.scenario_bounds import annotate_bounds
 
 
 def main() -> None:

@@ -25,7 +25,7 @@ from polishbot.geometry import (
 from polishbot.io import load_drawing, write_profile_csv
 from polishbot.io.dxf_drawing import write_dxf_drawing
 from polishbot.sim.job import run_job
-from polishbot.sim.scenario import Scenario, default_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
 R, L, X0 = 0.313, 0.850, 0.5
 D = 2 * R

@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "convert",
     "deg_to_rad",
     "m_to_mm",
     "m_to_um",
@@ -70,3 +71,24 @@ def deg_to_rad(value: Num) -> Num:
 def rad_to_deg(value: Num) -> Num:
     """Return ``value`` [rad] in degrees."""
     return value * _DEG_PER_RAD
+
+
+#: The conversions from an SI unit to an edge's, by (SI unit, edge unit).
+_EDGE = {
+    ("m", "mm"): m_to_mm,
+    ("m/s", "mm/s"): m_to_mm,
+    ("m", "um"): m_to_um,
+    ("rad", "deg"): rad_to_deg,
+    ("rad/s", "deg/s"): rad_to_deg,
+    ("s", "ms"): s_to_ms,
+}
+
+
+def convert(value: Num, si: str, edge: str) -> Num:
+    """Return ``value`` in the SI unit ``si`` in the edge's unit ``edge`` (the same unit: as is)."""
+    if si == edge:
+        return value
+    try:
+        return _EDGE[(si, edge)](value)
+    except KeyError:
+        raise ValueError(f"no conversion from {si!r} to {edge!r}") from None

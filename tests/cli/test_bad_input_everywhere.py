@@ -20,7 +20,7 @@ WORK = (
     "polishbot.sim.job.run_pass",
     "polishbot.sim.job.run_closed_loop",
     "polishbot.sim.coverage.run_coverage",
-    "polishbot.sim.compare.run_matrix",
+    "polishbot.sim.job.compare.run_matrix",
     "polishbot.sensing.scan_surface",
     "polishbot.control.tune.tune_controllers",
     "polishbot.sweep.tune.tune_force_loop",

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from polishbot.errors import PolishbotError
 from polishbot.sim.job import check_workpiece
-from polishbot.sim.scenario import Scenario, default_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
 BASE = Scenario.from_toml_text(default_scenario_text()).model_dump(exclude_none=True)
 

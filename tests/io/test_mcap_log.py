@@ -168,7 +168,7 @@ def test_a_runs_log_is_what_mcap_ros2_encodes_of_its_own_decoding(tmp_path: Any)
     it: the same bytes (so every field lies where a ROS 2 reader looks for it)."""
     from polishbot.report.run_mcap import write_run_mcap
     from polishbot.sim.job import run_job
-    from polishbot.sim.scenario import Scenario
+    from polishbot.sim.job.scenario import Scenario
 
     job = run_job(Scenario.from_toml_text("seed = 2\n[planning]\nfeeds_m_s = [0.4, 0.6, 0.4]\n"))
     buf = io.BytesIO()

@@ -19,7 +19,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from polishbot.sim.job import JobResult, run_job
-from polishbot.sim.scenario import Scenario
+from polishbot.sim.job.scenario import Scenario
 
 reader = pytest.importorskip("mcap_ros2.reader")
 

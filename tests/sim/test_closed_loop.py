@@ -8,7 +8,7 @@ from polishbot.control import HSIC, PID
 from polishbot.environment import Deviations, Surface
 from polishbot.planning import Line, Path, PathLimits, plan_path
 from polishbot.robot import RobotParams
-from polishbot.sim.closed_loop import run_closed_loop
+from polishbot.sim.loop import run_closed_loop
 
 ROBOT = RobotParams()
 TRAJ = plan_path(Path((Line((0.8, 0.313), (0.84, 0.313)),)), [0.02], PathLimits(amax=1.0, jmax=20.0)).sample(

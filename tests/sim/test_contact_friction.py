@@ -13,7 +13,7 @@ from polishbot.environment import Surface
 from polishbot.errors import ParameterError
 from polishbot.geometry import CircularArc, Line, Path
 from polishbot.robot import RobotParams, inverse_kinematics, jacobian
-from polishbot.sim.contact import ContactParams, contact_force
+from polishbot.sim.plant.contact import ContactParams, contact_force
 from polishbot.sim.plant import ArmPlant
 
 ROBOT = RobotParams()
@@ -144,7 +144,7 @@ def test_the_fast_plant_carries_the_moment_as_the_reference_does() -> None:
 def test_tool_and_contact_values_beyond_the_validated_range_are_refused(
     section: str, key: str, value: object
 ) -> None:
-    from polishbot.sim.scenario import Scenario
+    from polishbot.sim.job.scenario import Scenario
 
     text = f"[{section}]\n{key} = {value}\n"
     with pytest.raises(ParameterError, match=rf"{section}\.{key}"):

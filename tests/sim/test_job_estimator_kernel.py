@@ -9,7 +9,7 @@ import math
 import pytest
 
 from polishbot.sim.job import run_job
-from polishbot.sim.scenario import Scenario
+from polishbot.sim.job.scenario import Scenario
 
 
 @pytest.mark.slow

@@ -1,6 +1,6 @@
 """The joint block and the supervisor compiled against the interpreter's run of the same source.
 
-``JointBlock(compiled=True)`` runs :func:`~polishbot.sim.blocks.joints.joint_law` and the
+``JointBlock(compiled=True)`` runs :func:`~polishbot.sim.loop.blocks.joints.joint_law` and the
 inverse kinematics' core (:func:`~polishbot.robot.kinematics.ik_core`) compiled by numba;
 ``compiled=False`` runs the same functions in the interpreter. Both evaluate the same IEEE
 operations in the same order, so every output agrees bit for bit, sample after sample.
@@ -15,8 +15,8 @@ import pytest
 
 from polishbot.errors import ParameterError
 from polishbot.robot import RobotParams, UnreachableError, inverse_kinematics_s
-from polishbot.sim.blocks.joints import JOINT_CONTROL, JointBlock
-from polishbot.sim.blocks.supervisor import Supervisor, SupervisorLimits
+from polishbot.sim.loop.blocks.joints import JOINT_CONTROL, JointBlock
+from polishbot.sim.loop.blocks.supervisor import Supervisor, SupervisorLimits
 
 
 @pytest.mark.parametrize("mode", JOINT_CONTROL)

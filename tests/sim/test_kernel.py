@@ -13,7 +13,7 @@ import pytest
 from polishbot.environment import Surface
 from polishbot.planning import shell_inner_wall_path
 from polishbot.robot import RobotParams, inverse_kinematics
-from polishbot.sim.contact import ContactParams, WallModeParams
+from polishbot.sim.plant.contact import ContactParams, WallModeParams
 from polishbot.sim.fast import CompiledRHS, FastRHS
 from polishbot.sim.plant import ArmPlant, IntegrationError
 
@@ -78,7 +78,7 @@ def test_a_closed_loop_job_is_the_same_bit_for_bit_on_either_plant() -> None:
         # so this comparison cannot catch it; it would only cost 5 s per mutant.
         pytest.skip("compares the two plants only")
     from polishbot.sim.job import plan_job, run_pass
-    from polishbot.sim.scenario import Scenario
+    from polishbot.sim.job.scenario import Scenario
 
     sc = Scenario()
     sc = sc.model_copy(update={"planning": sc.planning.replace(feeds_m_s=[0.2, 0.3, 0.2])})

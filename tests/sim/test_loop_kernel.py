@@ -17,14 +17,14 @@ from polishbot.robot import RobotParams
 from polishbot.sensing import ArrayGeometry, EstimatorConfig, RangefinderArray, SensorSpec, WallEstimator
 from polishbot.sim import _loop_kernel as lk
 from polishbot.sim import compiled_loop
-from polishbot.sim.blocks import SupervisorLimits
-from polishbot.sim.blocks.tracker import Track, TrackParams
-from polishbot.sim.closed_loop import LoopLog, run_closed_loop
+from polishbot.sim.loop.blocks import SupervisorLimits
+from polishbot.sim.loop.blocks.tracker import Track, TrackParams
+from polishbot.sim.loop import LoopLog, run_closed_loop
 from polishbot.sim.compiled_loop import _track_arrays, controller_arrays
 from polishbot.sim.coverage import _run_pass, run_coverage
 from polishbot.sim.job import JobResult, run_job
 from polishbot.sim.plant import ArmPlant
-from polishbot.sim.scenario import Scenario, default_scenario_text, embedded_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text, embedded_scenario_text
 
 E_TH, DE_TH = (8.92, 2.97, 0.892, 0.0892), (5.0, 2.0, 0.5, 0.1)
 

@@ -15,10 +15,10 @@ import pytest
 from polishbot.environment import Surface
 from polishbot.geometry import Line, Path
 from polishbot.planning import PathLimits, plan_path
-from polishbot.sim.closed_loop import LoopLog
+from polishbot.sim.loop import LoopLog
 from polishbot.sim.job import JobResult
-from polishbot.sim.metrics import job_metrics as _metrics
-from polishbot.sim.scenario import Scenario, default_scenario_text
+from polishbot.sim.job.metrics import job_metrics as _metrics
+from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
 SC = Scenario.from_toml_text(default_scenario_text())
 FD = SC.control.desired_force_N
@@ -179,7 +179,7 @@ def test_tool_angle_error_and_outcome_keys() -> None:
 
 def test_a_job_stopped_in_the_approach_reports_nothing_polished() -> None:
     """No feed rows at all: the polishing's metrics are null or zero, never NaN."""
-    from polishbot.sim.blocks import AbortReason
+    from polishbot.sim.loop.blocks import AbortReason
 
     reason = AbortReason("no_contact", "no contact", 0.09, 0.7, 0.0, 0.0)
     n = PRE
@@ -382,7 +382,7 @@ def test_a_spindle_adds_its_surface_speed_to_the_removal() -> None:
     ("angle", "wrapped"), [(0.5, 0.5), (3 * math.pi / 2, -math.pi / 2), (-3.5, 2 * math.pi - 3.5)]
 )
 def test_angles_wrap_to_minus_pi_pi(angle: float, wrapped: float) -> None:
-    from polishbot.sim.metrics import _wrap
+    from polishbot.sim.job.metrics import _wrap
 
     assert float(_wrap(np.array(angle))) == pytest.approx(wrapped, abs=1e-12)
 

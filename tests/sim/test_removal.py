@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from polishbot.sim.coverage import TargetMap
-from polishbot.sim.removal import RemovalGrid, footprint_segments, line_depth, swept_depth
+from polishbot.sim.coverage.removal import RemovalGrid, footprint_segments, line_depth, swept_depth
 
 A, KP, F, RHO = 0.03, 1e-10, 20.0, 0.3
 
@@ -91,7 +91,7 @@ def _centre_line(feeds: list[float], scheduled: bool = False) -> tuple[np.ndarra
     closed-loop meridian pass of the default job at ``feeds``."""
     from polishbot.sim.coverage import meridian_force_profile, pass_removal, removal_grid
     from polishbot.sim.job import plan_job, run_pass
-    from polishbot.sim.scenario import Scenario
+    from polishbot.sim.job.scenario import Scenario
 
     sc = Scenario()
     sc = sc.model_copy(update={"planning": sc.planning.replace(feeds_m_s=feeds)})

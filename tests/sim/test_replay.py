@@ -17,8 +17,8 @@ from polishbot.control import PID
 from polishbot.environment import Deviations, Surface
 from polishbot.planning import Line, Path, PathLimits, plan_path
 from polishbot.robot import RobotParams
-from polishbot.sim.closed_loop import LoopLog, run_closed_loop
-from polishbot.sim.contact import ContactParams, WallModeParams
+from polishbot.sim.loop import LoopLog, run_closed_loop
+from polishbot.sim.plant.contact import ContactParams, WallModeParams
 from polishbot.sim.plant import ArmPlant
 
 ROBOT = RobotParams()

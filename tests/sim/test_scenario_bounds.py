@@ -11,8 +11,8 @@ import pytest
 from pydantic import BaseModel
 
 from polishbot.errors import ParameterError
-from polishbot.sim.scenario import EMBEDDED, Scenario, embedded_scenario_text
-from polishbot.sim.scenario_bounds import annotate_bounds, key_bounds
+from polishbot.sim.job.scenario import EMBEDDED, Scenario, embedded_scenario_text
+from polishbot.sim.job.scenario_bounds import annotate_bounds, key_bounds
 
 #: Numeric keys bounded by a validator rather than by their type (each tested below).
 BY_VALIDATOR = {"robot.d1_range", "robot.theta2_range", "robot.theta3_range", "simulation.substeps"}

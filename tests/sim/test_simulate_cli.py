@@ -174,7 +174,7 @@ def test_an_unreadable_actual_surface_exits_2_without_a_folder(
 
 
 def test_embedded_scenarios_are_listed_shown_and_load(capsys: pytest.CaptureFixture[str]) -> None:
-    from polishbot.sim.scenario import Scenario
+    from polishbot.sim.job.scenario import Scenario
 
     assert main(["scenario", "list"]) == 0
     listed = capsys.readouterr().out
@@ -237,7 +237,7 @@ def test_a_partial_estimator_table_keeps_the_loops_settings_for_the_rest() -> No
     (LOOP_ESTIMATOR), not the scan's defaults of EstimatorConfig; a bad key names its path."""
     from polishbot.errors import ParameterError
     from polishbot.sensing import EstimatorConfig
-    from polishbot.sim.scenario import LOOP_ESTIMATOR, Scenario, default_scenario_text
+    from polishbot.sim.job.scenario import LOOP_ESTIMATOR, Scenario, default_scenario_text
 
     base = default_scenario_text().split("[sensing.estimator]")[0]
     sc = Scenario.from_toml_text(base + "\n[sensing.estimator]\nbandwidth = 0.05\n")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from polishbot.sim.job import run_job
-from polishbot.sim.scenario import Scenario, default_scenario_text
+from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
 BASE = Scenario.from_toml_text(default_scenario_text())
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from polishbot.cli.main import main
-from polishbot.sim.blocks.supervisor import Supervisor, SupervisorLimits
+from polishbot.sim.loop.blocks.supervisor import Supervisor, SupervisorLimits
 
 FAST = """seed = 1
 [planning]

@@ -26,7 +26,7 @@ feed_straight_m_s = 0.3
 @pytest.fixture(scope="module")
 def vessel_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A Klöpper vessel of the shell's bore with the default deviations: the real wall."""
-    from polishbot.sim.scenario import Scenario, default_scenario_text
+    from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
     sc = Scenario.from_toml_text(default_scenario_text())
     real = sc.deviations.apply(Surface.from_path(dished_head_vessel(0.313, 0.85, 0.626, 0.0626, 0.5)))

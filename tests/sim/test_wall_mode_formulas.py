@@ -13,7 +13,7 @@ import pytest
 from polishbot.environment import Surface
 from polishbot.geometry import Line, Path
 from polishbot.robot import RobotParams, inverse_kinematics
-from polishbot.sim.contact import ContactParams, WallModeParams, contact_force
+from polishbot.sim.plant.contact import ContactParams, WallModeParams, contact_force
 from polishbot.sim.plant import ArmPlant
 
 

@@ -41,7 +41,7 @@ JOB = (
     "event.register('numba:compile', Listener())\n"
     "from polishbot.sim.warmup import warm\n"
     "from polishbot.sim.job import run_job\n"
-    "from polishbot.sim.scenario import Scenario, default_scenario_text\n"
+    "from polishbot.sim.job.scenario import Scenario, default_scenario_text\n"
     "warm()\n"
     "run_job(Scenario.from_toml_text(default_scenario_text(), 'default'))\n"
     "print(' '.join(sorted(set(compiled))) or 'none')\n"

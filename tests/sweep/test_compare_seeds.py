@@ -12,7 +12,7 @@ from scipy import stats
 
 from polishbot.cli.main import main
 from polishbot.sim.job import run_job
-from polishbot.sim.scenario import Scenario
+from polishbot.sim.job.scenario import Scenario
 
 from .test_sweep import SCENARIO
 

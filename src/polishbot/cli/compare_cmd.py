@@ -37,7 +37,7 @@ def _cell(v: Any) -> str:
 
 def table_markdown(rows: list[Any]) -> str:
     """Return the matrix as a Markdown table (residual vibration: the largest over junctions)."""
-    from polishbot.sim.compare import KEY_METRICS
+    from polishbot.sim.job.compare import KEY_METRICS
 
     head = "| planner | controller | " + " | ".join(HEADERS[k] for k in KEY_METRICS) + " |"
     sep = "|" + "---|" * (len(KEY_METRICS) + 2)
@@ -85,7 +85,7 @@ def compare(
     --seeds N, every cell runs N seeds and the table gives each metric's mean ± the half-width
     of its 95 % confidence interval.
     """
-    from polishbot.sim.compare import CONTROLLERS, PLANNERS, run_matrix
+    from polishbot.sim.job.compare import CONTROLLERS, PLANNERS, run_matrix
 
     p_list = [p.strip() for p in planners.split(",") if p.strip()]
     c_list = [c.strip() for c in controllers.split(",") if c.strip()]
@@ -123,7 +123,7 @@ def _compare_seeds(
     jobs: int, as_json: bool,
 ) -> None:  # fmt: skip
     """Run the matrix over seeds on the sweep engine; print mean ± CI per cell."""
-    from polishbot.sim.compare import KEY_METRICS
+    from polishbot.sim.job.compare import KEY_METRICS
     from polishbot.sweep.engine import run_in_memory
     from polishbot.sweep.spec import sweep_from_mapping
     from polishbot.sweep.stats import cell_stats, summarize

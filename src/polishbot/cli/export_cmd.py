@@ -12,7 +12,7 @@ from polishbot.cli.simulate_cmd import load_and_note_drawing, load_scenario
 if TYPE_CHECKING:
     import numpy as np
 
-    from polishbot.sim.scenario import Scenario
+    from polishbot.sim.job.scenario import Scenario
 
 
 @click.group()

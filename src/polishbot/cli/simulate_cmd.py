@@ -328,7 +328,7 @@ def load_and_note_drawing(scenario: Any, base: Path) -> Any:
 def load_scenario(config_file: Path | None, embedded: str | None) -> Any:
     """Return the scenario of ``--config`` or ``--scenario`` (default: the embedded job)."""
     from polishbot.io import read_toml
-    from polishbot.sim.scenario import Scenario, embedded_scenario_text
+    from polishbot.sim.job.scenario import Scenario, embedded_scenario_text
 
     if config_file is not None and embedded is not None:
         raise click.UsageError("give --config or --scenario, not both")
@@ -394,7 +394,7 @@ def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any)
         target = load_target_map(file, length)
         scenario = scenario.model_copy(update={"coverage": cov.replace(target=str(file.resolve()))})
     if cov.strategy == "spiral":
-        from polishbot.sim.spiral_job import spiral_pitch
+        from polishbot.sim.coverage.spiral import spiral_pitch
 
         try:
             spiral_pitch(scenario, coverage_target(scenario, target))
@@ -411,7 +411,7 @@ def scenario() -> None:
 @scenario.command("list")
 def scenario_list() -> None:
     """List the embedded scenarios."""
-    from polishbot.sim.scenario import embedded_scenario_text
+    from polishbot.sim.job.scenario import embedded_scenario_text
 
     for name in EMBEDDED:
         first = embedded_scenario_text(name).splitlines()[0].lstrip("# ")
@@ -422,6 +422,6 @@ def scenario_list() -> None:
 @click.argument("name", type=click.Choice(EMBEDDED), metavar="NAME")
 def scenario_show(name: str) -> None:
     """Print the embedded scenario NAME (TOML, every key commented with its unit)."""
-    from polishbot.sim.scenario import embedded_scenario_text
+    from polishbot.sim.job.scenario import embedded_scenario_text
 
     click.echo(embedded_scenario_text(name), nl=False)

@@ -27,7 +27,7 @@ from polishbot.report.html import html_report
 from polishbot.report.run_mcap import write_description_mcap, write_run_mcap_file
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
-from polishbot.sim.scenario import Scenario
+from polishbot.sim.job.scenario import Scenario
 
 __all__ = [
     "resolved_scenario_toml",

@@ -47,7 +47,7 @@ from polishbot.io.mcap_log import Ros2Log
 from polishbot.io.urdf import JOINT_NAMES, joint_transforms, urdf_joint_positions, urdf_joints, urdf_text
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
-from polishbot.sim.scenario import Scenario
+from polishbot.sim.job.scenario import Scenario
 
 __all__ = [
     "DEFAULT_RATE_HZ",

@@ -23,8 +23,15 @@ import numpy as np
 from numba import njit
 
 from polishbot import _closed
+from polishbot.kernels import kernel
 from polishbot.robot import _dynamics_generated as gen
 from polishbot.robot._sym3 import solve_sym3
+
+# The generated dynamics and the 3×3 solve are kernels of their own: the loop's blocks and the
+# plant call them, compiled where they are compiled and interpreted where they are not.
+kernel(gen.inverse_dynamics_s)
+kernel(gen.forward_terms_s)
+kernel(solve_sym3)
 
 __all__ = ["closed", "forward_batch", "forward_one", "inverse_batch", "inverse_one"]
 

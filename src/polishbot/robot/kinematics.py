@@ -32,9 +32,10 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-from numba.extending import register_jitable
 
 from polishbot.errors import ParameterError, PolishbotError
+from polishbot.kernels import kernel
+from polishbot.layout import Field, layout, new
 from polishbot.robot._state import Array, split
 from polishbot.robot.params import RobotParams
 
@@ -254,7 +255,7 @@ def inverse_kinematics(
     return np.stack([d1, th2, th3], axis=-1)
 
 
-@register_jitable
+@kernel
 def _into_range_s(angle: float, lo: float, hi: float, ref: float) -> float:
     """:func:`_into_range` for one angle (plain floats)."""
     two_pi = 2.0 * math.pi
@@ -283,23 +284,40 @@ def inverse_kinematics_s(
     return float(q[0]), float(q[1]), float(q[2])
 
 
-def ik_geometry(params: RobotParams) -> tuple[float, ...]:
-    """Return what :func:`ik_core` needs of the arm: r, l1, l2, l3 and the joints' ranges
-    (d1, θ2, θ3; low, high)."""
+#: What :func:`ik_core` needs of the arm, by name.
+IK_GEOMETRY = layout(
+    "inverse kinematics geometry",
+    Field("r", "m", "the tool's radius"),
+    Field("l1", "m", "the big arm's length"),
+    Field("l2", "m", "the forearm's length"),
+    Field("l3", "m", "the wrist's length"),
+    Field("d1_range", "m", "d1's range (low, high)", length=2),
+    Field("theta2_range", "rad", "θ2's range (low, high)", length=2),
+    Field("theta3_range", "rad", "θ3's range (low, high)", length=2),
+)
+
+
+def ik_geometry(params: RobotParams) -> Array:
+    """Return what :func:`ik_core` needs of the arm (:data:`IK_GEOMETRY`)."""
     p = params
-    return (p.r, p.l1, p.l2, p.l3, *p.d1_range, *p.theta2_range, *p.theta3_range)
+    return new(
+        IK_GEOMETRY, r=p.r, l1=p.l1, l2=p.l2, l3=p.l3, d1_range=p.d1_range, theta2_range=p.theta2_range,
+        theta3_range=p.theta3_range,
+    )  # fmt: skip
 
 
-@register_jitable
+@kernel
 def ik_core(
     geo: Any, x: float, y: float, gamma: float, ref2: float, ref3: float, beta: float
 ) -> tuple[bool, float, float, float]:
     """Return (reached, d1, θ2, θ3): :func:`inverse_kinematics_s`'s arithmetic on plain floats,
-    ``geo`` being :func:`ik_geometry`'s (a tuple, or the same numbers in an array where numba
-    runs this compiled: the joint block's). Not reached (False, and zeros) where the wrist is
-    out of the forearm's reach, a joint out of its range, or an input not finite."""
-    r, l1, l2, l3 = geo[0], geo[1], geo[2], geo[3]
-    lo1, hi1, lo2, hi2, lo3, hi3 = geo[4], geo[5], geo[6], geo[7], geo[8], geo[9]
+    ``geo`` being :func:`ik_geometry`'s. Not reached (False, and zeros) where the wrist is out
+    of the forearm's reach, a joint out of its range, or an input not finite."""
+    G = IK_GEOMETRY
+    r, l1, l2, l3 = geo[G.r], geo[G.l1], geo[G.l2], geo[G.l3]
+    lo1, hi1 = geo[G.d1_range], geo[G.d1_range + 1]
+    lo2, hi2 = geo[G.theta2_range], geo[G.theta2_range + 1]
+    lo3, hi3 = geo[G.theta3_range], geo[G.theta3_range + 1]
     cx = x + r * math.sin(gamma)
     cy = y - r * math.cos(gamma)
     th3 = gamma + math.pi - beta

@@ -101,13 +101,13 @@ def scan_surface(
     ``blackout`` = (t_start, t_end) [s] silences every sensor in that interval (a test of the
     estimator's stale handling). The sensors see the wall continued ``past_poles`` [m] beyond
     any end that is a pole (:meth:`~polishbot.environment.Surface.past_poles`), as on a real
-    shell; the scan itself runs along ``surface``. ``compiled=False`` refits the wall with the
-    estimator's numpy reference instead of its compiled kernel.
+    shell; the scan itself runs along ``surface``. ``compiled=False`` runs the rangefinders' and
+    the estimator's kernels in the interpreter.
     """
     cfg = config or ScanConfig()
     geo = geometry or ArrayGeometry()
     spec = sensor or SensorSpec()
-    array = RangefinderArray(surface.past_poles(past_poles), geo, spec, seed=seed)
+    array = RangefinderArray(surface.past_poles(past_poles), geo, spec, seed=seed, compiled=compiled)
     est = WallEstimator(
         estimator or EstimatorConfig(noise_std=max(spec.noise_std, 1e-4)),
         initial_gamma=float(surface.gamma(cfg.margin)),

@@ -84,7 +84,7 @@ def warm_loop() -> None:
     from polishbot.environment import Surface
     from polishbot.planning import Line, Path, PathLimits, plan_path
     from polishbot.robot import RobotParams
-    from polishbot.sim.closed_loop import run_closed_loop
+    from polishbot.sim.loop import run_closed_loop
     from polishbot.sim.plant import ArmPlant
 
     robot = RobotParams()

@@ -54,7 +54,7 @@ def run_one(scenario_json: str) -> dict[str, Any]:
     A job that fails returns a row with ``error`` (the exception's type and message) and
     ``status`` "error" instead of raising: one bad run does not stop the sweep. Pure: the same
     scenario gives the same row, bit for bit, on any worker."""
-    from polishbot.sim.scenario import Scenario
+    from polishbot.sim.job.scenario import Scenario
 
     try:
         scenario = Scenario.from_mapping(json.loads(scenario_json))

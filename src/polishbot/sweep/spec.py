@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from polishbot.errors import ParameterError
-from polishbot.sim.scenario import EMBEDDED, Scenario, embedded_scenario_text
+from polishbot.sim.job.scenario import EMBEDDED, Scenario, embedded_scenario_text
 
 __all__ = ["MAX_RUNS", "Run", "SweepSpec", "load_sweep", "run_digest", "set_dotted", "sweep_from_mapping"]
 

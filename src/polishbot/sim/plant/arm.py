@@ -1,0 +1,410 @@
+"""The continuous plant of the closed loop: the arm's dynamics, the tool–wall contact and the
+wall's flexible mode, integrated by fixed-step RK4 between control samples.
+
+State y (:data:`Y`) = (d1, θ2, θ3, ḋ1, θ̇2, θ̇3, w, ẇ) [m, rad, m/s, rad/s; w the wall mode, m].
+Input: the motor forces u = (F1, u2, u3) of the relative joints [N, N·m], held over each control
+period (zero-order hold), and the deputy body's inputs (:data:`INPUTS`: the shell's rate, the
+runout's shift of the wall). The contact force F on the tool's centre enters the arm as Jᵀ F (J
+the Jacobian of the tool centre, rows x and y), the friction's moment about the centre on the
+wrist's link (θ3's generalized force): friction is taken at the contact point
+(:mod:`polishbot.sim.plant.contact`), the normal force from the scenario's contact law.
+
+Per evaluation: the tool centre and its Jacobian from four sines and cosines, the wall's nearest
+point by a walk that starts at the previous one (the tool moves a fraction of a millimetre per
+step; every ``RESYNC_EVERY`` observations, or after a walk longer than ``MAX_WALK`` segments,
+from the nearest vertex by brute force), the contact and wall-mode forces, and the generated
+``forward_terms`` (:mod:`polishbot.robot._dynamics_generated`) with a closed-form 3×3 solve.
+
+Distance: d is the projection (c − q)·n̂ of the centre on the normal interpolated at its nearest
+wall point q, the signed distance where q lies inside a segment (the walls are 1 mm polylines;
+elsewhere the two differ within the chords' sagitta, micrometres).
+
+The kernels here are the plant's one source: the compiled loop runs them compiled,
+:class:`ArmPlant` compiled or (``compiled=False``) in the interpreter. Their oracles are other
+methods: Pinocchio for the arm's dynamics, SciPy's DOP853 for the integration
+(``tests/sim/test_plant.py``, ``test_replay.py``), the contact's formulas written out in the
+tests. Overflow gives inf or NaN (numpy's error model), which the caller turns into
+:class:`IntegrationError`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from polishbot import plugins
+from polishbot.environment import Surface
+from polishbot.errors import PolishbotError
+from polishbot.kernels import Fn, call, kernel
+from polishbot.layout import Field, layout, new, unpack
+from polishbot.robot import RobotParams, kinetic_energy, potential_energy
+from polishbot.robot import _dynamics_generated as gen
+from polishbot.robot._sym3 import solve_sym3
+from polishbot.sim.plant.contact import ContactParams
+from polishbot.sim.plant.wall import WallModeParams
+
+__all__ = [
+    "ARM", "INPUTS", "MAX_WALK", "OBS", "RESYNC_EVERY", "WORK_ROWS", "Y", "ArmPlant", "IntegrationError",
+    "advance", "non_finite", "observe",
+]  # fmt: skip
+
+Array = npt.NDArray[np.float64]
+#: Longest walk along the wall's segments from the previous nearest one before the brute force.
+MAX_WALK = 64
+#: Observations (control samples) between two restarts of the walk from the nearest vertex.
+RESYNC_EVERY = 10
+#: The rows of :func:`advance`'s scratch: the four stages' derivatives, then the stage's state.
+WORK_ROWS = 5
+
+Y = layout(
+    "plant state",
+    Field("d1", "m", "the big arm's travel"),
+    Field("theta2", "rad", "the forearm's angle from x"),
+    Field("theta3", "rad", "the wrist's (tool axis's) angle from x"),
+    Field("d1_rate", "m/s", "ḋ1"),
+    Field("theta2_rate", "rad/s", "θ̇2"),
+    Field("theta3_rate", "rad/s", "θ̇3"),
+    Field("w", "m", "the wall mode's deflection along its normal"),
+    Field("w_rate", "m/s", "ẇ"),
+)
+ARM = layout(
+    "plant parameters",
+    Field("l1", "m", "the big arm's length"),
+    Field("l2", "m", "the forearm's length"),
+    Field("l3", "m", "the wrist's length"),
+    Field("r", "m", "the tool's radius"),
+    Field("mu", "", "the friction coefficient μ"),
+    Field("v_eps", "m/s", "the friction's regularizing speed v_ε"),
+    Field("ks", "N/m", "the wall mode's stiffness"),
+    Field("cs", "N·s/m", "the wall mode's damping"),
+    Field("ms", "kg", "the wall mode's modal mass"),
+    Field("spindle", "rad/s", "the tool's spin about its axis ω_s"),
+    Field("consts", "", "the dynamics constants (m1, m2, m3, l1, l2, l3, c1, c2, c3, g)", length=10),
+)
+INPUTS = layout(
+    "plant inputs",
+    Field("shell_rate", "rad/s", "the deputy body's φ̇ turning the shell about x, held over a period"),
+    Field("shift", "m", "the wall moved along y (the runout) at the period's start"),
+    Field("shift_rate", "m/s", "its rate through the period"),
+)
+OBS = layout(
+    "plant observation",
+    Field("fn", "N", "the contact's normal force F_n"),
+    Field("delta", "m", "the penetration δ (negative: the gap)"),
+    Field("slip", "m/s", "the contact point's sliding along the wall in the plane"),
+    Field("nx", "", "the wall's normal at the contact, x"),
+    Field("ny", "", "the wall's normal at the contact, y"),
+    Field("px", "m", "the tool centre, x"),
+    Field("py", "m", "the tool centre, y"),
+    Field("fx", "N", "the wall's force on the tool, x (friction included)"),
+    Field("fy", "N", "the wall's force on the tool, y"),
+    Field("moment", "N·m", "the friction's moment about the tool centre"),
+    Field("slip_z", "m/s", "the contact point's sliding out of the plane"),
+    Field("force_z", "N", "the friction on the tool out of the plane"),
+    Field("shell_torque", "N·m", "the torque its reaction puts on the shell about x"),
+)
+
+
+class IntegrationError(PolishbotError, FloatingPointError):
+    """The plant's integration went unstable (a contact or a mode too stiff for the step): the
+    message names the step (``simulation.substeps = "auto"`` keeps a validated scenario stable)."""
+
+
+def non_finite(step: float) -> IntegrationError:
+    """Return the error of a state turned non-finite in integration steps of ``step`` [s]."""
+    return IntegrationError(
+        f"the plant's state became non-finite at step {step:g} s (integration unstable;"
+        ' simulation.substeps = "auto" chooses the steps from the plant\'s physics)'
+    )
+
+
+@kernel
+def nearest_vertex(V: np.ndarray, px: float, py: float) -> int:
+    """Return the index of the vertex nearest to (px, py) (the lowest on a tie)."""
+    best = math.inf
+    bi = 0
+    for i in range(V.shape[0]):
+        dx = px - V[i, 0]
+        dy = py - V[i, 1]
+        d = dx * dx + dy * dy
+        if d < best:
+            best = d
+            bi = i
+    return bi
+
+
+@kernel
+def nearest(
+    V: np.ndarray, T: np.ndarray, px: float, py: float, hint: np.ndarray, exact: bool
+) -> tuple[float, float, float, float]:
+    """Return (qx, qy, n̂x, n̂y): the wall point nearest to (px, py) and the normal there.
+
+    Walks from the previous nearest segment (``hint[0]``, updated) toward the one onto which the
+    point projects inside, then checks the neighbours on both sides so that a vertex between two
+    segments is found; a walk longer than ``MAX_WALK`` starts again from the nearest vertex. The
+    walk finds the nearest point of its stretch of wall; on a wall rougher than the tool another
+    stretch may be nearer, so with ``exact`` it starts from the nearest vertex instead.
+    """
+    last = V.shape[0] - 2
+    i = hint[0]
+    if i < 0 or exact:
+        i = min(nearest_vertex(V, px, py), last)
+    came = 0
+    walked = True
+    for _ in range(MAX_WALK):
+        ax, ay = V[i, 0], V[i, 1]
+        bx, by = V[i + 1, 0], V[i + 1, 1]
+        ex, ey = bx - ax, by - ay
+        u = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
+        if u < 0.0 and i > 0 and came != 1:
+            i, came = i - 1, -1
+        elif u > 1.0 and i < last and came != -1:
+            i, came = i + 1, 1
+        else:
+            walked = False
+            break  # inside, at an end, or at a convex vertex (the walk would turn back)
+    if walked:
+        i = min(nearest_vertex(V, px, py), last)
+    best = math.inf
+    bi, bu = i, 0.0
+    for j in range(max(i - 1, 0), min(i + 1, last) + 1):
+        ax, ay = V[j, 0], V[j, 1]
+        bx, by = V[j + 1, 0], V[j + 1, 1]
+        ex, ey = bx - ax, by - ay
+        u = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
+        u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+        dx, dy = px - ax - u * ex, py - ay - u * ey
+        d = dx * dx + dy * dy
+        if d < best:
+            best, bi, bu = d, j, u
+    hint[0] = bi
+    ax, ay = V[bi, 0], V[bi, 1]
+    bx, by = V[bi + 1, 0], V[bi + 1, 1]
+    tx = T[bi, 0] + bu * (T[bi + 1, 0] - T[bi, 0])
+    ty = T[bi, 1] + bu * (T[bi + 1, 1] - T[bi, 1])
+    norm = math.sqrt(tx * tx + ty * ty)  # not hypot, whose last bit differs between libms
+    tx, ty = tx / norm, ty / norm
+    return ax + bu * (bx - ax), ay + bu * (by - ay), ty, -tx
+
+
+@kernel
+def contact(
+    y: np.ndarray, s2: float, c2: float, s3: float, c3: float, P: np.ndarray, inputs: np.ndarray,
+    cp: np.ndarray, law: Any, V: np.ndarray, T: np.ndarray, hint: np.ndarray, exact: bool, tau: float,
+    obs: np.ndarray,
+) -> None:  # fmt: skip
+    """Fill ``obs`` (:data:`OBS`) with the contact at state y, ``tau`` [s] into the period, the
+    normal force from the contact law ``law`` with its parameters ``cp``."""
+    th3d, w, wd = y[Y.theta3_rate], y[Y.w], y[Y.w_rate]
+    d1d, th2d = y[Y.d1_rate], y[Y.theta2_rate]
+    l2, l3, r = P[ARM.l2], P[ARM.l3], P[ARM.r]
+    px = y[Y.d1] + P[ARM.l1] + l2 * c2 + l3 * c3
+    py = l2 * s2 + l3 * s3
+    vx = d1d - l2 * s2 * th2d - l3 * s3 * th3d
+    vy = l2 * c2 * th2d + l3 * c3 * th3d
+    dy0, vyw = inputs[INPUTS.shift], inputs[INPUTS.shift_rate]
+    dy = dy0 + vyw * tau
+    qx, qy, nx, ny = nearest(V, T, px, py - dy, hint, exact)
+    qy += dy
+    dist = (px - qx) * nx + (py - qy) * ny - w
+    delta = r - dist
+    fx = fy = fn = slip = fz = vz = moment = 0.0
+    pcy = 0.0
+    if delta > 0.0:
+        vn = vx * nx + (vy - vyw) * ny - wd
+        fn = law(cp, delta, -vn)
+        tx, ty = -ny, nx
+        # The contact point's sliding: the centre's less the tool's rotation (r θ̇3 along t̂);
+        # out of the plane the spindle's surface, less the wall turning with the shell.
+        slip = vx * tx + (vy - vyw) * ty - r * th3d
+        pcy = py - r * ny
+        vz = -inputs[INPUTS.shell_rate] * pcy
+        if P[ARM.spindle] > 0.0:
+            vz -= P[ARM.spindle] * r * (c3 * ny - s3 * nx)
+        root = math.sqrt(slip * slip + vz * vz + P[ARM.v_eps] * P[ARM.v_eps])
+        ft = -P[ARM.mu] * fn * slip / root
+        fz = -P[ARM.mu] * fn * vz / root
+        fx, fy = fn * nx + ft * tx, fn * ny + ft * ty
+        moment = -r * ft
+    obs[OBS.fn], obs[OBS.delta], obs[OBS.slip], obs[OBS.nx], obs[OBS.ny] = fn, delta, slip, nx, ny
+    obs[OBS.px], obs[OBS.py], obs[OBS.fx], obs[OBS.fy], obs[OBS.moment] = px, py, fx, fy, moment
+    obs[OBS.slip_z], obs[OBS.force_z], obs[OBS.shell_torque] = vz, fz, -pcy * fz
+
+
+@kernel
+def rhs(
+    y: np.ndarray, u: np.ndarray, P: np.ndarray, inputs: np.ndarray, cp: np.ndarray, law: Any,
+    V: np.ndarray, T: np.ndarray, hint: np.ndarray, tau: float, obs: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """Fill ``out`` with ẏ at state y and motor forces u, ``tau`` [s] into the period."""
+    th2, th3 = y[Y.theta2], y[Y.theta3]
+    l2, l3 = P[ARM.l2], P[ARM.l3]
+    s2, c2, s3, c3 = math.sin(th2), math.cos(th2), math.sin(th3), math.cos(th3)
+    contact(y, s2, c2, s3, c3, P, inputs, cp, law, V, T, hint, False, tau, obs)
+    fx, fy, fn, moment = obs[OBS.fx], obs[OBS.fy], obs[OBS.fn], obs[OBS.moment]
+    # Generalized forces: motors (relative joints) plus Jᵀ F of the contact at the tool's centre,
+    # and the friction's moment about the centre on the wrist (θ3 absolute).
+    t1 = u[0] + fx
+    t2 = u[1] - u[2] + (-l2 * s2) * fx + (l2 * c2) * fy
+    t3 = u[2] + (-l3 * s3) * fx + (l3 * c3) * fy + moment
+    c = ARM.consts
+    m11, m12, m13, m22, m23, m33, h1, h2, h3 = gen.forward_terms_s(
+        P[c], P[c + 1], P[c + 2], P[c + 3], P[c + 4], P[c + 5], P[c + 6], P[c + 7], P[c + 8], P[c + 9],
+        y[Y.d1], th2, th3, y[Y.d1_rate], y[Y.theta2_rate], y[Y.theta3_rate],
+    )  # fmt: skip
+    a1, a2, a3 = solve_sym3(m11, m12, m13, m22, m23, m33, t1 - h1, t2 - h2, t3 - h3)
+    out[Y.d1], out[Y.theta2], out[Y.theta3] = y[Y.d1_rate], y[Y.theta2_rate], y[Y.theta3_rate]
+    out[Y.d1_rate], out[Y.theta2_rate], out[Y.theta3_rate] = a1, a2, a3
+    out[Y.w] = y[Y.w_rate]
+    out[Y.w_rate] = (-P[ARM.ks] * y[Y.w] - P[ARM.cs] * y[Y.w_rate] - fn) / P[ARM.ms]
+
+
+@kernel
+def observe(
+    y: np.ndarray, P: np.ndarray, inputs: np.ndarray, cp: np.ndarray, law: Any, V: np.ndarray,
+    T: np.ndarray, hint: np.ndarray, exact: bool, obs: np.ndarray,
+) -> None:  # fmt: skip
+    """Fill ``obs`` (:data:`OBS`) with the observation at state y, at the period's start."""
+    th2, th3 = y[Y.theta2], y[Y.theta3]
+    s2, c2, s3, c3 = math.sin(th2), math.cos(th2), math.sin(th3), math.cos(th3)
+    contact(y, s2, c2, s3, c3, P, inputs, cp, law, V, T, hint, exact, 0.0, obs)
+
+
+@kernel
+def advance(
+    y: np.ndarray, u: np.ndarray, dt: float, substeps: int, P: np.ndarray, inputs: np.ndarray,
+    cp: np.ndarray, law: Any, V: np.ndarray, T: np.ndarray, hint: np.ndarray, W: np.ndarray,
+    obs: np.ndarray,
+) -> None:  # fmt: skip
+    """Advance y in place by ``dt`` [s] of RK4 in ``substeps`` steps, u held; W (WORK_ROWS × 8)
+    and ``obs`` are its scratch."""
+    h = dt / substeps
+    tmp = W[4]
+    n_y = y.shape[0]
+    for i in range(substeps):
+        t0 = i * h
+        for stage in range(4):  # one call of the right-hand side
+            if stage == 0:
+                tau = t0
+                for n in range(n_y):
+                    tmp[n] = y[n]
+            else:
+                w = h if stage == 3 else 0.5 * h
+                for n in range(n_y):
+                    tmp[n] = y[n] + w * W[stage - 1, n]
+                tau = t0 + w
+            rhs(tmp, u, P, inputs, cp, law, V, T, hint, tau, obs, W[stage])
+        for n in range(n_y):
+            y[n] = y[n] + (h / 6.0) * (W[0, n] + 2.0 * W[1, n] + 2.0 * W[2, n] + W[3, n])
+
+
+class ArmPlant:
+    """The arm on its wall, stepped by RK4 (:func:`advance`) and observed (:func:`observe`),
+    compiled or (``compiled=False``) in the interpreter: the same kernels the loop runs.
+
+    ``inputs`` (:data:`INPUTS`) holds the deputy body's inputs for the next step; ``obs`` the
+    last observation (:data:`OBS`)."""
+
+    def __init__(
+        self,
+        robot: RobotParams,
+        surface: Surface,
+        contact: ContactParams | None = None,
+        wall_mode: WallModeParams | None = None,
+        spindle_rpm: float = 0.0,
+        compiled: bool = True,
+    ) -> None:
+        self.robot = robot
+        self.surface = surface
+        self.contact = contact or ContactParams()
+        self.wall_mode = wall_mode or WallModeParams()
+        #: The tool's spin about its axis ω_s [rad/s] (``[tool] spindle_rpm``).
+        self.spindle = float(spindle_rpm) * 2.0 * math.pi / 60.0
+        self.compiled = compiled
+        self.law = plugins.contact_law(self.contact.law)
+        wm = self.wall_mode
+        self.params = new(
+            ARM, l1=robot.l1, l2=robot.l2, l3=robot.l3, r=robot.r, mu=self.contact.friction,
+            v_eps=self.contact.slip_velocity, ks=wm.stiffness, cs=wm.damping, ms=wm.modal_mass,
+            spindle=self.spindle, consts=robot.dynamics_constants,
+        )  # fmt: skip
+        self.law_params = np.ascontiguousarray(self.law.build(self.contact), dtype=np.float64)
+        self.inputs = new(INPUTS)
+        self.vertices = np.ascontiguousarray(surface.vertices, dtype=np.float64)
+        self.tangents = np.ascontiguousarray(surface.tangents, dtype=np.float64)
+        self.hint = np.array([-1], dtype=np.int64)
+        self.obs = new(OBS)
+        self.observed = -1
+        self._work = np.empty((WORK_ROWS, 8))
+        self._scratch = new(OBS)
+
+    def depth(self, force: float) -> float:
+        """Return the contact law's penetration holding ``force`` [N] at rest [m]."""
+        return float(self.law.depth(self.law_params, float(force)))
+
+    def _fn(self) -> Fn:
+        return Fn(plugins.CONTACT_FORCE, self.law.force)
+
+    @staticmethod
+    def _state(y: Any) -> Array:
+        arr = np.ascontiguousarray(y, dtype=np.float64)
+        if arr.shape != (8,):
+            raise ValueError(f"the plant's state has 8 entries, not {arr.size}")
+        return arr.copy()
+
+    def observe(self, y: Any) -> tuple[float, float, float, float, float]:
+        """Return (F_n [N], n̂_x, n̂_y, tool centre x, y [m]) at state y; ``obs`` then holds the
+        whole observation. Every ``RESYNC_EVERY`` calls the nearest point is searched afresh."""
+        self.observed += 1
+        exact = self.observed % RESYNC_EVERY == 0
+        call(
+            observe, self._state(y), self.params, self.inputs, self.law_params, self._fn(), self.vertices,
+            self.tangents, self.hint, exact, self.obs, compiled=self.compiled,
+        )  # fmt: skip
+        o = self.obs
+        return float(o[OBS.fn]), float(o[OBS.nx]), float(o[OBS.ny]), float(o[OBS.px]), float(o[OBS.py])
+
+    def outputs(self, y: Any) -> dict[str, float]:
+        """Return the observation at state y by field (:data:`OBS`), the walk's state kept."""
+        hint = self.hint.copy()
+        obs = new(OBS)
+        call(
+            observe, self._state(y), self.params, self.inputs, self.law_params, self._fn(), self.vertices,
+            self.tangents, hint, True, obs, compiled=self.compiled,
+        )  # fmt: skip
+        return unpack(OBS, obs)
+
+    def step(self, y: Any, u: Any, dt: float, substeps: int = 4) -> Array:
+        """Return the state after ``dt`` seconds of RK4 in ``substeps`` equal steps, u held;
+        raise :class:`IntegrationError` if it turns non-finite."""
+        if not (isinstance(substeps, int) and substeps >= 1) or not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt = {dt!r} must be finite and > 0 and substeps = {substeps!r} an integer >= 1")
+        state = self._state(y)
+        uu = np.ascontiguousarray(u, dtype=np.float64)
+        if uu.shape != (3,):
+            raise ValueError(f"the motor forces are 3, not {uu.size}")
+        call(
+            advance, state, uu.copy(), float(dt), int(substeps), self.params, self.inputs, self.law_params,
+            self._fn(), self.vertices, self.tangents, self.hint, self._work, self._scratch,
+            compiled=self.compiled,
+        )  # fmt: skip
+        if not np.isfinite(state).all():
+            raise non_finite(dt / substeps)
+        return state
+
+    def energy(self, y: Any) -> float:
+        """Return the mechanical energy: arm K + P, the contact's spring ½kδ² (the linear law's),
+        the wall mode's [J]."""
+        yy = self._state(y)
+        q, qd = yy[0:3], yy[3:6]
+        e = float(kinetic_energy(self.robot, q, qd)) + float(potential_energy(self.robot, q))
+        delta = self.outputs(yy)["delta"]
+        if delta > 0:
+            e += 0.5 * self.contact.stiffness * delta * delta
+        w, wd = float(yy[6]), float(yy[7])
+        wm = self.wall_mode
+        e += 0.5 * wm.stiffness * w * w + 0.5 * wm.modal_mass * wd * wd
+        return e
