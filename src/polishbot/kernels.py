@@ -49,11 +49,17 @@ class CompileError(PolishbotError):
     """numba could not compile a kernel: the message names it and numba's reason, in one line."""
 
 
-def kernel(fn: F) -> F:
+def kernel(fn: F | None = None, *, inline: bool = False) -> Any:
     """Return ``fn`` marked as a kernel: run as it is by the interpreter, compiled by numba
-    into the compiled entries that call it."""
-    register_jitable(fn)
-    return fn
+    into the compiled entries that call it. ``@kernel(inline=True)``: numba inlines it where it is
+    called (numba's own IR inlining: a small kernel called on the hot path then costs no call, and
+    no counting of its arrays' references)."""
+
+    def mark(f: F) -> F:
+        register_jitable(inline="always" if inline else "never")(f)
+        return f
+
+    return mark(fn) if fn is not None else mark
 
 
 @functools.cache

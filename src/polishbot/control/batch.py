@@ -1,9 +1,10 @@
-"""Vectorized closed loops: many parameter sets of one controller on one plant at once.
+"""Many parameter sets of one controller on one plant at once: the example's closed loop
+(:func:`polishbot.control.example.closed_loop`, the same kernel) run row by row, compiled.
 
 Used by ``polishbot tune`` (differential evolution evaluates a whole population per call) and
-for sweeps. Each row of the parameter arrays is one controller; the loop runs the same
-reference for every row, with the default reading of :mod:`polishbot.control.hsic`. The results
-equal the scalar controllers' row by row (tested to 1e-12).
+for sweeps. Each row of the parameter arrays is one controller of the kind (its module's
+``params``), the reading of :mod:`polishbot.control.hsic` its default; the loop runs the same
+reference for every row.
 """
 
 from __future__ import annotations
@@ -14,8 +15,13 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+from polishbot import plugins
+from polishbot.control import extended, hsic, pid
+from polishbot.control.example import closed_loop
 from polishbot.control.plant import DiscretePlant
 from polishbot.errors import ParameterError
+from polishbot.kernels import Fn, call, kernel
+from polishbot.layout import spec
 
 __all__ = ["PARAMETERS", "simulate_batch"]
 
@@ -54,6 +60,39 @@ def _columns(kind: str, params: Mapping[str, Any]) -> dict[str, Array]:
     return out
 
 
+def _row(kind: str, c: dict[str, Array], i: int, dt: float) -> Array:
+    """Return row i's parameters' array of the controller ``kind``."""
+    v = {k: float(x[i]) for k, x in c.items()}
+    if kind == "pid":
+        return pid.params(v["kp"], v["ki"], v["kd"], dt, v["u_max"])
+    e = (v["e1"], v["e2"], v["e3"], v["e4"])
+    de = (v["de1"], v["de2"], v["de3"], v["de4"])
+    try:
+        if kind == "hsic":
+            return hsic.params(v["kp"], v["ki"], v["kd"], dt, v["u_max"], e, de)
+        gains = {"pd": (v["kp_pd"], 0.0, v["kd_pd"]), "p": (v["kp_p"], 0.0, 0.0)}
+        return extended.params(
+            v["kp"], v["ki"], v["kd"], dt, v["u_max"], e, de, gains, v["memory_gain"], v["memory_decay"],
+            round(v["inhibit_samples"]),
+        )  # fmt: skip
+    except ParameterError as exc:
+        raise ParameterError(exc.field, f"row {i}: {exc.value!r}", exc.rule) from None
+
+
+@kernel
+def closed_loops(
+    b: Array, a: Array, r: Array, P: Array, S: Array, update: Any, reset: Any, mode_slot: int, errors: Array,
+) -> None:  # fmt: skip
+    """Run :func:`~polishbot.control.example.closed_loop` for each row of ``P`` (state ``S``),
+    its errors r − y into the row of ``errors``."""
+    n = r.shape[0]
+    y, u, mode = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(P.shape[0]):
+        closed_loop(b, a, r, P[i], S[i], update, reset, mode_slot, y, u, mode)
+        for k in range(n):
+            errors[i, k] = r[k] - y[k]
+
+
 def simulate_batch(
     kind: Kind,
     params: Mapping[str, Any],
@@ -67,7 +106,8 @@ def simulate_batch(
     ----------
     kind : {"pid", "hsic", "extended-hsic"}
         The controller; its parameters are listed in ``PARAMETERS[kind]`` (thresholds as
-        e1..e4 and de1..de4; the extended controller's PID mode uses kp, ki, kd).
+        e1..e4 and de1..de4; the extended controller's PID mode uses kp, ki, kd, its PD mode
+        kp_pd and kd_pd, its P mode kp_p).
     params : mapping of name to array_like of shape (N,) or scalar
     plant : DiscretePlant
         Strictly proper (b_0 = 0), as in the scalar loop.
@@ -75,98 +115,18 @@ def simulate_batch(
         r(k) for k = 1..n.
     """
     c = _columns(kind, params)
-    r = np.asarray(reference, dtype=np.float64)
+    r = np.ascontiguousarray(reference, dtype=np.float64)
     if r.ndim != 1 or not np.isfinite(r).all():
         raise ParameterError("reference", "array", "must be a finite 1-D sequence")
+    reg = plugins.controller(kind)
     n_rows = c["kp"].size
-    dt = plant.dt
-    order = plant.order
-    b = plant.num.tolist()
-    a = plant.den.tolist()
-    u_hist = [np.zeros(n_rows) for _ in range(order)]  # u(k−1), ..., u(k−order)
-    y_hist = [np.zeros(n_rows) for _ in range(order)]
-    e_prev = np.zeros(n_rows)
-    integral = np.zeros(n_rows)
-    u_prev = np.zeros(n_rows)
-    kp, ki, kd_dt, umax = c["kp"], c["ki"], c["kd"] / dt, c["u_max"]
-    abs_err = np.zeros(n_rows)
-    errors = np.empty((n_rows, r.size)) if return_errors else None
-    extended = kind == "extended-hsic"
-    if kind != "pid":
-        e1, e2, e3, e4 = c["e1"], c["e2"], c["e3"], c["e4"]
-        d1, d2, d3, d4 = c["de1"], c["de2"], c["de3"], c["de4"]
-        bad = ~((e1 > e2) & (e2 > e3) & (e3 > e4) & (e4 > 0) & (d1 > d2) & (d2 > d3) & (d3 > d4) & (d4 > 0))
-        if bad.any():
-            raise ParameterError(
-                "thresholds", f"row {int(np.flatnonzero(bad)[0])}", "must be strictly decreasing and > 0"
-            )
-    if extended:
-        kp_pd, kd_pd_dt, kp_p = c["kp_pd"], c["kd_pd"] / dt, c["kp_p"]
-        km, lam = c["memory_gain"], c["memory_decay"]
-        inhibit_n = np.round(c["inhibit_samples"])
-        memory = np.zeros(n_rows)
-        growing = np.zeros(n_rows, dtype=bool)
-        inhibit_left = np.zeros(n_rows)
-    for k in range(r.size):
-        y = np.zeros(n_rows)
-        for i in range(order):
-            y += b[i + 1] * u_hist[i] - a[i + 1] * y_hist[i]
-        e = r[k] - y
-        de = e - e_prev
-        integral += e * dt
-        if kind == "pid":
-            u = np.clip(kp * e + ki * integral + kd_dt * de, -umax, umax)
-        else:
-            ae = np.abs(e)
-            ar = np.abs(de)
-            q1 = e * de <= 0.0
-            q2, q3, q4, q5 = ae >= e1, ae >= e2, ae >= e3, ae >= e4
-            q6, q7, q8, q9 = ar >= d1, ar >= d2, ar >= d3, ar >= d4
-            m_bang = q2
-            m_pid = ~q2 & ~q1
-            rest = ~q2 & q1
-            m_p = rest & ((q5 & ~q8) | (q4 & ~q7 & q8) | (q3 & ~q6 & q7))
-            rest &= ~m_p
-            m_pd = rest & ((q3 & q6) | (~q3 & q7) | (~q4 & ~q7 & q8) | (~q5 & ~q8 & q9))
-            m_hold = rest & ~m_pd
-            if not extended:
-                p_term = kp * e
-                pd_term = p_term + kd_dt * de
-                u = (
-                    m_bang * (np.sign(e) * umax)
-                    + m_pid * (pd_term + ki * integral)
-                    + m_pd * pd_term
-                    + m_p * p_term
-                    + m_hold * u_prev
-                )
-            else:
-                now_growing = e * de > 0.0
-                peak = growing & ~now_growing & (e_prev != 0.0)
-                memory = np.where(peak, lam * memory + e_prev, memory)
-                inhibit_left = np.where(peak, inhibit_n, inhibit_left)
-                growing = now_growing
-                u_pid = kp * e + kd_dt * de + ki * integral + km * kp * memory
-                u_pd = kp_pd * e + kd_pd_dt * de + km * kp_pd * memory
-                u_p = kp_p * e + km * kp_p * memory
-                inhibit = (m_pd | m_p) & (inhibit_left > 0)
-                inhibit_left = inhibit_left - inhibit
-                m_pd_eff = m_pd & ~inhibit
-                m_p_eff = m_p & ~inhibit
-                u = (
-                    m_bang * (np.sign(e) * umax)
-                    + m_pid * u_pid
-                    + m_pd_eff * u_pd
-                    + m_p_eff * u_p
-                    + (m_hold | inhibit) * u_prev
-                )
-            u = np.minimum(np.maximum(u, -umax), umax)
-        abs_err += np.abs(e)
-        if errors is not None:
-            errors[:, k] = e
-        e_prev = e
-        u_prev = u
-        u_hist = [u, *u_hist[:-1]]
-        y_hist = [y, *y_hist[:-1]]
-    if errors is not None:
+    P = np.ascontiguousarray(np.stack([_row(kind, c, i, plant.dt) for i in range(n_rows)]))
+    S = np.zeros((n_rows, spec(reg.state).size))
+    errors = np.empty((n_rows, r.size))
+    call(
+        closed_loops, plant.num, plant.den, r, P, S, Fn(plugins.CONTROLLER_UPDATE, reg.update),
+        Fn(plugins.CONTROLLER_RESET, reg.reset), spec(reg.state).start("mode"), errors,
+    )  # fmt: skip
+    if return_errors:
         return errors
-    return abs_err / r.size
+    return np.mean(np.abs(errors), axis=1)  # type: ignore[no-any-return]

@@ -19,11 +19,14 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import brentq
 
-from polishbot.control.base import Controller
+from polishbot import plugins
+from polishbot.control.base import KernelController
 from polishbot.control.hsic import HSIC
 from polishbot.control.pid import PID
-from polishbot.control.plant import DiscretePlant
+from polishbot.control.plant import DiscretePlant, difference_output, difference_push
 from polishbot.errors import ParameterError
+from polishbot.kernels import Fn, call, kernel
+from polishbot.layout import spec
 
 __all__ = [
     "PAPER",
@@ -32,6 +35,7 @@ __all__ = [
     "paper_controllers",
     "paper_plant",
     "reference_signal",
+    "closed_loop",
     "reproduce_hsic",
     "run_loop",
 ]
@@ -91,7 +95,7 @@ def paper_plant() -> DiscretePlant:
     return DiscretePlant.from_transfer_function(PAPER.num, PAPER.den, PAPER.dt)
 
 
-def paper_controllers() -> dict[str, Controller]:
+def paper_controllers() -> dict[str, KernelController]:
     """Return the paper's PID and HSIC with the printed parameters."""
     p = PAPER
     return {
@@ -117,25 +121,40 @@ class LoopResult:
         return float(np.mean(np.abs(self.e)))
 
 
-def run_loop(controller: Controller, plant: DiscretePlant, reference: Any) -> LoopResult:
-    """Return the closed loop of ``controller`` on ``plant`` following ``reference`` r(1..N)."""
-    r = np.asarray(reference, dtype=np.float64)
-    controller.reset()
-    plant.reset()
+@kernel
+def closed_loop(
+    b: Array, a: Array, r: Array, cp: Array, cs: Array, update: Any, reset: Any, mode_slot: int,
+    y_out: Array, u_out: Array, mode_out: Array,
+) -> None:  # fmt: skip
+    """Run the controller (``update``, ``reset`` on its parameters ``cp`` and state ``cs``) on the
+    plant of eq. (21) (``b``, ``a``) from rest, following r(1..N): y(k) from the past, then
+    u(k) = update(r(k) − y(k)); into ``y_out``, ``u_out`` and the modes' codes ``mode_out``."""
+    reset(cp, cs)
+    order = a.shape[0] - 1
+    u_hist, y_hist = np.zeros(order + 1), np.zeros(order)
+    for k in range(r.shape[0]):
+        yk = difference_output(b, a, u_hist, y_hist)
+        uk = update(cp, cs, r[k] - yk)
+        difference_push(u_hist, y_hist, uk, yk)
+        y_out[k], u_out[k], mode_out[k] = yk, uk, cs[mode_slot]
+
+
+def run_loop(controller: KernelController, plant: DiscretePlant, reference: Any, compiled: bool = False) -> LoopResult:
+    """Return the closed loop of ``controller`` on ``plant`` following ``reference`` r(1..N)
+    (:func:`closed_loop`, in the interpreter, or compiled)."""
+    r = np.ascontiguousarray(reference, dtype=np.float64)
+    reg = controller.registration
     n = r.size
-    y = np.empty(n)
-    u = np.empty(n)
-    modes = []
-    rl = r.tolist()
-    for k in range(n):
-        yk = plant.output()
-        uk = controller.update(rl[k] - yk)
-        plant.push(uk)
-        y[k] = yk
-        u[k] = uk
-        modes.append(controller.mode)
+    y, u, mode = np.empty(n), np.empty(n), np.empty(n)
+    call(
+        closed_loop, plant.num, plant.den, r, controller.params, controller.state,
+        Fn(plugins.CONTROLLER_UPDATE, reg.update), Fn(plugins.CONTROLLER_RESET, reg.reset),
+        spec(reg.state).start("mode"), y, u, mode, compiled=compiled,
+    )  # fmt: skip
+    plant.reset()
     t: Array = np.arange(1, n + 1, dtype=np.float64) * plant.dt
-    return LoopResult(t, r, y, r - y, u, tuple(modes))
+    names = np.array(reg.modes)[mode.astype(np.int64)]
+    return LoopResult(t, r, y, r - y, u, tuple(names.tolist()))
 
 
 def _mae(name: str, reference: str, amplitude: float) -> float:

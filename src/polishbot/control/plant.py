@@ -10,8 +10,9 @@ import numpy.typing as npt
 
 from polishbot.control.base import check_positive
 from polishbot.errors import ParameterError
+from polishbot.kernels import kernel
 
-__all__ = ["DiscretePlant"]
+__all__ = ["DiscretePlant", "difference_output", "difference_push"]
 
 Array = npt.NDArray[np.float64]
 
@@ -66,26 +67,20 @@ class DiscretePlant:
 
     def reset(self) -> None:
         """Zero the past inputs and outputs."""
-        self._u = [0.0] * (self.order + 1)  # u(k−1), u(k−2), ...
-        self._y = [0.0] * self.order  # y(k−1), y(k−2), ...
+        self._u = np.zeros(self.order + 1)  # u(k−1), u(k−2), ...
+        self._y = np.zeros(self.order)  # y(k−1), y(k−2), ...
         self._y_now: float | None = None
-        self._b = self.num.tolist()
-        self._a = self.den.tolist()
 
     def output(self) -> float:
         """Return y(k) from the stored past inputs u(k−1..) and outputs y(k−1..) (b_0 = 0)."""
-        y = 0.0
-        b, a, u, yp = self._b, self._a, self._u, self._y
-        for i in range(1, self.order + 1):
-            y += b[i] * u[i - 1] - a[i] * yp[i - 1]
+        y = float(difference_output(self.num, self.den, self._u, self._y))
         self._y_now = y
         return y
 
     def push(self, u: float) -> None:
         """Store u(k) and y(k) and advance to sample k + 1."""
         y = self._y_now if self._y_now is not None else self.output()
-        self._u = [float(u), *self._u[:-1]]
-        self._y = [y, *self._y[:-1]] if self.order else []
+        difference_push(self._u, self._y, float(u), y)
         self._y_now = None
 
     def simulate(self, u: Any) -> Array:
@@ -99,3 +94,25 @@ class DiscretePlant:
 
     def __repr__(self) -> str:
         return f"DiscretePlant(num={self.num.tolist()}, den={self.den.tolist()}, dt={self.dt})"
+
+
+@kernel
+def difference_output(b: Array, a: Array, u: Array, y: Array) -> float:
+    """Return y(k) = Σ_{i>=1} b_i u(k−i) − a_i y(k−i) of eq. (21) (b_0 = 0) from the past inputs
+    ``u`` (u(k−1), u(k−2), ...) and outputs ``y``."""
+    out = 0.0
+    for i in range(1, a.shape[0]):
+        out += b[i] * u[i - 1] - a[i] * y[i - 1]
+    return out
+
+
+@kernel
+def difference_push(u: Array, y: Array, uk: float, yk: float) -> None:
+    """Shift the past: u(k) and y(k) become the newest of ``u`` and ``y``."""
+    for i in range(u.shape[0] - 1, 0, -1):
+        u[i] = u[i - 1]
+    u[0] = uk
+    for i in range(y.shape[0] - 1, 0, -1):
+        y[i] = y[i - 1]
+    if y.shape[0] > 0:
+        y[0] = yk

@@ -55,7 +55,7 @@ Array = npt.NDArray[np.float64]
 TOUCH_SIGMA_OFFSET = 5e-5
 TOUCH_SIGMA_ANGLE = 0.003
 #: Rows of the log per return of the kernel (and per call of ``progress``).
-CHUNK_ROWS = 1000
+CHUNK_ROWS = 8192
 #: Rows of the log made room for beyond the plan's and the retract's, for the approach (more are
 #: added when it takes longer).
 SPARE_ROWS = 4 * CHUNK_ROWS
@@ -340,13 +340,13 @@ def _estimates(
     valid replaced by the last valid answer (before the first: zeros and the drawing's γ), so
     that no NaN is logged."""
     cols = table(QUERY, q)
-    valid, point, gamma = cols["valid"], cols["point"].copy(), cols["gamma"].copy()
-    last_p, last_g = np.zeros(2), float(gam[0])
-    for i in range(len(q)):
-        if valid[i]:
-            last_p, last_g = point[i].copy(), float(gamma[i])
-        else:
-            point[i], gamma[i] = last_p, last_g
+    valid = cols["valid"]
+    # Each row's last valid row (−1 before the first): its answer is the row's.
+    last = np.maximum.accumulate(np.where(valid, np.arange(len(q)), -1)) if len(q) else np.zeros(0, dtype=np.int64)
+    held = np.maximum(last, 0)
+    before = last < 0
+    point = np.where(before[:, None], 0.0, cols["point"][held])
+    gamma = np.where(before, float(gam[0]), cols["gamma"][held])
     return cols["k"], valid, cols["stale"], point, gamma, cols["taken"]
 
 

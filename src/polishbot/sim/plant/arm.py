@@ -136,7 +136,7 @@ def nearest_vertex(V: np.ndarray, px: float, py: float) -> int:
     return bi
 
 
-@kernel
+@kernel(inline=True)
 def nearest(
     V: np.ndarray, T: np.ndarray, px: float, py: float, hint: np.ndarray, exact: bool
 ) -> tuple[float, float, float, float]:
@@ -190,7 +190,7 @@ def nearest(
     return ax + bu * (bx - ax), ay + bu * (by - ay), ty, -tx
 
 
-@kernel
+@kernel(inline=True)
 def contact(
     y: np.ndarray, s2: float, c2: float, s3: float, c3: float, P: np.ndarray, inputs: np.ndarray,
     cp: np.ndarray, law: Any, V: np.ndarray, T: np.ndarray, hint: np.ndarray, exact: bool, tau: float,
@@ -234,7 +234,7 @@ def contact(
     obs[OBS.slip_z], obs[OBS.force_z], obs[OBS.shell_torque] = vz, fz, -pcy * fz
 
 
-@kernel
+@kernel(inline=True)
 def rhs(
     y: np.ndarray, u: np.ndarray, P: np.ndarray, inputs: np.ndarray, cp: np.ndarray, law: Any,
     V: np.ndarray, T: np.ndarray, hint: np.ndarray, tau: float, obs: np.ndarray, out: np.ndarray,
