@@ -6,6 +6,8 @@ import os
 
 import pytest
 
+import polishbot  # noqa: F401  (first: it names numba's cache folder before numba is imported)
+
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Under mutation testing (mutmut names the mutant in ``MUTANT_UNDER_TEST`` and stops at the

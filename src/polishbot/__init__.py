@@ -13,9 +13,18 @@ The package follows the parts of the system, each a subpackage whose dependencie
     cli          the ``polishbot`` command                                (presentation)
 
 SI units and radians are used everywhere inside; :mod:`polishbot.units` converts at the edges.
+
+The numeric core needs numpy, scipy, pydantic and numba (which compiles its kernels,
+:mod:`polishbot.kernels`); the file formats, plots and the command load only where used.
 """
 
 from importlib.metadata import PackageNotFoundError, version
+
+from polishbot import _numba_cache
+
+# numba's cache folder is named after these sources before numba is imported, so that a kernel
+# is never loaded compiled from sources that have changed since (polishbot._numba_cache).
+_numba_cache.configure()
 
 try:
     __version__ = version("polishbot")

@@ -51,12 +51,12 @@ class CompileError(PolishbotError):
 
 def kernel(fn: F | None = None, *, inline: bool = False) -> Any:
     """Return ``fn`` marked as a kernel: run as it is by the interpreter, compiled by numba
-    into the compiled entries that call it. ``@kernel(inline=True)``: numba inlines it where it is
-    called (numba's own IR inlining: a small kernel called on the hot path then costs no call, and
-    no counting of its arrays' references)."""
+    into the compiled entries that call it. ``@kernel(inline=True)``: it is compiled inline where
+    it is called (numba's ``forceinline``, LLVM's ``alwaysinline``: a small kernel on the hot path
+    then costs no call, nor the counting of its arrays' references, and little compile time)."""
 
     def mark(f: F) -> F:
-        register_jitable(inline="always" if inline else "never")(f)
+        register_jitable(forceinline=True)(f) if inline else register_jitable(f)
         return f
 
     return mark(fn) if fn is not None else mark

@@ -43,7 +43,7 @@ def needed() -> bool:
 
 
 def warm_motion() -> None:
-    """Compile the loop (a short pass without sensing), the plant, every registered
+    """Compile the loop with the plant in it (a short pass without sensing), every registered
     controller's, limit's and contact law's functions, the planner and the wall's nearest points."""
     from polishbot import plugins
     from polishbot.control import HSIC
@@ -61,9 +61,6 @@ def warm_motion() -> None:
     hsic = HSIC(6.5, 165.0, 0.0, 1e-3, 20.0, (8.9, 3.0, 0.9, 0.09), (5.0, 2.0, 0.5, 0.1))
     limits = SupervisorLimits(1e3, 1.0, 1.6, 1.0, (robot.d1_range, robot.theta2_range, robot.theta3_range))
     run_closed_loop(robot, plant.surface, line.sample(1e-3), hsic, plant=plant, limits=limits, compiled=True)
-    y = [0.2, 0.1, -1.4, 0.0, 0.0, 0.0, 0.0, 0.0]
-    plant.observe(y)
-    plant.step(y, [0.0, 0.0, 0.0], 1e-3, 3)
     plant.surface.closest([0.5, 0.1])
     for c in plugins.controllers().values():
         first_class(plugins.CONTROLLER_UPDATE, c.update)
@@ -76,11 +73,13 @@ def warm_motion() -> None:
 
 
 def warm_estimation() -> None:
-    """Compile the wall estimator's update and query, the rangefinders and the removal's sweep:
-    two seconds of readings of the shell, asked for now and then."""
+    """Compile the wall estimator's update and query, the rangefinders, the removal's sweep and
+    the spiral's steps: two seconds of readings of the shell, asked for now and then, and a short
+    spiral."""
     import numpy as np
 
     from polishbot.environment import Surface
+    from polishbot.planning.spiral import SpiralLimits, Table, plan_spiral
     from polishbot.sensing import ArrayPose, EstimatorConfig, RangefinderArray, WallEstimator, cone_range
     from polishbot.sim.coverage.removal import RemovalGrid, swept_depth
 
@@ -95,6 +94,7 @@ def warm_estimation() -> None:
     cone_range(wall, np.array([0.8, 0.1]), np.array([0.0, 1.0]), 0.14, 0.8)
     grid = RemovalGrid.regular(0.1, lambda s: np.full_like(s, 0.3), 0.005, 0.02)
     swept_depth(grid, np.array([0.0, 0.05, 0.1]), np.array([0.0, 0.1, 0.2]), np.array([1.0, 1.0]), 0.01, 1e-10)
+    plan_spiral(0.01, Table.constant(0.3), Table.constant(0.005), 0.1, SpiralLimits(2.0, 10.0, 100.0))
 
 
 _WORK: dict[str, Callable[[], None]] = {"motion": warm_motion, "estimation": warm_estimation}
