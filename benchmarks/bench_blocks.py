@@ -21,15 +21,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import fmt, per_call
+from polishbot.sensing._cone_kernel import edge_rays
 
 from polishbot.environment import Surface
-from polishbot.sensing._cone_kernel import edge_rays
 from polishbot.sensing.array import _edge_only
 from polishbot.sim import closed_loop
-from polishbot.sim.loop.blocks.joints import JointBlock
-from polishbot.sim.loop.blocks.supervisor import Supervisor, SupervisorLimits
 from polishbot.sim.job import run_job
 from polishbot.sim.job.scenario import Scenario, default_scenario_text
+from polishbot.sim.loop.blocks.joints import JointBlock
+from polishbot.sim.loop.blocks.supervisor import Supervisor, SupervisorLimits
 
 
 def _job_ab(rounds: int = 5) -> tuple[float, float]:

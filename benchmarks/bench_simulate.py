@@ -42,8 +42,8 @@ from polishbot.environment import Surface
 from polishbot.robot import inverse_kinematics
 from polishbot.sim import _loop_kernel, _plant_kernel, compiled_loop
 from polishbot.sim.job import run_job
-from polishbot.sim.plant import ArmPlant
 from polishbot.sim.job.scenario import Scenario, default_scenario_text
+from polishbot.sim.plant import ArmPlant
 
 START = (
     "import time; t = time.perf_counter()\n"

@@ -74,7 +74,9 @@ def test_an_edited_callee_in_another_file_is_compiled_at_the_next_run(tmp_path: 
     assert float(interp.stdout.split()[0]) == pytest.approx(edited, rel=1e-12)
 
 
-def test_the_key_follows_the_sources_and_the_folder_is_under_the_base(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_key_follows_the_sources_and_the_folder_is_under_the_base(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from polishbot import _numba_cache
 
     key = _numba_cache.source_key()

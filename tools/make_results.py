@@ -21,8 +21,8 @@ import numpy as np
 
 from polishbot import __version__, units
 from polishbot.cli.compare_cmd import table_markdown
-from polishbot.sim.job.compare import run_matrix
 from polishbot.sim.job import run_job
+from polishbot.sim.job.compare import run_matrix
 from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

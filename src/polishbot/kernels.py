@@ -22,11 +22,12 @@ then say so in one line and run the interpreted reference instead.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any, TypeVar, overload
 
 import numpy as np
 from numba import njit, typeof, types
@@ -36,8 +37,8 @@ from numba.extending import register_jitable
 from polishbot.errors import PolishbotError
 
 __all__ = [
-    "Bound", "CompileError", "Fn", "FunctionKind", "call", "compiled_call", "entry", "first_class", "kernel", "quiet",
-    "signature",
+    "Bound", "CompileError", "Fn", "FunctionKind", "call", "compiled_call", "entry", "first_class",
+    "kernel", "quiet", "signature",
 ]  # fmt: skip
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -47,6 +48,12 @@ OPTIONS: dict[str, Any] = {"cache": True, "error_model": "numpy"}
 
 class CompileError(PolishbotError):
     """numba could not compile a kernel: the message names it and numba's reason, in one line."""
+
+
+@overload
+def kernel(fn: F) -> F: ...
+@overload
+def kernel(*, inline: bool = False) -> Callable[[F], F]: ...
 
 
 def kernel(fn: F | None = None, *, inline: bool = False) -> Any:
@@ -91,17 +98,13 @@ def _one_line(fn: Callable[..., Any], exc: Exception) -> str:
     return f"numba could not compile {fn.__module__}.{fn.__qualname__}: {first}"
 
 
-class quiet:
+@contextlib.contextmanager
+def quiet() -> Iterator[None]:
     """A context where numba's notice that first-class functions are 'experimental' is not
     shown (they are numba's documented API; the notice would repeat at each call)."""
-
-    def __enter__(self) -> None:
-        self._catch = warnings.catch_warnings()
-        self._catch.__enter__()
+    with warnings.catch_warnings():
         warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
-
-    def __exit__(self, *exc: object) -> None:
-        self._catch.__exit__(*exc)
+        yield
 
 
 @dataclass(frozen=True)
@@ -140,8 +143,8 @@ def _type(arg: Any) -> Any:
     if isinstance(arg, Fn):
         return arg.kind.type
     if _is_fns(arg):
-        return types.UniTuple(arg[0].kind.type, len(arg))
-    return typeof(arg)
+        return types.UniTuple(arg[0].kind.type, len(arg))  # type: ignore[no-untyped-call]
+    return typeof(arg)  # type: ignore[no-untyped-call]
 
 
 def _compiled(arg: Any) -> Any:

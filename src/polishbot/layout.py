@@ -53,9 +53,13 @@ class Field:
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier() or keyword.iskeyword(self.name) or self.name.startswith("_"):
-            raise ValueError(f"a field's name must be a Python identifier not starting with '_': {self.name!r}")
+            raise ValueError(
+                f"a field's name must be a Python identifier not starting with '_': {self.name!r}"
+            )
         if self.dtype not in DTYPES:
-            raise ValueError(f"field {self.name!r}: dtype must be one of {', '.join(DTYPES)}, not {self.dtype!r}")
+            raise ValueError(
+                f"field {self.name!r}: dtype must be one of {', '.join(DTYPES)}, not {self.dtype!r}"
+            )
         if not (isinstance(self.length, int) and self.length >= 1):
             raise ValueError(f"field {self.name!r}: length must be an integer >= 1, not {self.length!r}")
         if self.columns and len(self.columns) != self.length:
@@ -112,7 +116,7 @@ def layout(title: str, *fields: Field) -> Any:
     if not typename.isidentifier():
         typename = "L" + typename
     cls = namedtuple(typename, names)  # type: ignore[misc]
-    cls._spec = Spec(title, tuple(fields), tuple(starts), at)
+    cls._spec = Spec(title, tuple(fields), tuple(starts), at)  # type: ignore[attr-defined]
     return cls(*starts)
 
 

@@ -23,7 +23,7 @@ import importlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numba import types
@@ -35,8 +35,8 @@ from polishbot.kernels import FunctionKind
 from polishbot.layout import spec
 
 __all__ = [
-    "CONTACT_FORCE",
     "CONTACT_DEPTH",
+    "CONTACT_FORCE",
     "CONTROLLER_RESET",
     "CONTROLLER_UPDATE",
     "LIMIT_CHECK",
@@ -79,7 +79,8 @@ class Controller:
     non-finite errors received). ``config`` is the model of its scenario section
     ``[control.<name>]`` (``-`` in the name as ``_``); ``build(config, dt, u_max)`` returns its
     parameters' array for control period ``dt`` [s] and output limit ``u_max``. ``tune`` names
-    the config keys ``polishbot tune-force`` searches, each (low, high, log scale).
+    the config keys ``polishbot tune-force`` searches, each (low, high, log scale); a key whose
+    value is a list (thresholds) is searched as a factor on the base scenario's values.
     """
 
     name: str
@@ -204,7 +205,11 @@ def _load(kind: type) -> None:
 
 def _module(item: Any) -> str:
     """Return the module an item's kernels come from."""
-    fn = item.update if isinstance(item, Controller) else (item.check if isinstance(item, Limit) else item.force)
+    fn = (
+        item.update
+        if isinstance(item, Controller)
+        else (item.check if isinstance(item, Limit) else item.force)
+    )
     return str(getattr(fn, "__module__", ""))
 
 
@@ -227,7 +232,7 @@ def _load_all(kind: type) -> None:
         for item in items:
             if not isinstance(item, kind):
                 raise PluginError(f"{where} is not a polishbot.plugins.{kind.__name__} but {item!r}")
-            register(item, where)
+            register(cast(Controller | Limit | ContactLaw, item), where)
 
 
 def origin(kind: type, name: str) -> str:

@@ -17,8 +17,9 @@ from tests.cli.bad_inputs import CASES
 #: Where each command's work starts; a refusal must come before any of them is called.
 WORK = (
     "polishbot.sim.job.run_job",
-    "polishbot.sim.job.run_pass",
-    "polishbot.sim.job.run_closed_loop",
+    "polishbot.sim.job.job.run_pass",
+    "polishbot.sim.job.job.run_closed_loop",
+    "polishbot.sim.warmup.warm",
     "polishbot.sim.coverage.run_coverage",
     "polishbot.sim.job.compare.run_matrix",
     "polishbot.sensing.scan_surface",
@@ -80,11 +81,11 @@ def test_bad_input_is_refused_in_one_line_before_any_work(
     assert os.getcwd() == str(tmp_path)
 
 
-def test_a_write_that_fails_at_the_end_is_one_line_with_exit_2(
+def test_a_write_that_fails_at_the_end_is_one_line_with_exit_4(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The checks pass, the work runs, then the disk is full: one line naming the file, exit 2,
-    and no run folder (it is written atomically)."""
+    """The checks pass, the work runs, then the disk is full: one line naming the file, exit 4
+    (the machine's trouble), and no run folder (it is written atomically)."""
     import errno
 
     import polishbot.report.run_folder as rf
@@ -98,7 +99,7 @@ def test_a_write_that_fails_at_the_end_is_one_line_with_exit_2(
     monkeypatch.setattr(rf, "write_run_folder", full)
     code = main(["simulate", "--out", str(tmp_path / "run")])
     lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("polishbot: error")]
-    assert code == 2
+    assert code == 4
     assert lines == [f"polishbot: error: {tmp_path / 'run'}: No space left on device"]
     assert not (tmp_path / "run").exists()
 

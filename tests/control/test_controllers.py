@@ -123,7 +123,7 @@ def test_extended_remembers_peaks_and_inhibits() -> None:
     c = ExtendedHSIC(0.5, 0.001, 0.001, 0.001, 10, E_TH, DE_TH, memory_gain=0.5, inhibit_samples=4)
     for e in (1.0, 2.0, 3.0, 2.5, 2.0, 1.5, 1.0):
         c.update(e)
-    assert c.peaks == [3.0]
+    assert c.peaks == 1  # one peak, of 3.0
     assert c.memory == pytest.approx(3.0)
     res = run_loop(c, paper_plant(), reference_signal("square", 10.0))
     assert "inhibit" in res.mode

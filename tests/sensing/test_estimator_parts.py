@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from polishbot.planning import plan_trapezoid
-from polishbot.sensing.estimator import WallEstimate, _median
+from polishbot.sensing.estimator import WallEstimate
+from polishbot.sensing.fit import _median
 
 
 @pytest.mark.parametrize("values", [[3.0, 1.0, 2.0], [4.0, 1.0, 3.0, 2.0], [5.0], [2.0, -1.0]])

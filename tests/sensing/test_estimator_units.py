@@ -12,17 +12,22 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from polishbot.kernels import call
+from polishbot.layout import new
 from polishbot.sensing import EstimatorConfig, WallEstimator
 from polishbot.sensing.array import Reading
-from polishbot.sensing.estimator import (
-    _LocalFit,
-    _positive_root,
-    _quadratic_roots,
-    _Readings,
-    _smallest_positive_root,
+from polishbot.sensing.estimator import EST, Fit, _failed
+from polishbot.sensing.fit import (
+    FIT,
+    coefficients_in,
+    focus,
     gamma_at_point,
+    predict,
     principal_angle,
     quadratic_roots,
+    ray_hit,
+    smallest_positive_root,
+    world_point,
 )
 
 ALPHA = math.radians(8.0)
@@ -35,14 +40,93 @@ WALLS = [
 ]
 
 
-@pytest.fixture(params=[True, False], ids=["compiled", "reference"])
+@pytest.fixture(params=[True, False], ids=["compiled", "interpreted"])
 def compiled(request: pytest.FixtureRequest) -> bool:
-    """Each estimator test on the compiled refit and on its numpy reference."""
+    """Each estimator test on the kernels compiled and in the interpreter."""
     return bool(request.param)
 
 
-def _fit(coef: tuple[float, ...], origin: tuple[float, float] = (0.0, 0.0), angle: float = 0.0) -> _LocalFit:
-    return _LocalFit(np.array(origin), angle, np.array(coef, dtype=float), np.zeros((4, 4)), 1e-3, 10)
+class LocalFit:
+    """A wall v(u) = c0 + c1 u + c2 u² + c3 u³ in a frame at ``origin`` turned by ``angle``, by
+    the estimator's kernels (polishbot.sensing.fit)."""
+
+    def __init__(self, coef: tuple[float, ...], origin: tuple[float, float], angle: float) -> None:
+        self.coef = np.array(coef, dtype=float)
+        self.origin = np.array(origin, dtype=float)
+        self.angle = angle
+        self.fit = Fit(self.origin, angle, self.coef, np.zeros((4, 4)), 1e-3, 10, -np.inf, np.inf)
+
+    def _predict_local(self, faces: np.ndarray, axes: np.ndarray, alpha: float) -> tuple[np.ndarray, ...]:
+        n = len(faces)
+        rng, u, jac = np.empty(n), np.empty(n), np.empty((n, 4))
+        c0, c1, c2, c3 = map(float, self.coef)
+        f, a = np.ascontiguousarray(faces), np.ascontiguousarray(axes)
+        call(predict, c0, c1, c2, c3, f[:, 0].copy(), f[:, 1].copy(), a[:, 0].copy(), a[:, 1].copy(), alpha,
+             rng, u, jac)  # fmt: skip
+        return rng, u, jac
+
+    def coefficients_in(self, other: LocalFit, reach: float) -> np.ndarray:
+        return call(  # type: ignore[no-any-return]
+            coefficients_in, float(self.origin[0]), float(self.origin[1]), self.angle, self.coef,
+            float(other.origin[0]), float(other.origin[1]), other.angle, reach,
+        )  # fmt: skip
+
+    def local(self, p: np.ndarray) -> np.ndarray:
+        return self.fit.local(p)
+
+    def world(self, uv: np.ndarray) -> np.ndarray:
+        c, s = math.cos(self.angle), math.sin(self.angle)
+        uv = np.asarray(uv)
+        return self.origin + uv @ np.array([[c, s], [-s, c]])  # type: ignore[no-any-return]
+
+    def height(self, u: np.ndarray) -> np.ndarray:
+        return self.fit.height(u)  # type: ignore[no-any-return]
+
+    def gamma_at(self, p: np.ndarray, reach: float = math.inf) -> np.ndarray:
+        return np.array([self.fit.gamma_at(float(x), float(y), reach) for x, y in np.atleast_2d(p)])
+
+    def _ray(self, ray: tuple[float, float, float, float]) -> tuple[float, float]:
+        c0, c1, c2, c3 = map(float, self.coef)
+        ca, sa = math.cos(self.angle), math.sin(self.angle)
+        return call(ray_hit, float(self.origin[0]), float(self.origin[1]), ca, sa, c0, c1, c2, c3, *ray)  # type: ignore[no-any-return]
+
+    def hit(self, ray: tuple[float, float, float, float]) -> np.ndarray | None:
+        u, t = self._ray(ray)
+        if math.isnan(t):
+            return None
+        c0, c1, c2, c3 = map(float, self.coef)
+        ca, sa = math.cos(self.angle), math.sin(self.angle)
+        return np.array(
+            call(world_point, float(self.origin[0]), float(self.origin[1]), ca, sa, c0, c1, c2, c3, u)
+        )
+
+
+def _fit(coef: tuple[float, ...], origin: tuple[float, float] = (0.0, 0.0), angle: float = 0.0) -> LocalFit:
+    return LocalFit(coef, origin, angle)
+
+
+def _focus(est: WallEstimator, o: np.ndarray, d: np.ndarray) -> np.ndarray | None:
+    """The estimator's focus for the ray (the kernel it refits around)."""
+    k = max(3, est.config.min_points)
+    ahead, x, y = call(focus, est.points, est.flagged, float(o[0]), float(o[1]), float(d[0]), float(d[1]), k)
+    return np.array([x, y]) if ahead else None
+
+
+def _fail(est: WallEstimator) -> None:
+    """Count one failed refit, as a query whose refit fails does."""
+    w = est.window
+    call(_failed, est.X, est.cfg, w.faces, w.axes, w.ranges, w.points, w.flagged, compiled=est.compiled)
+
+
+def _due(est: WallEstimator) -> bool:
+    return bool(est.X[EST.dirty] != 0.0)
+
+
+def _same(a: Fit | None, b: Fit | None) -> bool:
+    """The same fit (the estimator's ``model`` is a copy)."""
+    if a is None or b is None:
+        return a is b
+    return bool(np.array_equal(a.coef, b.coef) and np.array_equal(a.origin, b.origin) and a.angle == b.angle)
 
 
 def _height(coef: tuple[float, ...], u: np.ndarray) -> np.ndarray:
@@ -94,8 +178,6 @@ def test_the_predicted_range_is_the_nearest_wall_point_in_the_beam(coef: tuple[f
         assert rng_[i] == pytest.approx(ref, abs=1e-8)
         assert u_[i] == pytest.approx(ref_u, abs=1e-8)
     assert kinds == {True, False}  # both branches were taken
-    r2, u2, empty = _fit(coef)._predict_local(faces, axes, ALPHA, jacobian=False)
-    assert np.array_equal(r2, rng_) and np.array_equal(u2, u_) and empty.shape == (0, 4)
 
 
 def test_a_beam_that_misses_the_wall_has_no_range() -> None:
@@ -134,7 +216,7 @@ def test_the_smallest_positive_root_of_quadratics_built_from_their_roots() -> No
     b = np.array([-c[2] * (c[0] + c[1]) for c in cases])
     c = np.array([c[2] * c[0] * c[1] for c in cases])
     with np.errstate(divide="ignore", invalid="ignore"):
-        got = _smallest_positive_root(a, b, c)
+        got = np.array([smallest_positive_root(*abc) for abc in zip(a, b, c, strict=True)])
     expected = [min((r for r in cs[:2] if r > 1e-9), default=math.inf) for cs in cases]
     np.testing.assert_allclose(got, expected, rtol=1e-12)
     # complex pair; a line (a = 0 exactly, and tiny); a line's root behind; nothing at all
@@ -142,16 +224,8 @@ def test_the_smallest_positive_root_of_quadratics_built_from_their_roots() -> No
     b = np.array([0.0, 2.0, -4.0, 2.0, 0.0])
     c = np.array([1.0, -1.0, 2.0, 1.0, 1.0])
     with np.errstate(divide="ignore", invalid="ignore"):
-        got = _smallest_positive_root(a, b, c)
+        got = np.array([smallest_positive_root(*abc) for abc in zip(a, b, c, strict=True)])
     np.testing.assert_allclose(got, [math.inf, 0.5, 0.5, math.inf, math.inf], rtol=1e-9)
-
-
-def test_the_lines_positive_root() -> None:
-    b = np.array([2.0, 2.0, 0.0, -4.0, 1.0])
-    c = np.array([-1.0, 1.0, 1.0, 1.0, 0.0])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        got = _positive_root(b, c)
-    np.testing.assert_array_equal(got, [0.5, math.inf, math.inf, 0.25, math.inf])
 
 
 @pytest.mark.parametrize(
@@ -170,7 +244,8 @@ def test_the_lines_positive_root() -> None:
     ],
 )
 def test_quadratic_roots(a: float, b: float, c: float, roots: list[float]) -> None:
-    got = sorted(set(_quadratic_roots(a, b, c)))
+    n, r0, r1 = quadratic_roots(a, b, c)
+    got = sorted(set((r0, r1)[:n]))
     assert got == pytest.approx(roots, rel=1e-12, abs=1e-15)
 
 
@@ -210,8 +285,6 @@ def test_the_frame_round_trip_and_gamma_clipped_to_the_reach() -> None:
     c, s = math.cos(0.7), math.sin(0.7)
     np.testing.assert_allclose(uv[:, 0], (p[:, 0] - 0.4) * c + (p[:, 1] - 0.1) * s, atol=1e-15)
     np.testing.assert_allclose(uv[:, 1], -(p[:, 0] - 0.4) * s + (p[:, 1] - 0.1) * c, atol=1e-15)
-    d = np.array([[1.0, 0.0]])
-    np.testing.assert_allclose(fit._rot(d), [[c, -s]], atol=1e-15)
     u = uv[:, 0]
     slope = 0.3 + 2.0 * u + 6.0 * u**2
     np.testing.assert_allclose(fit.gamma_at(p), 0.7 + np.arctan(slope), atol=1e-14)
@@ -230,7 +303,6 @@ def test_the_rays_hit_is_its_first_crossing_of_the_wall(coef: tuple[float, ...])
     ray, in a turned and moved frame."""
     origin, angle = (0.3, 0.2), 0.5
     fit = _fit(coef, origin, angle)
-    fit.freeze()
     rng = np.random.default_rng(11)
     faces, axes = _beams(rng, 16)
     hits = 0
@@ -259,7 +331,6 @@ def test_the_rays_hit_is_its_first_crossing_of_the_wall(coef: tuple[float, ...])
 
 def test_a_ray_that_misses_the_wall() -> None:
     fit = _fit((0.0, 0.0, 0.0, 0.0))
-    fit.freeze()
     u, t = fit._ray((0.0, -0.1, 0.0, -1.0))  # pointing away
     assert math.isnan(t) and u == 0.0
     assert fit.hit((0.0, -0.1, 0.0, -1.0)) is None
@@ -281,14 +352,17 @@ def test_the_estimate_from_a_fit_by_the_covariances_quadratic_forms(coef: tuple[
     m = rng.normal(size=(4, 4)) * np.array([1e-3, 1e-2, 1e-1, 10.0])[:, None]  # every term counts
     cov = m @ m.T
     angle = 2.0
-    fit = _LocalFit(np.array((0.3, 0.2)), angle, np.array(coef), cov, 1e-3, 40)
-    fit.u_lo, fit.u_hi = -0.03, 0.005
-    est = _estimator(max_extrapolation=0.01)
+    fit = _fit(coef, (0.3, 0.2), angle)
+    est = WallEstimator(EstimatorConfig(max_extrapolation=0.01))
+    est.fit_held[:] = new(
+        FIT, ox=0.3, oy=0.2, angle=angle, coef=coef, cov=cov.ravel(), sigma=1e-3, n=40, u_lo=-0.03, u_hi=0.005
+    )
+    est.X[EST.model], est.X[EST.dirty], est.X[EST.now], est.X[EST.accept] = 1.0, 0.0, 2.0, 2.0
+    est.X[EST.faults + 2] = 2.0  # two outliers counted
     for u0 in (-0.045, -0.02, 0.0, 0.012, 0.02, 0.05):
         o = fit.world(np.array([u0, -0.1]))
         d = np.array([-math.sin(angle), math.cos(angle)])  # the frame's +v
-        ray = (float(o[0]), float(o[1]), float(d[0]), float(d[1]))
-        e = fit.estimate(ray, est, False, {"outlier": 2})
+        e = est.estimate(o, d)
         u = float(fit.local(np.array(e.point))[0])
         assert u == pytest.approx(u0, abs=1e-12)
         v = _height(coef, np.array(u))
@@ -304,16 +378,17 @@ def test_the_estimate_from_a_fit_by_the_covariances_quadratic_forms(coef: tuple[
         assert e.confidence == pytest.approx(1 / (1 + (e.sigma_gamma / est.config.gamma_ref) ** 2), rel=1e-12)
         extrap = max(-0.03 - u, u - 0.005, 0.0)
         assert e.extrapolation == pytest.approx(extrap, abs=1e-12)
-        assert e.valid == (extrap <= 0.01)
-        assert not e.stale and e.faults == {"outlier": 2} and e.n_points == len(est.ranges)
-        # stale for a further 0.5 s: the σ grow by their rates times that age
-        est.now = est.last_accept + est.config.stale_after + 0.5
-        s = fit.estimate(ray, est, True, {})
+        assert e.valid == (extrap <= 0.01 and e.sigma_gamma <= est.config.max_sigma_gamma)
+        assert not e.stale and e.faults["outlier"] == 2 and e.n_points == len(est.ranges)
+        # stale for a further 0.5 s (no last valid estimate held): the σ grow by their rates
+        est.X[EST.now] = est.last_accept + est.config.stale_after + 0.5
+        est.X[EST.has_last] = 0.0
+        s = est.estimate(o, d)
         cfg = est.config
         assert s.sigma_gamma == pytest.approx(e.sigma_gamma + 0.5 * cfg.gamma_growth, rel=1e-12)
         assert s.sigma_distance == pytest.approx(e.sigma_distance + 0.5 * cfg.distance_growth, rel=1e-12)
         assert s.stale
-        est.now = est.last_accept
+        est.X[EST.now] = est.last_accept
 
 
 def _reading(t: float, rng: float | None, status: str = "ok", x: float = 0.1) -> Reading:
@@ -431,7 +506,7 @@ def test_refits_follow_the_refit_rule(compiled: bool) -> None:
         est.update(_flat_readings(t, noise=noise), t)
         est.estimate((0.2 + 0.1 * t, 0.1), (0.0, 1.0))
         fits.append(est.model)
-    changed = [fits[i] is not fits[i - 1] for i in range(1, len(fits))]
+    changed = [not _same(fits[i], fits[i - 1]) for i in range(1, len(fits))]
     # 3 readings per update: a refit every third update (9 readings)
     assert sum(changed) == 4 and changed.index(True) <= 2
     assert all(changed[i] == changed[i - 3] for i in range(3, len(changed)))
@@ -447,10 +522,10 @@ def test_three_failed_refits_restart_from_the_raw_echoes(compiled: bool) -> None
     assert est.model is not None
     est.flagged[:3] = True
     est.points[:] += 0.01  # echoes moved by the fit
-    est._failed()
-    est._failed()
+    _fail(est)
+    _fail(est)
     assert est.model is not None and est.faults["restart"] == 0
-    est._failed()
+    _fail(est)
     assert est.model is None and est.gamma_hint is None and est.faults["restart"] == 1
     np.testing.assert_array_equal(est.points, est.faces + est.ranges[:, None] * est.axes)
     assert not est.flagged.any()
@@ -462,40 +537,42 @@ def test_the_focus_is_the_mean_of_the_points_nearest_the_ray_ahead(compiled: boo
     est = WallEstimator(EstimatorConfig(min_points=3), compiled=compiled)
     xs = [0.0, 0.1, 0.2, 0.3, 0.4]
     est.update([Reading(0, 0.0, (x, 0.1), (0.0, 1.0), 0.2, "ok") for x in xs], 0.0)
-    f = est._focus(np.array([0.21, 0.0]), np.array([0.0, 1.0]))
+    f = _focus(est, np.array([0.21, 0.0]), np.array([0.0, 1.0]))
     assert f is not None
     np.testing.assert_allclose(f, [(0.1 + 0.2 + 0.3) / 3, 0.3], atol=1e-15)
-    assert est._focus(np.array([0.2, 0.5]), np.array([0.0, 1.0])) is None  # every point behind
+    assert _focus(est, np.array([0.2, 0.5]), np.array([0.0, 1.0])) is None  # every point behind
     est.flagged[1:4] = True  # the flagged are left out while others remain
-    f = est._focus(np.array([0.21, 0.0]), np.array([0.0, 1.0]))
+    f = _focus(est, np.array([0.21, 0.0]), np.array([0.0, 1.0]))
     assert f is not None
     np.testing.assert_allclose(f, [(0.0 + 0.4) / 2, 0.3], atol=1e-15)
 
 
-def test_the_reading_buffer_grows_and_compacts_keeping_its_rows() -> None:
-    buf = _Readings(4)
+def test_the_window_grows_and_keeps_the_newest_readings_in_order() -> None:
+    """Readings beyond the buffer's room at once (it grows, keeping its rows), then beyond the
+    most kept (the newest kept) and older than the window (dropped): the rows kept are the
+    expected ones, in order, their echoes straight along the beams and none flagged."""
+    est = WallEstimator(EstimatorConfig(max_points=50, window_time=2.0, min_points=50))
     rows: list[tuple[float, float]] = []
 
-    def add(ts: list[float]) -> None:
-        buf.append([Reading(0, t, (t, 0.0), (0.0, 1.0), 1.0 + t, "ok") for t in ts])
+    def add(ts: list[float], now: float) -> None:
+        est.update([Reading(0, t, (t, 0.0), (0.0, 1.0), 1.0 + t, "ok") for t in ts], now)
         rows.extend((t, 1.0 + t) for t in ts)
 
     def live() -> list[tuple[float, float]]:
-        return list(zip(buf.view(buf.times).tolist(), buf.view(buf.ranges).tolist(), strict=True))
+        return list(zip(est.times.tolist(), est.ranges.tolist(), strict=True))
 
-    add([0.0, 1.0, 2.0])
-    buf.trim(1.0, 10)
-    del rows[0]
-    assert live() == rows and buf.lo == 1
-    add([3.0, 4.0])  # past the end: compacted and grown
-    assert live() == rows and len(buf.ranges) >= 4
-    add([5.0, 6.0, 7.0, 8.0, 9.0, 10.0])  # more than the capacity at once
+    capacity = est.window.capacity
+    add([0.001 * k for k in range(30)], 0.03)
     assert live() == rows
-    times = buf.view(buf.times)
-    np.testing.assert_array_equal(buf.view(buf.points), np.column_stack([times, 1.0 + times]))
-    buf.trim(0.0, 3)  # the newest three
-    assert live() == rows[-3:]
-    assert not buf.view(buf.flagged).any()
+    add([0.03 + 0.0001 * k for k in range(capacity + 20)], 0.05)  # more than the room at once
+    assert est.window.capacity > capacity
+    assert live() == rows[-50:]  # the newest kept
+    add([1.0, 1.5], 1.5)
+    assert live() == rows[-50:]
+    add([3.2], 3.2)  # 2 s later: only those within the window
+    assert live() == [r for r in rows if r[0] >= 3.2 - 2.0]
+    np.testing.assert_array_equal(est.points, est.faces + est.ranges[:, None] * est.axes)
+    assert not est.flagged.any()
 
 
 def _flat_scan(est: WallEstimator, t_end: float, query_x: float | None = None, seed: int = 0) -> None:
@@ -550,10 +627,10 @@ def test_stale_without_a_held_estimate_grows_the_fits_sigma(compiled: bool) -> N
     for k in range(40):
         est.update(_flat_readings(0.025 * k, noise=noise), 0.025 * k)
     far = est.estimate((2.0, 0.1), (0.0, 1.0))  # fits, but the answer lies beyond the echoes
-    assert est.model is not None and not far.valid and est.last is None
+    assert est.model is not None and not far.valid and est.X[EST.has_last] == 0.0
     fresh = est.estimate((0.25, 0.1), (0.0, 1.0))
     assert fresh.valid  # answered now, so this one is held; forget it to see the fit's own
-    est.last = None
+    est.X[EST.has_last] = 0.0
     t = est.now + cfg.stale_after + 0.4
     est.update([], t)
     s = est.estimate((0.25, 0.1), (0.0, 1.0))
@@ -589,9 +666,9 @@ def test_a_query_away_from_every_echo_is_answered_without_a_refit(compiled: bool
     est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
     _flat_scan(est, 1.0)
     model = est.model
-    est._dirty = True
+    est.X[EST.dirty] = 1.0
     e = est.estimate((0.3, 0.1), (0.0, -1.0))
-    assert est.model is model and est._dirty
+    assert _same(est.model, model) and _due(est)
     assert e.point == pytest.approx((0.3, 0.3), abs=3e-4)
     assert e.distance == pytest.approx(0.2, abs=3e-4)
     along = est.estimate((0.3, 0.1), (1.0, 0.0))  # echoes ahead, but no hit on the fitted wall
@@ -604,7 +681,7 @@ def test_unanswered_queries_without_a_refit_do_not_count_toward_a_restart(compil
     model = est.model
     for _ in range(10):  # no new readings: no refit, only answers beyond the echoes
         assert not est.estimate((3.0, 0.1), (0.0, 1.0)).valid
-    assert est.model is model and est.faults["restart"] == 0
+    assert _same(est.model, model) and est.faults["restart"] == 0
 
 
 def test_a_fit_starts_once_min_points_readings_are_kept(compiled: bool) -> None:
@@ -634,11 +711,11 @@ def test_a_warm_refit_is_framed_on_the_last_fits_tangent_at_the_focus(compiled: 
         est.update(_flat_readings(0.025 * k, noise=noise), 0.025 * k)
         prev = est.model
         o, d = np.array([0.21 + 0.1 * 0.025 * k, 0.1]), np.array([0.0, 1.0])
-        focus = est._focus(o, d)
-        due = est._dirty
+        focus = _focus(est, o, d)
+        due = _due(est)
         est.estimate(o, d)
-        if due and est.model is not prev and prev is not None and focus is not None:
-            expected = float(prev.gamma_at(focus[None])[0])
+        if due and not _same(est.model, prev) and prev is not None and focus is not None:
+            expected = prev.gamma_at(float(focus[0]), float(focus[1]))
             if math.dist(est.model.origin, focus) < 1e-12:  # no second refit around the hit
                 assert math.remainder(est.model.angle - expected, math.pi) == pytest.approx(0.0, abs=1e-12)
 
@@ -683,9 +760,9 @@ def test_the_refit_moves_only_the_echoes_near_its_focus(compiled: bool) -> None:
     est.points[:] = est.faces + est.ranges[:, None] * est.axes + 1e-4  # moved off the wall
     before = est.points.copy()
     o, d = np.array([0.3, 0.1]), np.array([0.0, 1.0])
-    focus = est._focus(o, d)
+    focus = _focus(est, o, d)
     assert focus is not None
-    est._dirty = True
+    est.X[EST.dirty] = 1.0
     est.estimate(o, d)
     far = np.hypot(*(before - focus).T) >= 2.0 * cfg.bandwidth
     assert far.sum() > 20 and (~far).sum() > 20
@@ -712,18 +789,18 @@ def test_restarts_are_counted_and_each_needs_three_failures(compiled: bool) -> N
     est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
     _flat_scan(est, 1.0)
     for _ in range(3):
-        est._failed()
+        _fail(est)
     assert est.faults["restart"] == 1
     _flat_scan(est, 1.0)  # fitted again
-    est._failed()
-    est._failed()
+    _fail(est)
+    _fail(est)
     assert est.faults["restart"] == 1 and est.model is not None
-    est._failed()
+    _fail(est)
     assert est.faults["restart"] == 2 and est.model is None
-    est._failed()  # the count starts again after a restart
-    est._failed()
+    _fail(est)  # the count starts again after a restart
+    _fail(est)
     assert est.faults["restart"] == 2
-    est._failed()
+    _fail(est)
     assert est.faults["restart"] == 3
 
 
@@ -770,7 +847,7 @@ def test_a_refit_whose_hit_is_far_from_the_focus_is_redone_around_the_hit(
     xs = np.linspace(0.17, 0.23, 25)
     est.update([Reading(0, 0.0, (float(x), 0.1), (0.0, 1.0), 0.2, "ok") for x in xs], 0.0)
     o, d = np.array([query_x, 0.1]), np.array([0.0, 1.0])
-    focus = est._focus(o, d)
+    focus = _focus(est, o, d)
     assert focus is not None
     est.estimate(o, d)
     assert est.model is not None
@@ -798,10 +875,8 @@ def test_an_estimate_whose_ray_misses_the_fit_is_its_nearest_point(compiled: boo
     est = WallEstimator(EstimatorConfig(noise_std=1e-4), initial_gamma=0.0, compiled=compiled)
     _flat_scan(est, 1.0)
     assert est.model is not None
-    fit = est.model
-    fit.freeze()
-    ray = (0.27, 0.1, 0.0, -1.0)
-    e = fit.estimate(ray, est, False, {})
+    est.X[EST.dirty] = 0.0  # answered from the fit held
+    e = est.estimate((0.27, 0.1), (0.0, -1.0))
     assert e.distance == pytest.approx(math.dist(e.point, (0.27, 0.1)), rel=1e-12)
     assert e.distance == pytest.approx(0.2, abs=3e-4)
 
@@ -851,10 +926,16 @@ def test_a_warm_refit_on_a_curved_wall_is_framed_on_the_last_fits_tangent_at_the
         est.update(_arc_readings(t), t)
         prev = est.model
         o, d = np.array([0.53 + 0.1 * t, 0.1]), np.array([0.0, 1.0])
-        focus = est._focus(o, d)
-        due = est._dirty
+        focus = _focus(est, o, d)
+        due = _due(est)
         est.estimate(o, d)
-        if not (due and prev is not None and est.model not in (None, prev) and focus is not None):
+        if not (
+            due
+            and prev is not None
+            and est.model is not None
+            and not _same(est.model, prev)
+            and focus is not None
+        ):
             continue
         if math.dist(est.model.origin, focus) > 1e-12:  # refitted once more, around its hit
             continue

@@ -1,10 +1,13 @@
 """Friction at the contact point: the sliding speed includes the tool's rotation, the force puts
-a moment r·F_t on the wrist, a spindle shares the friction with its out-of-plane speed; the
-plain-float plant and the numpy reference agree; bad tool values are refused."""
+a moment r·F_t on the wrist, a spindle shares the friction with its out-of-plane speed, each
+against its formula written out here; the plant sees, at its tool centre, that same contact;
+bad tool values are refused."""
 
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -12,11 +15,24 @@ import pytest
 from polishbot.environment import Surface
 from polishbot.errors import ParameterError
 from polishbot.geometry import CircularArc, Line, Path
-from polishbot.robot import RobotParams, inverse_kinematics, jacobian
-from polishbot.sim.plant.contact import ContactParams, contact_force
+from polishbot.robot import RobotParams, forward_kinematics, inverse_kinematics, jacobian
 from polishbot.sim.plant import ArmPlant
+from polishbot.sim.plant.arm import contact_at
+from polishbot.sim.plant.contact import ContactParams
 
 ROBOT = RobotParams()
+
+
+def contact_force(*args: Any, **kwargs: Any) -> SimpleNamespace:
+    """The plant's contact (:func:`contact_at`) by the names of the formulas below."""
+    o = contact_at(*args, **kwargs)
+    return SimpleNamespace(
+        normal_force=o["fn"], penetration=o["delta"], force=(o["fx"], o["fy"]), normal=(o["nx"], o["ny"]),
+        tangent=(-o["ny"], o["nx"]), slip=o["slip"], in_contact=o["delta"] > 0.0, moment=o["moment"],
+        slip_z=o["slip_z"], force_z=o["force_z"], shell_torque=o["shell_torque"],
+    )  # fmt: skip
+
+
 WALL = Surface.from_path(Path((Line((0.3, 0.313), (1.6, 0.313)),)))  # straight, along +x
 
 
@@ -59,7 +75,7 @@ def test_a_spindle_takes_its_share_of_the_friction_out_of_the_plane() -> None:
     axis = math.pi / 2 + phi  # the tool axis, tilted by φ from +y (−n̂ on this wall)
     st = contact_force(WALL, centre, (v, 0.0), r, params, tool_angle=axis, spindle=ws)
     vs = ws * r * math.sin(phi)
-    assert st.spindle_speed == pytest.approx(vs, rel=1e-12)
+    assert abs(st.slip_z) == pytest.approx(vs, rel=1e-12)
     expected = -0.3 * st.normal_force * v / math.sqrt(v * v + vs * vs + 1e-10)
     assert st.force[0] == pytest.approx(expected, rel=1e-9)
 
@@ -86,54 +102,53 @@ def test_the_turning_shell_loads_the_deputy_body_with_mu_fn_rho() -> None:
     assert both.shell_torque == pytest.approx(-mu * both.normal_force * rho * rate * rho / root, rel=1e-9)
 
 
-def test_the_fast_plant_turns_the_shell_as_the_reference_does() -> None:
-    """With the shell turning and a spindle, the plain-float right-hand side equals the numpy
-    reference to 1e-9 relative, and its out-of-plane friction equals the contact's."""
-    plant = ArmPlant(ROBOT, WALL, ContactParams(), spindle_rpm=1200.0)
-    plant.shell_rate = -0.7
-    q = inverse_kinematics(ROBOT, 0.9, 0.313 + 4e-4, 0.2)
-    y = np.concatenate([q, [0.04, 0.3, -0.8], [1e-5, 0.0]])
-    u = (10.0, 5.0, 1.0)
-    np.testing.assert_allclose(
-        plant.fast(list(map(float, y)), u), plant.derivative(y, np.array(u)), rtol=1e-9, atol=1e-9
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "interpreted"])
+def test_the_plant_sees_at_its_tool_centre_the_contact_of_a_tool_there(compiled: bool) -> None:
+    """In contact, sliding, turning, with a spindle, the wall mode deflected and moving, the wall
+    shifted by the runout and the shell turning: the plant's observation at the arm's state is
+    the contact of a tool at the state's tool centre, moving at J·q̇, turning at θ̇3."""
+    wm_w, wm_rate = 1e-5, 2e-3
+    plant = ArmPlant(ROBOT, WALL, ContactParams(), spindle_rpm=1200.0, compiled=compiled)
+    plant.inputs[:] = 0.0
+    from polishbot.sim.plant.arm import INPUTS
+
+    plant.inputs[INPUTS.shell_rate], plant.inputs[INPUTS.shift], plant.inputs[INPUTS.shift_rate] = (
+        -0.7,
+        -2e-4,
+        3e-3,
     )
-    out = plant.outputs(y).contact
-    assert plant.fast.out_of_plane == pytest.approx((out.slip_z, out.force_z, out.shell_torque), rel=1e-9)
-    assert abs(out.shell_torque) > 0.1
+    q = inverse_kinematics(ROBOT, 0.9, 0.313 + 4e-4, 0.2)
+    qd = np.array([0.04, 0.3, -0.8])
+    y = np.concatenate([q, qd, [wm_w, wm_rate]])
+    seen = plant.outputs(y)
+    centre = forward_kinematics(ROBOT, q).tool_centre
+    velocity = jacobian(ROBOT, q)[:2] @ qd
+    want = contact_at(
+        WALL, (float(centre[0]), float(centre[1])), (float(velocity[0]), float(velocity[1])), ROBOT.r,
+        ContactParams(), wall_offset=wm_w, wall_velocity=wm_rate, tool_rate=float(qd[2]),
+        tool_angle=float(q[2]), spindle=1200.0 * 2 * math.pi / 60, shell_rate=-0.7, wall_shift=(-2e-4, 3e-3),
+    )  # fmt: skip
+    assert want["fn"] > 0 and abs(want["shell_torque"]) > 0.1 and abs(want["moment"]) > 1e-3
+    for key, value in want.items():
+        assert seen[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
 
 
-def test_the_fast_plant_steps_a_moving_wall_as_the_reference_does() -> None:
-    """The wall shifted along y and moving (the runout on a turning shell), the shell turning:
-    a step of the plain-float plant (RK4, the shift growing through the step) equals the numpy
-    reference's to 1e-10, and the contact sees the shifted wall (0.2 mm more bite here)."""
+def test_the_runout_shifts_the_wall_the_plant_steps_into() -> None:
+    """The wall shifted along y by −0.2 mm (the runout on a turning shell): the contact has 0.2 mm
+    more bite, and a step's RK4 sees the wall moving on through it."""
+    from polishbot.sim.plant.arm import INPUTS
+
     plant = ArmPlant(ROBOT, WALL, ContactParams())
     q = inverse_kinematics(ROBOT, 0.9, 0.313 + 4e-4, 0.0)
     y = np.concatenate([q, [0.04, 0.0, 0.0], [0.0, 0.0]])
+    still = plant.outputs(y)["delta"]
+    plant.inputs[INPUTS.shift] = -2e-4
+    assert plant.outputs(y)["delta"] == pytest.approx(still + 2e-4, rel=1e-9)
     u = np.array([10.0, 5.0, 1.0])
-    still = plant.outputs(y).contact.penetration
-    plant.shell_rate = 0.8
-    plant.wall_shift = (-2e-4, 3e-3)
-    assert plant.outputs(y).contact.penetration == pytest.approx(still + 2e-4, rel=1e-9)
-    np.testing.assert_allclose(
-        plant.step(y, u, 1e-3, 4), plant.step_reference(y, u, 1e-3, 4), rtol=1e-10, atol=1e-13
-    )
-
-
-def test_the_fast_plant_carries_the_moment_as_the_reference_does() -> None:
-    """In contact, sliding and turning, with a spindle: the plain-float right-hand side equals the
-    numpy reference (the moment on θ3 included) to 1e-9 relative."""
-    plant = ArmPlant(ROBOT, WALL, ContactParams(), spindle_rpm=1200.0)
-    q = inverse_kinematics(ROBOT, 0.9, 0.313 + 4e-4, 0.0)  # 0.4 mm into the wall
-    y = np.concatenate([q, [0.04, 0.3, -0.8], [1e-5, 0.0]])
-    u = np.array([10.0, 5.0, 1.0])
-    ref = plant.derivative(y, u)
-    fast = np.array(plant.fast(list(map(float, y)), (10.0, 5.0, 1.0)))
-    np.testing.assert_allclose(fast, ref, rtol=1e-9, atol=1e-9)
-    # Without the moment the wrist's acceleration would differ: the term is not idle.
-    out = plant.outputs(y).contact
-    assert abs(out.moment) > 1e-3
-    j = jacobian(ROBOT, q)
-    assert np.isfinite(j).all()
+    fixed = plant.step(y, u, 1e-3, 4)
+    plant.inputs[INPUTS.shift_rate] = 0.05  # moving away along −y... toward the tool: more force
+    moving = plant.step(y, u, 1e-3, 4)
+    assert not np.array_equal(fixed, moving)
 
 
 @pytest.mark.parametrize(
@@ -197,7 +212,6 @@ def test_every_output_of_the_contact_against_its_formula_with_every_input_moving
     assert st.force == pytest.approx((fn * nx + ft * tx, fn * ny + ft * ty), rel=1e-9)
     assert st.slip == pytest.approx(vt, rel=1e-9)
     assert st.slip_z == pytest.approx(vz, rel=1e-9)
-    assert st.spindle_speed == pytest.approx(ws * r * abs(cross), rel=1e-9)
     assert st.moment == pytest.approx(-r * ft, rel=1e-9)
     assert st.force_z == pytest.approx(fz, rel=1e-9)
     assert st.shell_torque == pytest.approx(-p_y * fz, rel=1e-9)
@@ -227,10 +241,10 @@ def test_off_the_wall_and_pulling_away_the_contact_gives_no_force() -> None:
     assert clear.slip == 0.0 and clear.moment == 0.0
     # A tilted tool with no spindle has no spin; a slow spindle (0.5 rad/s) has its share.
     tilted = contact_force(WALL, (0.9, 0.313 - r + 3e-4), (0.02, 0.0), r, params, tool_angle=2.0)
-    assert tilted.slip_z == 0.0 and tilted.spindle_speed == 0.0
+    assert tilted.slip_z == 0.0
     slow = contact_force(WALL, (0.9, 0.313 - r + 3e-4), (0.02, 0.0), r, params, tool_angle=2.0, spindle=0.5)
-    assert slow.spindle_speed == pytest.approx(0.5 * r * abs(math.cos(2.0)), rel=1e-12)
+    assert abs(slow.slip_z) == pytest.approx(0.5 * r * abs(math.cos(2.0)), rel=1e-12)
     # Without a spindle angle the spindle adds nothing, whatever its speed.
     plain = contact_force(WALL, (0.9, 0.313 - r + 3e-4), (0.02, 0.0), r, params)
     spun = contact_force(WALL, (0.9, 0.313 - r + 3e-4), (0.02, 0.0), r, params, spindle=500.0)
-    assert spun == plain and plain.spindle_speed == 0.0 and plain.slip_z == 0.0
+    assert spun == plain and plain.slip_z == 0.0

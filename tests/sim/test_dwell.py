@@ -9,11 +9,11 @@ import pytest
 
 from polishbot.errors import ParameterError
 from polishbot.planning import shell_inner_wall_path
-from polishbot.sim.coverage import MAP_DPHI, MAP_DS, TargetMap
 from polishbot.sim.coverage.dwell import _predict, plan_dwell
 from polishbot.sim.coverage.removal import RemovalGrid
-from polishbot.sim.job.scenario import Scenario, embedded_scenario_text
 from polishbot.sim.coverage.spiral import _rho_of, plan_coverage_spiral
+from polishbot.sim.coverage.target import MAP_DPHI, MAP_DS, TargetMap
+from polishbot.sim.job.scenario import Scenario, embedded_scenario_text
 
 FULL = Scenario.from_toml_text(embedded_scenario_text("full-coverage"))
 SC = FULL.model_copy(

@@ -1,11 +1,10 @@
-"""The compiled plant against its plain-float reference: the step and the observation on given
-inputs to 1e-12 (seeded states in and out of contact, the shell turning, the wall moving, a
-spindle), a closed-loop job the same bit for bit, and bad input refused before the kernel."""
+"""The plant's kernels (polishbot.sim.plant.arm) compiled and in the interpreter: the step and
+the observation on given inputs alike to 1e-12 (seeded states in and out of contact, the shell
+turning, the wall moving, a spindle), and bad input refused before the kernel."""
 
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -13,20 +12,19 @@ import pytest
 from polishbot.environment import Surface
 from polishbot.planning import shell_inner_wall_path
 from polishbot.robot import RobotParams, inverse_kinematics
-from polishbot.sim.plant.contact import ContactParams, WallModeParams
-from polishbot.sim.fast import CompiledRHS, FastRHS
-from polishbot.sim.plant import ArmPlant, IntegrationError
+from polishbot.sim.plant import ArmPlant, ContactParams, IntegrationError, WallModeParams
+from polishbot.sim.plant.arm import INPUTS
 
 ROBOT = RobotParams()
 WALL = Surface.from_path(shell_inner_wall_path(0.313, 0.85, None, 0.5))
 
 
-def _pair(spindle: float = 0.0) -> tuple[FastRHS, CompiledRHS]:
-    args = (ROBOT, WALL, ContactParams(), WallModeParams(), spindle)
-    return FastRHS(*args), CompiledRHS(*args)
+def _pair(spindle_rpm: float = 0.0) -> tuple[ArmPlant, ArmPlant]:
+    args = (ROBOT, WALL, ContactParams(), WallModeParams(), spindle_rpm)
+    return ArmPlant(*args, compiled=False), ArmPlant(*args, compiled=True)
 
 
-def _states(n: int, seed: int) -> list[list[float]]:
+def _states(n: int, seed: int) -> list[np.ndarray]:
     """Seeded states with the tool near the wall (inside it by up to 1 mm, or off it), moving."""
     rng = np.random.default_rng(seed)
     out = []
@@ -37,59 +35,32 @@ def _states(n: int, seed: int) -> list[list[float]]:
         tip = p - rng.uniform(-5e-4, 1e-3) * nrm  # the tool's tip (the IK's point), into the wall
         q = inverse_kinematics(ROBOT, float(tip[0]), float(tip[1]), gamma)
         rates = rng.normal(0.0, [0.05, 0.3, 0.5])
-        out.append(
-            [*map(float, q), *map(float, rates), float(rng.normal(0, 1e-5)), float(rng.normal(0, 1e-3))]
-        )
+        out.append(np.array([*q, *rates, rng.normal(0, 1e-5), rng.normal(0, 1e-3)]))
     return out
 
 
-@pytest.mark.parametrize("spindle", [0.0, 0.5, 200.0])
-def test_the_compiled_step_equals_the_reference_to_1e_12(spindle: float) -> None:
+@pytest.mark.parametrize("spindle_rpm", [0.0, 5.0, 2000.0])
+def test_the_compiled_plant_is_the_interpreted_one_to_1e_12(spindle_rpm: float) -> None:
     """200 seeded states, the shell turning and the wall moving as in the spiral: each step (RK4,
-    3 substeps) and each observation agree to 1e-12 relative (the same statements in machine
-    code; both walk from the same hint)."""
-    ref, fast = _pair(spindle)
+    3 substeps) and each observation agree to 1e-12 relative (the same source, run by numba and
+    by Python; both walk from the same hint)."""
+    interp, comp = _pair(spindle_rpm)
     touched = 0
     for i, y in enumerate(_states(200, seed=7)):
-        for p in (ref, fast):
-            p.shell_rate = 0.8 * math.sin(i)
-            p.wall_shift = (4e-4 * math.cos(i), 1e-3 * math.sin(i))
-            p.hint = -1
-        o_ref, o_fast = ref.observe(y), fast.observe(y)
-        np.testing.assert_allclose(o_fast, o_ref, rtol=1e-12, atol=1e-15)
-        np.testing.assert_allclose(fast.last, ref.last, rtol=1e-12, atol=1e-15)
-        np.testing.assert_allclose(fast.force, ref.force, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(fast.out_of_plane, ref.out_of_plane, rtol=1e-12, atol=1e-12)
-        assert fast.moment == pytest.approx(ref.moment, rel=1e-12, abs=1e-12)
-        touched += o_ref[0] > 0.0
+        for p in (interp, comp):
+            p.inputs[INPUTS.shell_rate] = 0.8 * math.sin(i)
+            p.inputs[INPUTS.shift], p.inputs[INPUTS.shift_rate] = 4e-4 * math.cos(i), 1e-3 * math.sin(i)
+            p.hint[0] = -1
+        o_i, o_c = interp.observe(y), comp.observe(y)
+        np.testing.assert_allclose(o_c, o_i, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(comp.obs, interp.obs, rtol=1e-12, atol=1e-12)
+        touched += o_i[0] > 0.0
         u = (20.0 * math.cos(i), 5.0, -1.0)
-        np.testing.assert_allclose(fast.step(y, u, 1e-3, 3), ref.step(y, u, 1e-3, 3), rtol=1e-12, atol=1e-15)
-        assert fast.hint == ref.hint
+        np.testing.assert_allclose(
+            comp.step(y, u, 1e-3, 3), interp.step(y, u, 1e-3, 3), rtol=1e-12, atol=1e-15
+        )
+        assert comp.hint[0] == interp.hint[0]
     assert 50 < touched < 200  # both sides of the contact were exercised
-
-
-@pytest.mark.slow
-def test_a_closed_loop_job_is_the_same_bit_for_bit_on_either_plant() -> None:
-    """The default job at a fast feed on the compiled plant and on the reference: every logged
-    force and joint the same, bit for bit (the kernel's arithmetic is the reference's)."""
-    mutant = os.environ.get("MUTANT_UNDER_TEST", "")
-    if mutant.startswith("polishbot.") and not mutant.startswith("polishbot.sim.fast."):
-        # Under mutation testing: a mutant outside the reference plant changes both jobs alike,
-        # so this comparison cannot catch it; it would only cost 5 s per mutant.
-        pytest.skip("compares the two plants only")
-    from polishbot.sim.job import plan_job, run_pass
-    from polishbot.sim.job.scenario import Scenario
-
-    sc = Scenario()
-    sc = sc.model_copy(update={"planning": sc.planning.replace(feeds_m_s=[0.2, 0.3, 0.2])})
-    plan, path = plan_job(sc)
-    traj = plan.sample(1e-3, hold=sc.simulation.settle_s)
-    fast = run_pass(sc, path, traj, plan=plan)
-    reference = sc.model_copy(update={"simulation": sc.simulation.replace(plant="reference")})
-    ref = run_pass(reference, path, traj, plan=plan)
-    assert np.array_equal(fast.log.normal_force, ref.log.normal_force)
-    assert np.array_equal(fast.log.q, ref.log.q)
-    assert fast.metrics == ref.metrics
 
 
 @pytest.mark.parametrize(
@@ -107,47 +78,40 @@ def test_a_closed_loop_job_is_the_same_bit_for_bit_on_either_plant() -> None:
 def test_wrong_shapes_are_refused_before_the_kernel(
     y: list[float], u: tuple[float, ...], dt: float, substeps: int
 ) -> None:
-    _, fast = _pair()
+    _, plant = _pair()
     words = (
         "state has 8" if len(y) != 8 else ("motor forces are 3" if len(u) != 3 else "must be finite and > 0")
     )
     with pytest.raises(ValueError, match=words):
-        fast.step(y, u, dt, substeps)  # type: ignore[arg-type]
+        plant.step(y, u, dt, substeps)
     if len(y) != 8:
         with pytest.raises(ValueError, match="state has 8"):
-            fast.observe(y)
+            plant.observe(y)
 
 
-def test_the_default_spindle_is_none_on_either_plant() -> None:
+def test_the_default_spindle_is_none() -> None:
     """Left out, the spindle is 0: the same step as with spindle = 0, in contact and tilted."""
     y = _states(1, seed=5)[0]
-    for cls in (FastRHS, CompiledRHS):
-        bare = cls(ROBOT, WALL, ContactParams(), WallModeParams())
-        zero = cls(ROBOT, WALL, ContactParams(), WallModeParams(), 0.0)
-        assert bare.step(list(y), (1.0, 2.0, 0.5), 1e-3, 2) == zero.step(list(y), (1.0, 2.0, 0.5), 1e-3, 2)
-        assert bare.observe(y) == zero.observe(y)
+    bare = ArmPlant(ROBOT, WALL, ContactParams(), WallModeParams())
+    zero = ArmPlant(ROBOT, WALL, ContactParams(), WallModeParams(), 0.0)
+    assert np.array_equal(bare.step(y, (1.0, 2.0, 0.5), 1e-3, 2), zero.step(y, (1.0, 2.0, 0.5), 1e-3, 2))
+    assert bare.observe(y) == zero.observe(y)
 
 
 def test_the_runouts_shift_is_the_periods_start_value_when_observed() -> None:
     """Observed before a step and after one, the wall stands at the runout's Δy of the period's
     start: its rate moves it only within a step, so the observation does not depend on it."""
     y = _states(1, seed=7)[0]
-    ref = FastRHS(ROBOT, WALL, ContactParams(), WallModeParams())
-    ref.wall_shift = (4e-4, 0.05)
-    before = ref.observe(y)
-    ref.step(list(y), (0.0, 0.0, 0.0), 1e-3, 2)
-    after = ref.observe(y)
-    assert before == after
-    # The wall's position is the period's start: the penetration is that of a wall at rest there
-    # (its rate enters the damping through δ̇ only).
-    still = FastRHS(ROBOT, WALL, ContactParams(), WallModeParams())
-    still.wall_shift = (4e-4, 0.0)
-    still.observe(y)
-    ref.observe(y)
-    assert ref.last[1] == still.last[1]
-    plain = FastRHS(ROBOT, WALL, ContactParams(), WallModeParams())
-    plain.observe(y)
-    assert plain.last[1] != ref.last[1]  # the shift matters here
+    moving = ArmPlant(ROBOT, WALL, ContactParams(), WallModeParams())
+    moving.inputs[INPUTS.shift], moving.inputs[INPUTS.shift_rate] = 4e-4, 0.05
+    before = moving.observe(y)
+    moving.step(y, (0.0, 0.0, 0.0), 1e-3, 2)
+    assert moving.observe(y) == before
+    still = ArmPlant(ROBOT, WALL, ContactParams(), WallModeParams())
+    still.inputs[INPUTS.shift] = 4e-4
+    assert still.outputs(y)["delta"] == moving.outputs(y)["delta"]
+    plain = ArmPlant(ROBOT, WALL, ContactParams(), WallModeParams())
+    assert plain.outputs(y)["delta"] != moving.outputs(y)["delta"]  # the shift matters here
 
 
 @pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])
@@ -157,6 +121,6 @@ def test_a_non_finite_state_is_an_integration_error_not_a_nan(bad: float) -> Non
     plant = ArmPlant(ROBOT, WALL)
     y = _states(1, seed=3)[0]
     with pytest.raises(IntegrationError):
-        plant.step_floats([bad, *y[1:]], (0.0, 0.0, 0.0), 1e-3, 3)
+        plant.step([bad, *y[1:]], (0.0, 0.0, 0.0), 1e-3, 3)
     with pytest.raises(IntegrationError):
-        plant.step_floats(y, (bad, 0.0, 0.0), 1e-3, 3)
+        plant.step(y, (bad, 0.0, 0.0), 1e-3, 3)

@@ -15,10 +15,10 @@ import pytest
 from polishbot.environment import Surface
 from polishbot.geometry import Line, Path
 from polishbot.planning import PathLimits, plan_path
-from polishbot.sim.loop import LoopLog
 from polishbot.sim.job import JobResult
-from polishbot.sim.job.metrics import job_metrics as _metrics
+from polishbot.sim.job.metrics import job_metrics
 from polishbot.sim.job.scenario import Scenario, default_scenario_text
+from polishbot.sim.loop import LoopLog
 
 SC = Scenario.from_toml_text(default_scenario_text())
 FD = SC.control.desired_force_N
@@ -69,9 +69,13 @@ def build(
     log = LoopLog(**kw)  # type: ignore[arg-type]
     if junctions is None:
         junctions = (float(TRAJ.t[N // 2]),)  # a junction in the middle of the feed
-    res = JobResult(scenario, TRAJ, log, junctions, real_wall=WALL, **(extra_result or {}))  # type: ignore[arg-type]
-    object.__setattr__(res, "metrics", _metrics(res, PLAN.cycle_time))
-    return res
+    parts: dict[str, object] = {"real_wall": WALL, **(extra_result or {})}
+    return JobResult.measured(scenario, TRAJ, log, junctions, PLAN.cycle_time, **parts)
+
+
+def _metrics(res: JobResult, polish_time: float) -> dict[str, object]:
+    """The metrics alone (:func:`job_metrics` returns them with the removal)."""
+    return job_metrics(res, polish_time)[0]
 
 
 def _binned(s: np.ndarray, removal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -179,7 +183,7 @@ def test_tool_angle_error_and_outcome_keys() -> None:
 
 def test_a_job_stopped_in_the_approach_reports_nothing_polished() -> None:
     """No feed rows at all: the polishing's metrics are null or zero, never NaN."""
-    from polishbot.sim.loop.blocks import AbortReason
+    from polishbot.sim.loop.blocks.supervisor import AbortReason
 
     reason = AbortReason("no_contact", "no contact", 0.09, 0.7, 0.0, 0.0)
     n = PRE
@@ -433,7 +437,7 @@ def test_angle_errors_are_taken_against_a_tilted_walls_gamma() -> None:
         plan_index=plan_index, tool_centre=touch.copy(), force_peak=FD,
     )  # fmt: skip
     spun = SC.model_copy(update={"tool": SC.tool.replace(spindle_rpm=5.0)})
-    res = JobResult(spun, TILTED_TRAJ, log, (), real_wall=TILTED_WALL)
+    res = JobResult.measured(spun, TILTED_TRAJ, log, (), 1.0, real_wall=TILTED_WALL)
     m = _metrics(res, 1.0)
     assert m["tool_angle_error_rms_deg"] == pytest.approx(0.5, rel=1e-6)
     assert m["gamma_estimation_rms_deg"] == pytest.approx(1.0, rel=1e-6)

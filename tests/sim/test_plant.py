@@ -1,4 +1,5 @@
-"""The closed loop's plant: RK4 accuracy, energy through contact, stiff contact at 1 kHz."""
+"""The closed loop's plant: RK4 against DOP853, energy through contact, stiff contact at 1 kHz,
+the nearest wall point against the k-d tree, compiled and interpreted alike."""
 
 from __future__ import annotations
 
@@ -8,9 +9,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from polishbot.environment import Surface
+from polishbot.environment import Deviations, Surface
+from polishbot.kernels import call
 from polishbot.robot import RobotParams, inverse_kinematics, jacobian
-from polishbot.sim import ArmPlant, ContactParams, WallModeParams
+from polishbot.sim.plant import ArmPlant, ContactParams, WallModeParams
+from polishbot.sim.plant.arm import nearest
 
 SHELL = Surface.shell(x0=0.5)
 ROBOT = RobotParams()
@@ -34,7 +37,7 @@ def test_rk4_matches_dop853_in_free_motion() -> None:
     ref = solve_ivp(
         lambda _t, x: plant.derivative(x, u), (0.0, 0.2), y0, method="DOP853", rtol=1e-11, atol=1e-12
     )
-    assert not plant.outputs(y).contact.in_contact
+    assert plant.outputs(y)["delta"] < 0
     np.testing.assert_allclose(y[:3], ref.y[:3, -1], atol=1e-9)
 
 
@@ -59,7 +62,7 @@ def test_contact_conserves_energy_without_losses_and_never_adds_energy() -> None
         for _ in range(60):
             y = plant.step(y, np.zeros(3), 1e-3, 8)
             energies.append(plant.energy(y))
-            touched |= plant.outputs(y).contact.in_contact
+            touched |= plant.outputs(y)["delta"] > 0
         assert touched
         e = np.array(energies)
         scale = abs(e0) + 1.0
@@ -69,19 +72,20 @@ def test_contact_conserves_energy_without_losses_and_never_adds_energy() -> None
             assert np.all(np.diff(e) <= 1e-6 * scale)
 
 
-def test_fast_step_equals_reference_step_through_contact() -> None:
-    """The plain-float RK4 equals the numpy one (relative 1e-12) over a sliding bounce."""
-    plant = ArmPlant(ROBOT, SHELL)
-    y_fast = start_below_wall(0.0002, 0.2)
-    y_fast[3] += 0.02
-    y_ref = y_fast.copy()
+def test_the_interpreter_steps_the_same_plant_through_contact() -> None:
+    """The same kernels run by Python: the same states over a sliding bounce (to 1e-12 relative;
+    numba's and Python's sines may differ in the last bit on some hosts)."""
+    compiled, interpreted = ArmPlant(ROBOT, SHELL), ArmPlant(ROBOT, SHELL, compiled=False)
+    y_c = start_below_wall(0.0002, 0.2)
+    y_c[3] += 0.02
+    y_i = y_c.copy()
     u = np.array([2.0, 1.0, -0.3])
     touched = False
     for _ in range(40):
-        y_fast = plant.step(y_fast, u, 1e-3, 2)
-        y_ref = plant.step_reference(y_ref, u, 1e-3, 2)
-        touched |= plant.outputs(y_ref).contact.in_contact
-        np.testing.assert_allclose(y_fast, y_ref, rtol=1e-12, atol=1e-14)
+        y_c = compiled.step(y_c, u, 1e-3, 2)
+        y_i = interpreted.step(y_i, u, 1e-3, 2)
+        touched |= interpreted.outputs(y_i)["delta"] > 0
+        np.testing.assert_allclose(y_c, y_i, rtol=1e-12, atol=1e-14)
     assert touched
 
 
@@ -92,7 +96,7 @@ def test_stiff_contact_integrates_stably_at_1khz() -> None:
     worst = 0.0
     for _ in range(100):
         y = plant.step(y, np.zeros(3), 1e-3, 4)
-        worst = max(worst, plant.outputs(y).contact.penetration)
+        worst = max(worst, plant.outputs(y)["delta"])
     assert np.isfinite(y).all()
     assert worst < 1e-3
 
@@ -100,9 +104,7 @@ def test_stiff_contact_integrates_stably_at_1khz() -> None:
 def test_unstable_integration_is_reported() -> None:
     """A contact far stiffer than the validated range (built past validation, as a program might)
     makes RK4 at 1 ms blow up: reported as an error, never a NaN state."""
-    stiff = ContactParams.model_construct(
-        stiffness=1e12, damping=0.0, friction=0.3, slip_velocity=1e-3, spindle_rpm=0.0
-    )
+    stiff = ContactParams.model_construct(stiffness=1e12, damping=0.0, friction=0.3, slip_velocity=1e-3)
     plant = ArmPlant(ROBOT, SHELL, stiff)
     y = start_below_wall(0.0, 0.5)
     with pytest.raises(FloatingPointError):
@@ -113,19 +115,17 @@ def test_unstable_integration_is_reported() -> None:
 @pytest.mark.parametrize("bumpy", [False, True])
 def test_local_nearest_search_matches_the_kd_tree(bumpy: bool) -> None:
     """The walk from the previous hit finds the nearest wall point (as near as the k-d tree's,
-    to 1e-12 m) along a walk and after jumps on the drawing; started from the tree (as once per
-    control sample) also on a wall with sharp bumps and dents, whose distance from a point
-    has several local minima; from points off the wall and slightly inside it."""
-    from polishbot.environment import Deviations
-    from polishbot.sim.fast import FastRHS
-
+    to 1e-12 m) along a walk and after jumps on the drawing; started from the nearest vertex
+    (as once every few control samples) also on a wall with sharp bumps and dents, whose distance
+    from a point has several local minima; from points off the wall and slightly inside it."""
     wall = Deviations(bumps=40, bump_height=0.002, bump_width=0.004, seed=3).apply(SHELL) if bumpy else SHELL
-    plant = ArmPlant(ROBOT, wall)
-    rhs = FastRHS(ROBOT, wall, plant.contact, plant.wall_mode)
+    V = np.ascontiguousarray(wall.vertices)
+    T = np.ascontiguousarray(wall.tangents)
+    hint = np.array([-1], dtype=np.int64)
     rng = np.random.default_rng(0)
     s = np.concatenate([np.linspace(0.05, 1.55, 1500), rng.uniform(0.05, 1.55, 100)])
     for si in s:
         p = wall.point(si) + wall.normal(si) * rng.uniform(-0.001, 0.03)
-        qx, qy, _, _ = rhs._nearest(float(p[0]), float(p[1]), exact=bumpy)
+        qx, qy, _, _ = call(nearest, V, T, float(p[0]), float(p[1]), hint, bumpy)
         _, _, d = wall.closest(p)
         assert math.hypot(qx - p[0], qy - p[1]) <= d + 1e-12

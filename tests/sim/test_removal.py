@@ -89,7 +89,8 @@ def test_a_target_map_interpolates_periodically_in_phi() -> None:
 def _centre_line(feeds: list[float], scheduled: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return (s [m], depth on the track's centre line [m], the force set point there [N]) of one
     closed-loop meridian pass of the default job at ``feeds``."""
-    from polishbot.sim.coverage import meridian_force_profile, pass_removal, removal_grid
+    from polishbot.sim.coverage import pass_removal, removal_grid
+    from polishbot.sim.coverage.passes import meridian_force_profile
     from polishbot.sim.job import plan_job, run_pass
     from polishbot.sim.job.scenario import Scenario
 
@@ -146,8 +147,9 @@ def test_a_long_path_swept_in_parts_on_threads_is_the_path_swept_whole() -> None
     """A path of more segments than removal.SWEEP_PARTS parts of SWEEP_PART_SEGMENTS is swept in
     parts on threads and the maps summed: the whole path's map (one kernel call) to 1e-12 of the
     deepest cell, the segments at the parts' ends included, and the same bits every time."""
-    from polishbot.sim import removal
-    from polishbot.sim._removal_kernel import swept_depth_kernel
+    from polishbot.kernels import call
+    from polishbot.sim.coverage import removal
+    from polishbot.sim.coverage.removal import swept_depth_kernel
 
     rng = np.random.default_rng(5)
     grid = RemovalGrid.regular(1.0, lambda s: 0.002 + 0.3 * np.sin(np.pi * s), 0.01, 4 * np.pi / 180)
@@ -156,7 +158,7 @@ def test_a_long_path_swept_in_parts_on_threads_is_the_path_swept_whole() -> None
     phi = np.cumsum(rng.uniform(-0.01, 0.05, n))
     work = rng.uniform(0.0, 1.0, n - 1)
     whole = np.zeros(grid.shape)
-    swept_depth_kernel(grid.s, grid.phi, grid.rho, s, phi, work, A, KP, whole)
+    call(swept_depth_kernel, grid.s, grid.phi, grid.rho, s, phi, work, A, KP, whole)
     got = swept_depth(grid, s, phi, work, A, KP)
     np.testing.assert_allclose(got, whole, rtol=0.0, atol=1e-12 * whole.max())
     assert np.array_equal(swept_depth(grid, s, phi, work, A, KP), got)
@@ -164,7 +166,7 @@ def test_a_long_path_swept_in_parts_on_threads_is_the_path_swept_whole() -> None
     lone = np.zeros(n - 1)
     lone[n // 2 - 1 : n // 2 + 1] = 1.0
     part_ends = np.zeros(grid.shape)
-    swept_depth_kernel(grid.s, grid.phi, grid.rho, s, phi, lone, A, KP, part_ends)
+    call(swept_depth_kernel, grid.s, grid.phi, grid.rho, s, phi, lone, A, KP, part_ends)
     assert part_ends.max() > 0.0
     np.testing.assert_allclose(
         swept_depth(grid, s, phi, lone, A, KP), part_ends, rtol=0.0, atol=1e-12 * part_ends.max()

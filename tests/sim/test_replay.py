@@ -1,25 +1,23 @@
-"""A logged run replayed open-loop with scipy's DOP853 (rtol 1e-10), restarted at each sample from
-the replayed state with the logged motor forces, on the numpy reference plant: it follows the log
-(written by the plain-float plant at 8 RK4 substeps) in contact, from several start times; and
-plants changed in the friction's sign, the wall mode's coupling or the friction's moment do not,
-so the replay would catch them."""
+"""A logged run replayed open-loop with scipy's DOP853 (rtol 1e-10) on the plant's right-hand
+side, restarted at each sample from the replayed state with the logged motor forces: it follows
+the log (written by the compiled loop's RK4 at 8 substeps) in contact, from several start times;
+and plants changed in the friction's sign, the wall mode's coupling or the contact's damping do
+not, so the replay would catch them."""
 
 from __future__ import annotations
-
-from collections.abc import Callable
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import polishbot.sim.plant as plant_module
 from polishbot.control import PID
 from polishbot.environment import Deviations, Surface
 from polishbot.planning import Line, Path, PathLimits, plan_path
 from polishbot.robot import RobotParams
 from polishbot.sim.loop import LoopLog, run_closed_loop
-from polishbot.sim.plant.contact import ContactParams, WallModeParams
-from polishbot.sim.plant import ArmPlant
+from polishbot.sim.plant import ArmPlant, ContactParams, WallModeParams
+from polishbot.sim.plant.arm import ARM
+from polishbot.sim.plant.contact import LinearParams
 
 ROBOT = RobotParams()
 WALL = Deviations(waviness_amplitude=0.0003, waviness_wavelength=0.05, seed=3).apply(Surface.shell(x0=0.5))
@@ -49,7 +47,7 @@ def replay(log: LoopLog, k0: int, n: int, plant: ArmPlant) -> tuple[float, float
         sol = solve_ivp(lambda _t, s, u=u: plant.derivative(s, u), (0.0, 1e-3), y, method="DOP853",
                         rtol=1e-10, atol=1e-13)  # fmt: skip
         y = sol.y[:, -1]
-        fn = plant.outputs(y).contact.normal_force
+        fn = plant.outputs(y)["fn"]
         worst_f = max(worst_f, abs(fn - log.normal_force[k + 1]))
         worst_q = max(worst_q, float(np.max(np.abs(y[:3] - log.q[k + 1]))))
     return worst_f, worst_q
@@ -63,36 +61,14 @@ def test_the_log_replays_with_dop853_in_contact(log: LoopLog, k0: int) -> None:
     assert df < TOL_FORCE and dq < TOL_Q, (df, dq)
 
 
-def _flip_friction(original: Callable[..., object]) -> Callable[..., object]:
-    def changed(*args: object, **kwargs: object) -> object:
-        st = original(*args, **kwargs)
-        fn, (nx, ny) = st.normal_force, st.normal  # type: ignore[attr-defined]
-        fx, fy = st.force  # type: ignore[attr-defined]
-        # Keep the normal part, reverse the tangential (friction) part.
-        return type(st)((2 * fn * nx - fx, 2 * fn * ny - fy), fn, st.penetration, st.normal,  # type: ignore[attr-defined,call-arg]
-                        st.tangent, st.slip, st.in_contact, -st.moment, st.spindle_speed)  # type: ignore[attr-defined]  # fmt: skip
-
-    return changed
-
-
-def _no_moment(original: Callable[..., object]) -> Callable[..., object]:
-    def changed(*args: object, **kwargs: object) -> object:
-        st = original(*args, **kwargs)
-        from dataclasses import replace
-
-        return replace(st, moment=0.0)  # type: ignore[type-var]
-
-    return changed
-
-
-@pytest.mark.parametrize("change", ["friction sign", "wall-mode coupling", "no friction moment"])
-def test_a_changed_plant_does_not_replay(log: LoopLog, change: str, monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize("change", ["friction sign", "wall-mode coupling", "contact damping"])
+def test_a_changed_plant_does_not_replay(log: LoopLog, change: str) -> None:
     plant = ArmPlant(ROBOT, WALL, ContactParams(), WallModeParams())
     if change == "friction sign":
-        monkeypatch.setattr(plant_module, "contact_force", _flip_friction(plant_module.contact_force))
-    elif change == "no friction moment":
-        monkeypatch.setattr(plant_module, "contact_force", _no_moment(plant_module.contact_force))
+        plant.params[ARM.mu] = -plant.params[ARM.mu]
+    elif change == "wall-mode coupling":
+        plant.params[ARM.ks] = -plant.params[ARM.ks]  # the wall mode's spring with its sign flipped
     else:
-        plant._ks = -plant._ks  # the wall mode's spring with its sign flipped
+        plant.law_params[LinearParams.c] *= 2.0
     df, dq = replay(log, 600, 150, plant)
     assert df > 10 * TOL_FORCE or dq > 10 * TOL_Q, (df, dq)

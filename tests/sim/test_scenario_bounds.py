@@ -12,7 +12,7 @@ from pydantic import BaseModel
 
 from polishbot.errors import ParameterError
 from polishbot.sim.job.scenario import EMBEDDED, Scenario, embedded_scenario_text
-from polishbot.sim.job.scenario_bounds import annotate_bounds, key_bounds
+from polishbot.sim.job.scenario_bounds import annotate_bounds, key_bounds, registered_sections
 
 #: Numeric keys bounded by a validator rather than by their type (each tested below).
 BY_VALIDATOR = {"robot.d1_range", "robot.theta2_range", "robot.theta3_range", "simulation.substeps"}
@@ -24,6 +24,13 @@ def _bounded(metadata: list[Any]) -> bool:
     )
 
 
+def _numeric(ann: Any) -> bool:
+    """Return whether an annotation holds a float or an int (bool aside), at any depth."""
+    if ann in (float, int):
+        return True
+    return any(_numeric(a) for a in typing.get_args(ann) if a is not bool)
+
+
 def _numeric_leaves(model: type[BaseModel], prefix: str = "") -> list[tuple[str, Any, list[Any]]]:
     out = []
     for name, field in model.model_fields.items():
@@ -31,8 +38,10 @@ def _numeric_leaves(model: type[BaseModel], prefix: str = "") -> list[tuple[str,
         nested = [a for a in (ann, *typing.get_args(ann)) if isinstance(a, type) and issubclass(a, BaseModel)]
         if nested:
             out.extend(_numeric_leaves(nested[0], f"{prefix}{name}."))
-        elif "float" in str(ann) or "int" in str(ann):
+        elif _numeric(ann) and name != "settings":
             out.append((f"{prefix}{name}", ann, list(field.metadata)))
+    for name, sub in registered_sections(model).items():  # a registered controller's or limit's keys
+        out.extend(_numeric_leaves(sub, f"{prefix}{name}."))
     return out
 
 

@@ -186,18 +186,16 @@ def test_embedded_scenarios_are_listed_shown_and_load(capsys: pytest.CaptureFixt
         assert sc.control.controller == "hsic" and sc.sensing.enabled
 
 
-def test_a_run_killed_midway_leaves_no_folder(tmp_path: Path) -> None:
-    """SIGKILL while the run folder is being written: no folder named ``run`` (it is only ever
-    renamed into place whole). The kill waits for the partial folder to appear rather than for a
-    fixed time, so a fast machine cannot finish the job first."""
-    import signal
+def _stopped_while_writing(tmp_path: Path, sig: int) -> tuple[int, list[Path]]:
+    """Start ``polishbot simulate --out tmp/run``, send ``sig`` once its partial folder appears
+    (waiting for it rather than for a fixed time, so that a fast machine cannot finish first);
+    return its exit code and the partial folders seen."""
     import subprocess
     import sys
     import time
 
-    out = tmp_path / "run"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "polishbot.cli.main", "simulate", "--out", str(out)],
+        [sys.executable, "-m", "polishbot.cli.main", "simulate", "--out", str(tmp_path / "run")],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
@@ -205,11 +203,40 @@ def test_a_run_killed_midway_leaves_no_folder(tmp_path: Path) -> None:
     while proc.poll() is None and not partial:
         partial = list(tmp_path.glob(".run.partial-*"))
         time.sleep(0.001)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=30)
+    proc.send_signal(sig)
+    proc.wait(timeout=60)
     assert partial, "the job ended before its partial folder was seen"
-    assert proc.returncode == -signal.SIGKILL, "the job ended before it could be killed"
-    assert not out.exists()
+    return proc.returncode, partial
+
+
+@pytest.mark.parametrize("name, code", [("SIGTERM", 143), ("SIGINT", 130)])
+def test_a_run_stopped_by_a_signal_while_writing_removes_its_partial_folder(
+    tmp_path: Path, name: str, code: int
+) -> None:
+    import signal
+
+    rc, _ = _stopped_while_writing(tmp_path, getattr(signal, name))
+    assert rc == code
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_run_killed_midway_leaves_no_folder_and_the_next_run_there_removes_its_leftover(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """SIGKILL while the run folder is being written: no folder named ``run`` (it is only ever
+    renamed into place whole); its hidden partial folder stays until the next run into the same
+    folder removes it, and says so."""
+    import signal
+
+    rc, partial = _stopped_while_writing(tmp_path, signal.SIGKILL)
+    assert rc == -signal.SIGKILL, "the job ended before it could be killed"
+    assert not (tmp_path / "run").exists() and all(p.exists() for p in partial)
+    cfg = tmp_path / "fast.toml"
+    cfg.write_text(FAST)
+    assert main(["simulate", "--config", str(cfg), "--out", str(tmp_path / "run")]) == 0
+    err = capsys.readouterr().err
+    assert f"removed {partial[0]}, left by a run that was killed" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fast.toml", "run"]
 
 
 def test_compare_runs_the_matrix_and_refuses_unknown_names(

@@ -13,8 +13,8 @@ from polishbot.errors import ParameterError
 from polishbot.planning import shell_inner_wall_path
 from polishbot.sim.coverage import TargetMap, run_coverage
 from polishbot.sim.coverage.removal import RemovalGrid, footprint_segments, swept_depth
-from polishbot.sim.job.scenario import Scenario, embedded_scenario_text
 from polishbot.sim.coverage.spiral import plan_coverage_spiral
+from polishbot.sim.job.scenario import Scenario, embedded_scenario_text
 
 FULL = Scenario.from_toml_text(embedded_scenario_text("full-coverage"))
 
@@ -211,7 +211,7 @@ def test_on_an_eccentric_shell_the_map_follows_the_material_not_the_rotation() -
     at the shell's own angle (``material_angle``) the removal around each parallel is as even as
     on a centred shell (the column means within 0.2 %), mapped at the deputy body's angle it is
     not (0.5 % and more)."""
-    from polishbot.sim.coverage import material_angle
+    from polishbot.sim.coverage.result import material_angle
     from polishbot.sim.coverage.spiral import _rho_of
 
     path = shell_inner_wall_path(0.12, 0.05, None, 0.6)

@@ -13,8 +13,9 @@ import pytest
 from polishbot.environment import Surface
 from polishbot.geometry import Line, Path
 from polishbot.robot import RobotParams, inverse_kinematics
-from polishbot.sim.plant.contact import ContactParams, WallModeParams, contact_force
-from polishbot.sim.plant import ArmPlant
+from polishbot.sim.plant import ArmPlant, WallModeParams
+from polishbot.sim.plant.arm import contact_at
+from polishbot.sim.plant.contact import ContactParams
 
 
 def test_modal_stiffness_and_damping_formulas() -> None:
@@ -61,17 +62,17 @@ def test_friction_on_a_tilted_wall_has_both_components(tilt_deg: float) -> None:
     r, delta, v = 0.025, 3e-4, 0.05
     params = ContactParams(damping=0.0, slip_velocity=1e-5)
     centre = a + 0.25 * t + (r - delta) * n
-    st = contact_force(wall, (float(centre[0]), float(centre[1])), tuple(v * t), r, params)  # type: ignore[arg-type]
+    st = contact_at(wall, (float(centre[0]), float(centre[1])), (float(v * t[0]), float(v * t[1])), r, params)
     fn = params.stiffness * delta
     ft = -params.friction * fn * v / math.sqrt(v * v + 1e-10)
     expected = fn * n + ft * t
-    assert st.force[0] == pytest.approx(expected[0], rel=1e-9)
-    assert st.force[1] == pytest.approx(expected[1], rel=1e-9)
+    assert st["fx"] == pytest.approx(expected[0], rel=1e-9)
+    assert st["fy"] == pytest.approx(expected[1], rel=1e-9)
 
 
 def test_small_forces_are_not_clipped() -> None:
     """A penetration of 2 µm gives the spring's 0.1 N, not zero."""
     wall = Surface.from_path(Path((Line((0.3, 0.313), (1.6, 0.313)),)))
     r = 0.025
-    st = contact_force(wall, (0.9, 0.313 - r + 2e-6), (0.0, 0.0), r, ContactParams(damping=0.0))
-    assert st.normal_force == pytest.approx(5e4 * 2e-6, rel=1e-9)
+    st = contact_at(wall, (0.9, 0.313 - r + 2e-6), (0.0, 0.0), r, ContactParams(damping=0.0))
+    assert st["fn"] == pytest.approx(5e4 * 2e-6, rel=1e-9)

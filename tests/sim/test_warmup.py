@@ -55,7 +55,9 @@ def test_warm_compiles_what_the_jobs_run_and_marks_the_sources_warm(tmp_path: Pa
     assert run("jobs") == ["False", "none"]
 
 
-def test_needed_is_unknown_where_numba_chose_the_folder(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+def test_needed_is_unknown_where_numba_chose_the_folder(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
     from polishbot.sim import warmup
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "someones"))

@@ -10,10 +10,11 @@ import click
 
 from polishbot.cli.simulate_cmd import (
     check_walls_in_reach,
+    compile_ahead,
     load_scenario,
+    prepare_kernels,
     progress_bar,
     scenario_source,
-    warm_kernels,
 )
 
 HEADERS = {
@@ -51,7 +52,9 @@ def table_markdown(rows: list[Any]) -> str:
 @click.command()
 @scenario_source
 @click.option("--planners", default="scurve,trapezoid,stop", show_default=True, help="Comma-separated.")
-@click.option("--controllers", default="pid,hsic,extended-hsic", show_default=True, help="Comma-separated.")
+@click.option(
+    "--controllers", default=None, help="Comma-separated registered controllers; default: every one."
+)
 @click.option("--jobs", type=click.IntRange(min=0), default=0, help="Processes (0: one per CPU).")
 @click.option(
     "--seeds",
@@ -72,7 +75,7 @@ def compare(
     config_file: Path | None,
     embedded: str | None,
     planners: str,
-    controllers: str,
+    controllers: str | None,
     jobs: int,
     seeds: int,
     seed_keys: str,
@@ -81,15 +84,20 @@ def compare(
     """Run the single job for every planner × controller and print the key metrics.
 
     Each controller runs with its own gains from the scenario ([control.pid], [control.hsic],
-    [control.extended_hsic]); residual vibration is the largest after any junction. With
+    [control.extended_hsic], a plugin's own section); residual vibration is the largest after
+    any junction. With
     --seeds N, every cell runs N seeds and the table gives each metric's mean ± the half-width
     of its 95 % confidence interval.
     """
-    from polishbot.sim.job.compare import CONTROLLERS, PLANNERS, run_matrix
+    from polishbot import plugins
+    from polishbot.sim.job.compare import PLANNERS, run_matrix
 
+    registered = tuple(plugins.controllers())
     p_list = [p.strip() for p in planners.split(",") if p.strip()]
-    c_list = [c.strip() for c in controllers.split(",") if c.strip()]
-    for name, items, allowed in (("--planners", p_list, PLANNERS), ("--controllers", c_list, CONTROLLERS)):
+    c_list = (
+        list(registered) if controllers is None else [c.strip() for c in controllers.split(",") if c.strip()]
+    )
+    for name, items, allowed in (("--planners", p_list, PLANNERS), ("--controllers", c_list, registered)):
         bad = [x for x in items if x not in allowed]
         if bad or not items:
             raise click.UsageError(f"{name}: {', '.join(bad) or 'empty'}; choose from {', '.join(allowed)}")
@@ -104,8 +112,7 @@ def compare(
     if seeds > 1:
         _compare_seeds(scenario, p_list, c_list, seeds, seed_keys, jobs, as_json)
         return
-    # The kernels compiled once here, once every input is checked, rather than in every worker.
-    warm_kernels(scenario)
+    scenario = prepare_kernels(scenario)  # (once here, not in every worker)
     with progress_bar("jobs", len(p_list) * len(c_list)) as progress:
         rows = run_matrix(scenario, p_list, c_list, jobs=jobs, progress=progress)
     if as_json:
@@ -143,7 +150,12 @@ def _compare_seeds(
         if exc.field.startswith("compare: seed_keys"):
             raise ParameterError("--seed-keys", exc.value, exc.rule) from None
         raise
-    warm_kernels(scenario)
+    not_compiled = compile_ahead()  # (once here, not in every worker; where it fails, each run falls back)
+    if not_compiled is not None:
+        click.echo(
+            f"polishbot: {not_compiled}; the runs fall back to interpreted (slower, the same results)",
+            err=True,
+        )
     with progress_bar("jobs", len(spec.runs)) as progress:
         rows = run_in_memory(spec, workers=jobs, progress=progress)
     failed = [r for r in rows if r.get("error")]

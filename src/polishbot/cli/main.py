@@ -1,19 +1,24 @@
 """Entry point of the ``polishbot`` command.
 
 Errors a user can cause (:class:`~polishbot.errors.PolishbotError`, click's usage errors) end
-in one line on stderr and exit code 2, never a traceback.
+in one line on stderr and exit code 2; the machine's trouble (a full disk, a permission, a file
+gone meanwhile) in one line naming the path and exit code 4; never a traceback.
 """
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
 
 import click
 
 from polishbot import __version__
+from polishbot.cli.exits import EXIT_INTERRUPTED, EXIT_MACHINE, EXIT_TERMINATED, EXIT_USAGE
 from polishbot.errors import PolishbotError
-
-EXIT_USAGE = 2
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
@@ -36,6 +41,7 @@ def _register() -> None:
         sweep_cmd,
         tune_cmd,
         tune_force_cmd,
+        warmup_cmd,
     )
 
     cli.add_command(robot_cmd.robot)
@@ -48,24 +54,54 @@ def _register() -> None:
     cli.add_command(export_cmd.export)
     cli.add_command(sweep_cmd.sweep)
     cli.add_command(tune_force_cmd.tune_force)
+    cli.add_command(warmup_cmd.warmup)
 
 
 _register()
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that every ``finally`` runs: the atomic writes
+    remove their partial files and folders (as for SIGINT's KeyboardInterrupt)."""
+
+
+def _raise_terminated(signum: int, frame: Any) -> None:
+    raise Terminated()
+
+
+@contextmanager
+def _terminate_cleanly() -> Iterator[None]:
+    """Turn SIGTERM into :class:`Terminated` while the command runs (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; return the exit code (0 success, 2 bad input or usage, 3 a job the supervisor
-    stopped)."""
+    stopped, 4 the machine's trouble, 130 SIGINT, 143 SIGTERM)."""
     try:
-        rc = cli.main(args=argv, prog_name="polishbot", standalone_mode=False)
+        with _terminate_cleanly():
+            rc = cli.main(args=argv, prog_name="polishbot", standalone_mode=False)
+    except Terminated:
+        click.echo("polishbot: terminated (SIGTERM); nothing half-written is left", err=True)
+        return EXIT_TERMINATED
+    except KeyboardInterrupt:
+        click.echo("polishbot: interrupted; nothing half-written is left", err=True)
+        return EXIT_INTERRUPTED
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)
     except click.ClickException as exc:
         click.echo(f"polishbot: error: {exc.format_message()}", err=True)
         return EXIT_USAGE
     except click.exceptions.Abort:
-        click.echo("polishbot: aborted", err=True)
-        return 130
+        click.echo("polishbot: interrupted; nothing half-written is left", err=True)
+        return EXIT_INTERRUPTED
     except PolishbotError as exc:
         click.echo(f"polishbot: error: {exc}", err=True)
         return EXIT_USAGE
@@ -74,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         # meanwhile): one line, and the atomic writes leave nothing half-written.
         where = f"{exc.filename}: " if exc.filename else ""
         click.echo(f"polishbot: error: {where}{exc.strerror or exc}", err=True)
-        return EXIT_USAGE
+        return EXIT_MACHINE
     return rc if isinstance(rc, int) else 0
 
 

@@ -17,9 +17,27 @@ from typing import Any
 
 import click
 
+from polishbot.cli.exits import EXIT_ABORTED
+
 EMBEDDED = ("default", "full-coverage")
-#: The exit code of a job the supervisor stopped (its folder is written).
-EXIT_ABORTED = 3
+
+
+class Registered(click.ParamType):  # type: ignore[type-arg]
+    """A name in one of polishbot's registries (:mod:`polishbot.plugins`), looked up when the
+    option is given (the plugins load then, not at every command's start)."""
+
+    name = "NAME"
+
+    def __init__(self, registry: str) -> None:
+        self.registry = registry
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        from polishbot import plugins
+
+        names = list(getattr(plugins, self.registry)())
+        if value not in names:
+            self.fail(f"{value!r} is not registered; choose from {', '.join(names)}", param, ctx)
+        return value
 
 
 @contextmanager
@@ -83,7 +101,12 @@ def scenario_source(command: Callable[..., Any]) -> Callable[..., Any]:
     help="Override the scenario's seed (the sensors' noise), in [0, 2^63).",
 )
 @click.option("--planner", type=click.Choice(["scurve", "trapezoid", "stop"]), default=None)
-@click.option("--controller", type=click.Choice(["pid", "hsic", "extended-hsic"]), default=None)
+@click.option(
+    "--controller",
+    type=Registered("controllers"),
+    default=None,
+    help="A registered force controller: pid, hsic, extended-hsic or an installed plugin's.",
+)
 @click.option(
     "--actual-surface",
     "actual_file",
@@ -121,12 +144,8 @@ def simulate(
     summary.json, the time series (CSV and Parquet), the figures and report.html.
 
     Exit codes: 0 completed, 2 bad input (nothing written), 3 stopped by the supervisor (the
-    folder is written, with everything up to the retract; the reason is one line on stderr)."""
-    from polishbot._early_compile import start_early
-
-    early = start_early()  # (at a fresh install's first run: it imports while the input is checked)
-    if early is not None:  # ended with the command, however it ends (at once if not let go)
-        click.get_current_context().call_on_close(early.stop)
+    folder is written, with everything up to the retract; the reason is one line on stderr), 4
+    the machine's trouble (a disk full, a permission; one line naming the path)."""
     from polishbot import __version__
 
     scenario = load_scenario(config_file, embedded)
@@ -169,9 +188,11 @@ def simulate(
     out = out_dir or Path("runs") / time.strftime("%Y%m%d-%H%M%S")
     if out.exists():
         raise click.UsageError(f"{out} exists; choose another --out")
-    from polishbot.io import check_output_location
+    from polishbot.io import check_output_location, leftovers
 
     check_output_location(out, "--out", folder=True)
+    for note in leftovers(out.parent if str(out.parent) else Path.cwd()):
+        click.echo(f"polishbot: note: {note}", err=True)
     passes = scenario.coverage.passes
     spiral = scenario.coverage.strategy == "spiral"
     scenario, target = load_and_check_target(scenario, config_file, drawing)
@@ -182,52 +203,18 @@ def simulate(
         if spiral
         else ("the job" if passes == 1 else f"full coverage, {passes} passes")
     )
-    # The work's modules (and the report's, with matplotlib) load only once the input is
-    # checked, while the kernels' second compiling process, if they need one, starts.
-    helper = start_compiling(scenario, early)
+    scenario = prepare_kernels(scenario)
+    from polishbot.kernels import CompileError
     from polishbot.report.run_folder import write_run_folder
-    from polishbot.sim.coverage import run_coverage
-    from polishbot.sim.job import run_job
 
-    warm_kernels(scenario, helper)
     click.echo(f"polishbot {__version__}: simulating {what} (seed {scenario.seed}) …", err=True)
     t0 = time.perf_counter()
-    result: Any
-    if passes == 1 and not spiral and scenario.workpiece.drawing == "unknown":
-        from polishbot.report.run_folder import write_scan_abort_folder
-        from polishbot.sim.job import ScanAbortedError
-
-        click.echo("polishbot: scanning the unknown wall first …", err=True)
-        try:
-            result = run_job(scenario, actual_surface=actual)
-        except ScanAbortedError as exc:
-            write_scan_abort_folder(out, scenario, exc.summary)
-            click.echo(f"polishbot: aborted: {exc}", err=True)
-            if as_json:
-                click.echo(json.dumps(exc.summary, indent=2))
-            raise click.exceptions.Exit(EXIT_ABORTED) from None
-        for note in result.scan.notes:
-            click.echo(f"polishbot: note: {note}", err=True)
-    elif passes == 1 and not spiral:
-        with progress_bar("simulating", None) as progress:
-            result = run_job(scenario, actual_surface=actual, progress=progress, drawing=drawing)
-    else:
-        if scenario.workpiece.drawing == "unknown":
-            from polishbot.report.run_folder import write_scan_abort_folder
-            from polishbot.sim.job import ScanAbortedError, scan_workpiece, unknown_real_wall
-
-            click.echo("polishbot: scanning the unknown wall first (once, for every pass) …", err=True)
-            actual = actual or unknown_real_wall(scenario)
-            try:
-                drawing = scan_workpiece(scenario, actual).drawing
-            except ScanAbortedError as exc:
-                write_scan_abort_folder(out, scenario, exc.summary)
-                click.echo(f"polishbot: aborted: {exc}", err=True)
-                raise click.exceptions.Exit(EXIT_ABORTED) from None
-        with progress_bar("spiral" if spiral else "passes", 1 if spiral else passes) as progress:
-            result = run_coverage(
-                scenario, actual_surface=actual, jobs=jobs, progress=progress, drawing=drawing, target=target
-            )
+    try:
+        result = run_work(scenario, out, actual, drawing, target, jobs, as_json)
+    except CompileError as exc:  # a kernel the warm-up did not reach (a numba that changed)
+        scenario = interpreted(scenario, exc)
+        t0 = time.perf_counter()
+        result = run_work(scenario, out, actual, drawing, target, jobs, as_json)
     wall = time.perf_counter() - t0
     m = result.metrics
     plan = getattr(result, "plan", None)
@@ -285,33 +272,93 @@ def simulate(
         raise click.exceptions.Exit(EXIT_ABORTED)
 
 
-def start_compiling(scenario: Any, early: Any = None) -> Any:
-    """Start the process that compiles the estimator's kernels if the job needs them and numba
-    has not cached them (:func:`polishbot.sim.warmup.start_helper`), or let the one started
-    before the input was checked (``early``) go on; return it, or None."""
-    sim = scenario.simulation
-    if "compiled" not in (sim.plant, sim.estimator):
-        if early is not None:  # (no kernel wanted: ended now, not idle through the job)
-            early.stop()
-        return None
-    if early is not None:
-        return early.go()
-    from polishbot.sim.warmup import start_helper
+def run_work(
+    scenario: Any, out: Path, actual: Any, drawing: Any, target: Any, jobs: int, as_json: bool
+) -> Any:
+    """Run the scenario's work (a scan first where the wall is unknown; one pass, or full
+    coverage) and return its result; a scan the supervisor stops writes its folder and exits 3."""
+    from polishbot.sim.coverage import run_coverage
+    from polishbot.sim.job import run_job
 
-    return start_helper()
+    passes = scenario.coverage.passes
+    spiral = scenario.coverage.strategy == "spiral"
+    result: Any
+    if passes == 1 and not spiral and scenario.workpiece.drawing == "unknown":
+        from polishbot.report.run_folder import write_scan_abort_folder
+        from polishbot.sim.job import ScanAbortedError
+
+        click.echo("polishbot: scanning the unknown wall first …", err=True)
+        try:
+            result = run_job(scenario, actual_surface=actual)
+        except ScanAbortedError as exc:
+            write_scan_abort_folder(out, scenario, exc.summary)
+            click.echo(f"polishbot: aborted: {exc}", err=True)
+            if as_json:
+                click.echo(json.dumps(exc.summary, indent=2))
+            raise click.exceptions.Exit(EXIT_ABORTED) from None
+        for note in result.scan.notes:
+            click.echo(f"polishbot: note: {note}", err=True)
+    elif passes == 1 and not spiral:
+        with progress_bar("simulating", None) as progress:
+            result = run_job(scenario, actual_surface=actual, progress=progress, drawing=drawing)
+    else:
+        if scenario.workpiece.drawing == "unknown":
+            from polishbot.report.run_folder import write_scan_abort_folder
+            from polishbot.sim.job import ScanAbortedError, scan_workpiece, unknown_real_wall
+
+            click.echo("polishbot: scanning the unknown wall first (once, for every pass) …", err=True)
+            actual = actual or unknown_real_wall(scenario)
+            try:
+                drawing = scan_workpiece(scenario, actual).drawing
+            except ScanAbortedError as exc:
+                write_scan_abort_folder(out, scenario, exc.summary)
+                click.echo(f"polishbot: aborted: {exc}", err=True)
+                raise click.exceptions.Exit(EXIT_ABORTED) from None
+        with progress_bar("spiral" if spiral else "passes", 1 if spiral else passes) as progress:
+            result = run_coverage(
+                scenario, actual_surface=actual, jobs=jobs, progress=progress, drawing=drawing, target=target
+            )
+    return result
 
 
-def warm_kernels(scenario: Any, helper: Any = None) -> None:
-    """Compile the job's kernels that numba has not cached, on two processes (the second
-    ``helper``, from :func:`start_compiling`, or started here), before the work
-    (:mod:`polishbot.sim.warmup`), saying so when it took a while."""
-    sim = scenario.simulation
-    if "compiled" in (sim.plant, sim.estimator):
-        from polishbot.sim.warmup import warm
+def prepare_kernels(scenario: Any) -> Any:
+    """Return the scenario ready to run: where ``simulation.kernels`` is "compiled", its kernels
+    compiled ahead (:func:`compile_ahead`), or, where numba cannot compile polishbot's own, the
+    scenario run interpreted, which one line says."""
+    if scenario.simulation.kernels != "compiled":
+        return scenario
+    failed = compile_ahead()
+    return scenario if failed is None else interpreted(scenario, failed)
 
-        took = warm(helper=helper)
-        if took > 1.0:
-            click.echo(f"polishbot: compiled the kernels in {took:.1f} s (once after an install)", err=True)
+
+def compile_ahead() -> Exception | None:
+    """Compile the kernels before the work (:mod:`polishbot.sim.warmup`): the installed plugins'
+    (a plugin numba cannot compile is bad input, :class:`~polishbot.plugins.PluginError`), then,
+    once for these sources, polishbot's own, saying so. Return numba's failure to compile
+    polishbot's own (:class:`~polishbot.kernels.CompileError`), or None."""
+    from polishbot.kernels import CompileError
+    from polishbot.sim import warmup
+
+    try:
+        warmup.compile_plugins()
+        if warmup.needed():
+            click.echo(
+                "polishbot: compiling the simulator's kernels for these sources, once"
+                " (`polishbot warmup` does it ahead) …",
+                err=True,
+            )
+            took = warmup.warm()
+            click.echo(f"polishbot: compiled in {took:.1f} s", err=True)
+    except CompileError as exc:
+        return exc
+    return None
+
+
+def interpreted(scenario: Any, exc: Exception) -> Any:
+    """Say in one line that numba could not compile (``exc``); return the scenario run
+    interpreted."""
+    click.echo(f"polishbot: {exc}; running interpreted instead (slower, the same results)", err=True)
+    return scenario.model_copy(update={"simulation": scenario.simulation.replace(kernels="interpreted")})
 
 
 def load_and_note_drawing(scenario: Any, base: Path) -> Any:
@@ -374,7 +421,7 @@ def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any)
     meridian; and check that the spiral can remove the target (its pitch), before any work.
     Errors name the scenario's file and the key."""
     from polishbot.errors import ParameterError
-    from polishbot.sim.coverage import coverage_target
+    from polishbot.sim.coverage.target import coverage_target
 
     cov = scenario.coverage
     source = f"{config_file}: " if config_file is not None else ""

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from polishbot.cli.simulate_cmd import progress_bar
+from polishbot.cli.simulate_cmd import compile_ahead, progress_bar
 
 
 @click.command()
@@ -51,14 +51,20 @@ def sweep(sweep_file: Path, scheduler: str | None, out_dir: Path | None, workers
         f"polishbot: sweep of {len(spec.runs)} runs ({cells} cells × {len(spec.seeds)} seeds) on {where} …",
         err=True,
     )
+    if address is None:  # a local cluster: its workers share this machine's compiled kernels
+        failed = compile_ahead()
+        if failed is not None:
+            click.echo(
+                f"polishbot: {failed}; the runs fall back to interpreted (slower, the same results)", err=True
+            )
     t0 = time.perf_counter()
     with progress_bar("runs", len(spec.runs)) as progress:
         rows, ran = run_sweep(spec, out, address, workers, progress)
     wall = time.perf_counter() - t0
     files = write_results(spec, rows, out)
-    failed = sum(1 for r in rows if r.get("error"))
+    errors = sum(1 for r in rows if r.get("error"))
     click.echo(
-        f"polishbot: {ran} runs now, {len(rows) - ran} already there, {failed} failed, in {wall:.1f} s; "
+        f"polishbot: {ran} runs now, {len(rows) - ran} already there, {errors} failed, in {wall:.1f} s; "
         f"wrote {', '.join(files)} in {out}",
         err=True,
     )

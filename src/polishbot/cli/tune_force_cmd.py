@@ -10,12 +10,16 @@ from typing import Any
 
 import click
 
-from polishbot.cli.simulate_cmd import check_walls_in_reach, load_scenario, scenario_source
+from polishbot.cli.simulate_cmd import check_walls_in_reach, load_scenario, prepare_kernels, scenario_source
 
 
 @click.command("tune-force")
 @scenario_source
-@click.option("--controllers", default="pid,hsic,extended-hsic", show_default=True, help="Comma-separated.")
+@click.option(
+    "--controllers",
+    default=None,
+    help="Comma-separated registered controllers; default: every one that names a search space.",
+)
 @click.option(
     "--trials", type=click.IntRange(1, 10_000), default=30, show_default=True, help="Trials per controller."
 )
@@ -37,20 +41,26 @@ from polishbot.cli.simulate_cmd import check_walls_in_reach, load_scenario, scen
               help="Write the study as Markdown (e.g. docs/force_loop_tuning.md).")  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="Print the studies as JSON on stdout.")
 def tune_force(
-    config_file: Path | None, embedded: str | None, controllers: str, trials: int, seeds: int, seed: int,
+    config_file: Path | None, embedded: str | None, controllers: str | None, trials: int,
+    seeds: int, seed: int,
     scheduler: str | None, workers: int, out_file: Path | None, as_json: bool,
 ) -> None:  # fmt: skip
     """Tune each controller's force-loop gains on the scenario's job with Optuna (TPE, seeded):
-    log-uniform bounds, the force error RMS averaged over --seeds seeds (the sensors' noise and the
-    part) with penalties for stopped jobs, excursions and contact loss. Prints the best gains and
-    says when one lies on a bound."""
+    each controller's registered bounds, the force error RMS averaged over --seeds seeds (the
+    sensors' noise and the part) with penalties for stopped jobs, excursions and contact loss.
+    Prints the best gains and says when one lies on a bound."""
     from polishbot.errors import ParameterError
-    from polishbot.sweep.tune import BOUNDS, tune_force_loop
+    from polishbot.sweep.tune import tunable, tune_force_loop
 
-    names = [c.strip() for c in controllers.split(",") if c.strip()]
-    bad = [c for c in names if c not in BOUNDS]
+    allowed = tunable()
+    names = allowed if controllers is None else [c.strip() for c in controllers.split(",") if c.strip()]
+    bad = [c for c in names if c not in allowed]
     if bad or not names:
-        raise ParameterError("--controllers", controllers, f"choose from {', '.join(BOUNDS)}")
+        raise ParameterError(
+            "--controllers",
+            controllers,
+            f"choose from the controllers with a search space: {', '.join(allowed)}",
+        )
     if out_file is not None:
         from polishbot.io import check_output_location
 
@@ -59,6 +69,7 @@ def tune_force(
     check_walls_in_reach(scenario, config_file)
     if scenario.coverage.is_full:
         scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
+    scenario = prepare_kernels(scenario)  # (once here, not in every worker)
     base: dict[str, Any] = json.loads(scenario.model_dump_json(exclude_none=True))
     address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
     t0 = time.perf_counter()
@@ -91,14 +102,21 @@ def study_markdown(doc: dict[str, Any], wall: float) -> str:
     """Return the studies as Markdown: per controller the best gains, the bounds touched and the
     ten best trials."""
     from polishbot import __version__
-    from polishbot.sweep.tune import BOUNDS, PENALTY_ABORT_N, PENALTY_CONTACT_N, PENALTY_EXCURSION_N
+    from polishbot.sweep.tune import (
+        PENALTY_ABORT_N,
+        PENALTY_CONTACT_N,
+        PENALTY_EXCURSION_N,
+        is_factor,
+        search_space,
+    )
 
     lines = [
         "# The force loop's gains, tuned",
         "",
         f"`polishbot tune-force --trials {doc['trials']} --seeds {doc['seeds']} "
         f"--seed {doc['sampler_seed']}` on the {doc['scenario']} scenario (polishbot {__version__}; "
-        f"{wall:.0f} s of wall time). Optuna's TPE (seeded) proposes log-uniform gains; a trial's value "
+        f"{wall:.0f} s of wall time). Optuna's TPE (seeded) proposes gains within each "
+        "controller's bounds; a trial's value "
         "is the force error RMS over the polishing, "
         f"averaged over {doc['seeds']} seeds (each the sensors' noise and the part), plus "
         f"{PENALTY_ABORT_N:g} N per stopped or failed run, {PENALTY_EXCURSION_N:g} N per force "
@@ -107,8 +125,12 @@ def study_markdown(doc: dict[str, Any], wall: float) -> str:
         "",
     ]
     for r in doc["results"]:
-        space = BOUNDS[r["controller"]]
-        bounds = ", ".join(f"{n} ∈ [{lo:g}, {hi:g}]" for n, lo, hi in space)
+        space = search_space(r["controller"])
+        bounds = ", ".join(
+            f"{n}{' (a factor on its values)' if is_factor(r['controller'], n) else ''}"
+            f" ∈ [{lo:g}, {hi:g}]{'' if log else ' (linear)'}"
+            for n, lo, hi, log in space
+        )
         best = ", ".join(f"{k} = {v:.4g}" for k, v in r["best"].items())
         edge = (
             f"**On a bound: {', '.join(r['on_bound'])}**; the optimum may lie beyond it."
@@ -123,7 +145,7 @@ def study_markdown(doc: dict[str, Any], wall: float) -> str:
             f"Best: {best}: {r['value']:.4f} N. {edge}",
             "",
         ]
-        names = [n for n, _, _ in space]
+        names = [n for n, _, _, _ in space]
         lines += ["| " + " | ".join(names) + " | value [N] |", "|" + "---|" * (len(names) + 1)]
         for t in sorted(r["trials"], key=lambda t: t["value"])[:10]:
             lines.append("| " + " | ".join(f"{t['params'][n]:.4g}" for n in names) + f" | {t['value']:.4f} |")

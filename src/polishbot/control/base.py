@@ -48,7 +48,7 @@ class KernelController:
     subclass's, or given) run from Python on its parameter and state arrays (``params``,
     ``state``): ``KernelController(registration.build(keys, dt, u_max), dt, name)`` makes any.
 
-    Its state's fields read by name as attributes (``c.integral``, ``c.e_prev``, ...)."""
+    Its state's fields read and written by name as attributes (``c.integral``, ``c.e_prev``, ...)."""
 
     kind: ClassVar[str] = ""
 
@@ -72,6 +72,15 @@ class KernelController:
         if reg is not None and not name.startswith("_") and name in spec(reg.state).names:
             return unpack(reg.state, self.__dict__["state"])[name]
         raise AttributeError(f"{type(self).__name__} has no attribute {name!r}")
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        reg = self.__dict__.get("registration")
+        if reg is not None and name in spec(reg.state).names:
+            sp = spec(reg.state)
+            i = sp.start(name)
+            self.__dict__["state"][i : i + sp.field(name).length] = value
+            return
+        super().__setattr__(name, value)
 
     @property
     def u(self) -> float:

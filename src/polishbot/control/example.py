@@ -32,10 +32,10 @@ __all__ = [
     "PAPER",
     "REFERENCES",
     "LoopResult",
+    "closed_loop",
     "paper_controllers",
     "paper_plant",
     "reference_signal",
-    "closed_loop",
     "reproduce_hsic",
     "run_loop",
 ]
@@ -139,7 +139,9 @@ def closed_loop(
         y_out[k], u_out[k], mode_out[k] = yk, uk, cs[mode_slot]
 
 
-def run_loop(controller: KernelController, plant: DiscretePlant, reference: Any, compiled: bool = False) -> LoopResult:
+def run_loop(
+    controller: KernelController, plant: DiscretePlant, reference: Any, compiled: bool = False
+) -> LoopResult:
     """Return the closed loop of ``controller`` on ``plant`` following ``reference`` r(1..N)
     (:func:`closed_loop`, in the interpreter, or compiled)."""
     r = np.ascontiguousarray(reference, dtype=np.float64)

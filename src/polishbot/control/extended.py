@@ -40,7 +40,7 @@ from polishbot import plugins
 from polishbot._model import FrozenModel
 from polishbot.control import hsic
 from polishbot.control.base import KernelController, check_finite
-from polishbot.control.hsic import Threshold, _strictly_decreasing
+from polishbot.control.hsic import Threshold, strictly_decreasing
 from polishbot.errors import ParameterError
 from polishbot.kernels import kernel
 from polishbot.layout import Field, layout, new, spec
@@ -142,7 +142,7 @@ def params(
             raise ParameterError(f"gains.{mode}", g, "must be (kp, ki, kd)") from None
         if len(k) != 3 or not all(math.isfinite(x) for x in k):
             raise ParameterError(f"gains.{mode}", g, "must be three finite numbers (kp, ki, kd)")
-        table[mode] = k  # type: ignore[assignment]
+        table[mode] = k
     km = check_finite("memory_gain", memory_gain)
     if km < 0.0:
         raise ParameterError("memory_gain", memory_gain, "must be >= 0")
@@ -153,7 +153,8 @@ def params(
         raise ParameterError("inhibit_samples", inhibit_samples, "must be an integer >= 0")
     p = new(
         PARAMS, gains=[*table["pid"], *table["pd"], *table["p"]], memory_gain=km, memory_decay=lam,
-        inhibit=float(inhibit_samples), per_second=float(reading.get("derivative", "per_second") == "per_second"),
+        inhibit=float(inhibit_samples), per_second=float(reading.get("derivative",
+        "per_second") == "per_second"),
     )  # fmt: skip
     p[: base.size] = base
     return p
@@ -192,7 +193,7 @@ class ExtendedHSIC(KernelController):
         self.e_thresholds = hsic.check_thresholds("e_thresholds", e_thresholds)
         self.de_thresholds = hsic.check_thresholds("de_thresholds", de_thresholds)
         g = p[PARAMS.gains : PARAMS.gains + 9].tolist()
-        self.gains: dict[str, GainSet] = {"pid": tuple(g[0:3]), "pd": tuple(g[3:6]), "p": tuple(g[6:9])}  # type: ignore[dict-item]
+        self.gains: dict[str, GainSet] = {"pid": tuple(g[0:3]), "pd": tuple(g[3:6]), "p": tuple(g[6:9])}
         self.memory_gain, self.memory_decay = float(memory_gain), float(memory_decay)
         self.inhibit_samples = int(inhibit_samples)
         self.reading: dict[str, Any] = dict(reading)
@@ -207,7 +208,7 @@ class ExtendedHSICGains(FrozenModel):
     kd: float = Key(0.0, ge=0, le=1e3, allow_inf_nan=False)
     e_thresholds_N: tuple[Threshold, Threshold, Threshold, Threshold] = (3.32, 1.66, 0.553, 0.111)
     de_thresholds_N: tuple[Threshold, Threshold, Threshold, Threshold] = (5.0, 2.0, 0.5, 0.1)
-    _decreasing = field_validator("e_thresholds_N", "de_thresholds_N")(_strictly_decreasing)
+    _decreasing = field_validator("e_thresholds_N", "de_thresholds_N")(strictly_decreasing)
     memory_gain: float = Key(0.2, ge=0, le=10.0, allow_inf_nan=False)
     inhibit_samples: int = Key(5, ge=0, le=10000)
 
@@ -228,7 +229,7 @@ CONTROLLER = plugins.Controller(
     reset=reset,
     update=update,
     modes=MODES,
-    tune={"kp": (0.5, 30.0, True), "ki": (1.0, 3000.0, True), "memory_gain": (0.0, 1.0, False)},
+    tune={"kp": (0.01, 10.0, True), "ki": (1.0, 5000.0, True), "e_thresholds_N": (0.1, 10.0, True)},
     doc="HSIC with gains per mode, peak memory and an inhibition hold",
 )
 plugins.register(CONTROLLER)

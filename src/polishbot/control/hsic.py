@@ -163,7 +163,6 @@ def rule_mode(e: float, de: float, rate: float, e_th: Sequence[float], de_th: Se
     return chosen[0]
 
 
-
 @kernel
 def reset(p: np.ndarray, s: np.ndarray) -> None:
     """Set the state to its start: e_0 = 0, Σe = 0, u_0 = 0, the mode ψ5 (hold)."""
@@ -339,7 +338,7 @@ class HSIC(KernelController):
 Threshold = Annotated[float, Key(gt=0, le=1e4, allow_inf_nan=False)]
 
 
-def _strictly_decreasing(cls: type, value: tuple[float, ...]) -> tuple[float, ...]:
+def strictly_decreasing(cls: type, value: tuple[float, ...]) -> tuple[float, ...]:
     """A field validator: HSIC's own rule for its thresholds; the error names the key."""
     check_thresholds("", value)
     return value
@@ -357,7 +356,7 @@ class HSICGains(FrozenModel):
     de_thresholds_N: tuple[Threshold, Threshold, Threshold, Threshold] = (5.0, 2.0, 0.5, 0.1)
     form: Literal["positional", "incremental"] = "incremental"
 
-    _decreasing = field_validator("e_thresholds_N", "de_thresholds_N")(_strictly_decreasing)
+    _decreasing = field_validator("e_thresholds_N", "de_thresholds_N")(strictly_decreasing)
 
 
 def _build(config: HSICGains, dt: float, u_max: float) -> np.ndarray:
@@ -376,7 +375,7 @@ CONTROLLER = plugins.Controller(
     reset=reset,
     update=update,
     modes=MODES,
-    tune={"kp": (0.5, 30.0, True), "ki": (1.0, 3000.0, True), "kd": (1e-5, 0.05, True)},
+    tune={"kp": (0.01, 10.0, True), "ki": (1.0, 5000.0, True), "e_thresholds_N": (0.1, 10.0, True)},
     doc="the paper's rule base, eqs. (14)-(19)",
 )
 plugins.register(CONTROLLER)

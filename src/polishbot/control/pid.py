@@ -87,11 +87,14 @@ def params(
 ) -> np.ndarray:  # fmt: skip
     """Return the parameters' array, checked (see :class:`PID`)."""
     if derivative_filter is not None and not (math.isfinite(derivative_filter) and derivative_filter > 0):
-        raise ParameterError("derivative_filter", derivative_filter, "must be None or a time constant > 0 [s]")
+        raise ParameterError(
+            "derivative_filter", derivative_filter, "must be None or a time constant > 0 [s]"
+        )
     return new(
         PARAMS,
         kp=check_finite("kp", kp), ki=check_finite("ki", ki), kd=check_finite("kd", kd),
-        dt=check_positive("dt", dt), u_max=check_positive("u_max", u_max), anti_windup=float(bool(anti_windup)),
+        dt=check_positive("dt", dt), u_max=check_positive("u_max", u_max),
+        anti_windup=float(bool(anti_windup)),
         tf=math.nan if derivative_filter is None else derivative_filter,
     )  # fmt: skip
 
@@ -153,7 +156,7 @@ CONTROLLER = plugins.Controller(
     reset=reset,
     update=update,
     modes=MODES,
-    tune={"kp": (0.5, 30.0, True), "ki": (1.0, 3000.0, True), "kd": (1e-5, 0.05, True)},
+    tune={"kp": (0.01, 10.0, True), "ki": (1.0, 5000.0, True), "kd": (1e-6, 1e-2, True)},
     doc=__doc__.splitlines()[0] if __doc__ else "",
 )
 plugins.register(CONTROLLER)

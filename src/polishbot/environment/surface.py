@@ -27,6 +27,7 @@ from numba import njit
 
 from polishbot.errors import ParameterError
 from polishbot.geometry import Path, shell_inner_wall_path
+from polishbot.kernels import call, kernel
 
 __all__ = ["RayHit", "Surface", "folds_back"]
 
@@ -264,25 +265,46 @@ class Surface:
         out = np.where(side == 0, 1.0, side) * np.atleast_1d(d)
         return out[0] if np.ndim(p) == 1 else out
 
-    def intersect_ray(self, origin: Any, direction: Any, max_distance: float = math.inf) -> RayHit | None:
-        """Return the first hit of the ray origin + t·direction (t > 0) with the wall, or None."""
+    def intersect_ray(
+        self, origin: Any, direction: Any, max_distance: float = math.inf, compiled: bool = True
+    ) -> RayHit | None:
+        """Return the first hit of the ray origin + t·direction (t > 0) with the wall, or None
+        (:func:`ray_kernel`)."""
         o = np.asarray(origin, dtype=np.float64)
         d = np.asarray(direction, dtype=np.float64)
         d = d / math.sqrt(d[0] * d[0] + d[1] * d[1])  # (a compiled loop's arithmetic too)
-        a = self.vertices[:-1]
-        e = self.vertices[1:] - a
-        w = a - o
-        den = d[0] * e[:, 1] - d[1] * e[:, 0]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / den
-            u = (w[:, 0] * d[1] - w[:, 1] * d[0]) / den
-        ok = (np.abs(den) > 1e-15) & (t > 1e-12) & (u >= 0.0) & (u <= 1.0) & (t <= max_distance)
-        if not ok.any():
+        ox, oy, dx, dy = float(o[0]), float(o[1]), float(d[0]), float(d[1])
+        V = self.vertices
+        k, tk = call(ray_kernel, V, ox, oy, dx, dy, float(max_distance), compiled=compiled)
+        if k < 0:
             return None
-        k = int(np.flatnonzero(ok)[np.argmin(t[ok])])
-        tk = float(t[k])
-        s = float(self.s[k] + u[k] * (self.s[k + 1] - self.s[k]))
-        return RayHit(tk, o + tk * d, s)
+        ax, ay = V[k, 0], V[k, 1]
+        ex, ey = V[k + 1, 0] - ax, V[k + 1, 1] - ay
+        wx, wy = ax - ox, ay - oy
+        u = (wx * dy - wy * dx) / (dx * ey - dy * ex)
+        s = float(self.s[k] + u * (self.s[k + 1] - self.s[k]))
+        return RayHit(float(tk), o + float(tk) * d, s)
+
+
+@kernel
+def ray_kernel(
+    V: np.ndarray, ox: float, oy: float, dx: float, dy: float, max_distance: float
+) -> tuple[int, float]:
+    """Return (the segment, t) of the first hit of the ray (ox, oy) + t·(dx, dy), t > 0, with
+    the polyline ``V`` within ``max_distance`` (segment −1: none), for a unit direction."""
+    best_k = -1
+    best_t = math.inf
+    for k in range(V.shape[0] - 1):
+        ax, ay = V[k, 0], V[k, 1]
+        ex, ey = V[k + 1, 0] - ax, V[k + 1, 1] - ay
+        wx, wy = ax - ox, ay - oy
+        den = dx * ey - dy * ex
+        t = (wx * ey - wy * ex) / den
+        u = (wx * dy - wy * dx) / den
+        ok = abs(den) > 1e-15 and t > 1e-12 and u >= 0.0 and u <= 1.0 and t <= max_distance
+        if ok and (best_k < 0 or t < best_t):
+            best_k, best_t = k, t
+    return best_k, best_t
 
 
 #: Vertices per leaf of the tree of bounding circles (:func:`_circle_tree`).

@@ -1,6 +1,12 @@
 """File formats and atomic output: TOML parameter files, CSV and DXF profiles, run folders."""
 
-from polishbot.io.atomic import atomic_directory, check_output_location, write_bytes_atomic, write_text_atomic
+from polishbot.io.atomic import (
+    atomic_directory,
+    check_output_location,
+    leftovers,
+    write_bytes_atomic,
+    write_text_atomic,
+)
 from polishbot.io.drawing import Drawing, load_drawing, load_real_wall, load_workpiece_drawing
 from polishbot.io.profile_csv import (
     ProfileFileError,
@@ -25,6 +31,7 @@ __all__ = [
     "TargetFileError",
     "atomic_directory",
     "check_output_location",
+    "leftovers",
     "load_drawing",
     "load_profile_csv",
     "load_real_wall",

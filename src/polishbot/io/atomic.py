@@ -1,19 +1,26 @@
-"""Atomic file and folder output: a reader never sees a half-written file."""
+"""Atomic file and folder output: a reader never sees a half-written file.
+
+Each file or folder is written under a hidden temporary name beside its own and renamed into
+place when complete (a rename within a folder is atomic). There is no forced sync (a rename is
+what makes the output atomic; ``durable=True`` adds the syncs that make it survive a power loss)
+and no change of the process's umask: a new file or folder gets the mode any would."""
 
 from __future__ import annotations
 
 import contextlib
 import io
 import os
+import secrets
 import shutil
-import tempfile
+import socket
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import BinaryIO
 
 __all__ = [
     "atomic_directory",
     "check_output_location",
+    "leftovers",
     "open_atomic",
     "write_bytes_atomic",
     "write_text_atomic",
@@ -47,64 +54,74 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
     return Path(path)
 
 
-#: Bytes a file is written in between two of :class:`_DropBehind`'s syncs.
-DROP_BEHIND_BYTES = 64 * 2**20
+def _unique(target: Path, kind: str) -> Path:
+    """Return a hidden name beside ``target`` for its temporary ``kind`` ("tmp", "partial"): the
+    host and process that write it, and a random part."""
+    return target.with_name(f".{target.name}.{kind}-{_OWNER}-{secrets.token_hex(4)}")
 
 
-class _DropBehind(io.BufferedWriter):
-    """A buffered file that, every :data:`DROP_BEHIND_BYTES` written, syncs what it wrote and
-    tells the kernel it will not read it again (``POSIX_FADV_DONTNEED``), so that the page cache
-    recycles the same pages for the rest of the file instead of taking fresh memory for all of
-    it (as ``dd oflag=nocache`` does). On this machine's virtual memory each fresh page costs a
-    fault to the host: writing 760 MB took 4–6 s of system time at worst, and 0.3–0.4 s with
-    this. Where the calls do not exist (not Linux), a plain buffered file."""
-
-    def __init__(self, raw: io.FileIO) -> None:
-        super().__init__(raw, buffer_size=1 << 20)
-        self._synced = 0
-        self._written = 0
-
-    def write(self, data: Any) -> int:
-        n = super().write(data)
-        self._written += n
-        if self._written - self._synced >= DROP_BEHIND_BYTES and _CAN_DROP:
-            self.flush()
-            fd = self.fileno()
-            os.fdatasync(fd)
-            os.posix_fadvise(fd, self._synced, self._written - self._synced, os.POSIX_FADV_DONTNEED)
-            self._synced = self._written
-        return n
+#: This process, as the temporary names give it: ``<host>_<pid>`` (the host's dots kept).
+_OWNER = f"{socket.gethostname().replace('-', '_')}_{os.getpid()}"
 
 
-_CAN_DROP = hasattr(os, "posix_fadvise") and hasattr(os, "fdatasync")
+def _owner_alive(name: str) -> bool | None:
+    """Return whether the process that named a temporary ``name`` still runs (None: it ran on
+    another host, or the name is not one of ours)."""
+    try:
+        owner = name.rsplit("-", 2)[1]
+        host, pid = owner.rsplit("_", 1)
+        number = int(pid)
+    except (IndexError, ValueError):
+        return None
+    if host != socket.gethostname().replace("-", "_"):
+        return None
+    if number == os.getpid():
+        return True
+    try:
+        os.kill(number, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
 
 
 @contextlib.contextmanager
-def open_atomic(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
-    """Yield a binary file that becomes ``path`` (synced, then renamed) only if the block
-    succeeds; on any exception no file named ``path`` appears and the temporary one is gone.
-    A large file is synced as it is written, its pages left to the page cache to reuse
-    (:class:`_DropBehind`)."""
+def open_atomic(path: str | os.PathLike[str], durable: bool = False) -> Iterator[BinaryIO]:
+    """Yield a binary file that becomes ``path`` (renamed into place) only if the block succeeds;
+    on any exception no file named ``path`` appears and the temporary one is gone. It has the
+    mode a new file gets (0o666 less the umask). ``durable``: synced to the disk before the
+    rename, and the rename's folder after it, so that it survives a power loss (slower)."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    tmp = _unique(target, "tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o666)
     try:
-        with _DropBehind(io.FileIO(fd, "wb")) as fh:
+        with io.BufferedWriter(io.FileIO(fd, "wb"), buffer_size=1 << 20) as fh:
             yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; give it the usual mode
+            if durable:
+                fh.flush()
+                os.fsync(fh.fileno())
         os.replace(tmp, target)
+        if durable:
+            _sync_folder(target.parent)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
 
 
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
+def _sync_folder(folder: Path) -> None:
+    """Sync a folder's entries (a rename in it) to the disk, where the system allows it."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        with contextlib.suppress(OSError):
+            os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
@@ -116,20 +133,21 @@ def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
 def atomic_directory(path: str | os.PathLike[str], overwrite: bool = False) -> Iterator[Path]:
     """Yield a temporary folder beside ``path`` that becomes ``path`` only if the block succeeds.
 
-    On any exception (or a kill before the rename) no folder named ``path`` is left behind:
-    the temporary one is removed, or, after a hard kill, stays hidden as ``.name.partial-*``.
-    With ``overwrite``, an existing folder at ``path`` is replaced.
+    On any exception (also the CLI's SIGTERM and SIGINT, raised as exceptions) no folder named
+    ``path`` is left behind: the temporary one is removed. After a hard kill it stays, hidden as
+    ``.name.partial-<host>_<pid>-*``, until :func:`leftovers` finds it. With ``overwrite``, an
+    existing folder at ``path`` is replaced.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
-    os.chmod(tmp, 0o777 & ~_umask())
+    tmp = _unique(target, "partial")
+    tmp.mkdir(0o777)  # (the umask applies, as to any new folder)
     try:
         yield tmp
         if target.exists():
             if not overwrite:
                 raise FileExistsError(f"{target} exists")
-            old = target.with_name(f".{target.name}.old-{os.getpid()}")
+            old = _unique(target, "old")
             os.replace(target, old)
             os.replace(tmp, target)
             shutil.rmtree(old, ignore_errors=True)
@@ -138,3 +156,32 @@ def atomic_directory(path: str | os.PathLike[str], overwrite: bool = False) -> I
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def leftovers(folder: str | os.PathLike[str], remove: bool = True) -> list[str]:
+    """Find the temporary files and folders a killed run left in ``folder`` (``.*.partial-*``,
+    ``.*.tmp-*``, ``.*.old-*``); remove those whose process, on this host, no longer runs (with
+    ``remove``); return a sentence for each found."""
+    notes: list[str] = []
+    try:
+        entries = sorted(Path(folder).iterdir())
+    except OSError:
+        return notes
+    for entry in entries:
+        name = entry.name
+        if not (name.startswith(".") and any(f".{k}-" in name for k in ("partial", "tmp", "old"))):
+            continue
+        alive = _owner_alive(name)
+        if alive is True:
+            continue  # being written now
+        if alive is False and remove:
+            if entry.is_dir() and not entry.is_symlink():
+                shutil.rmtree(entry, ignore_errors=True)
+            else:
+                with contextlib.suppress(OSError):
+                    entry.unlink()
+            notes.append(f"removed {entry}, left by a run that was killed")
+        else:
+            where = "on another host" if alive is None else "that was killed"
+            notes.append(f"{entry} was left by a run {where}; remove it if no run writes it")
+    return notes

@@ -20,8 +20,8 @@ from polishbot.planning.scurve import (
     Array,
     InfeasibleProfileError,
     SCurveProfile,
-    _build,
     batch_kernel,
+    build_profile,
     plan_scurve,
 )
 
@@ -74,7 +74,7 @@ class SCurveBatch:
 
     def profile(self, i: int) -> SCurveProfile:
         """Return section ``i`` as an :class:`SCurveProfile` (for sampling)."""
-        return _build(
+        return build_profile(
             float(self.distance[i]),
             float(self.v0[i]),
             float(self.vf[i]),

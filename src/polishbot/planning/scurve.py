@@ -697,7 +697,7 @@ def _profile(values: tuple[Any, ...]) -> SCurveProfile:
     return prof
 
 
-def _build(
+def build_profile(
     length: float,
     v0: float,
     vf: float,

@@ -22,6 +22,7 @@ from polishbot.report.figures import envelope
 from polishbot.robot import forward_kinematics
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
+from polishbot.sim.loop.phases import LANDING, POLISH
 
 __all__ = ["plot_coverage", "plot_job"]
 
@@ -73,13 +74,16 @@ def plot_job(result: JobResult) -> dict[str, Figure]:
     # The force loop's e–Δe plane (Fig. 8), coloured by the controller's mode, over the samples
     # where the force loop ran (the landing and the polishing).
     c = result.scenario.control
-    active = np.isin(log.phase, (1, 2)) if log.phase is not None else np.ones(len(log.t), dtype=bool)
+    active = (
+        np.isin(log.phase, (LANDING, POLISH)) if log.phase is not None else np.ones(len(log.t), dtype=bool)
+    )
     if active.any():
         fn = log.normal_force[active]
         e = c.desired_force_N - fn
         modes = tuple(m for m, a in zip(log.force_mode, active, strict=True) if a) if log.force_mode else ()
         loop = LoopResult(log.t[active], np.full_like(e, c.desired_force_N), fn, e, log.bite[active], modes)
-        e_th, de_th = c.thresholds or (c.hsic.e_thresholds_N, c.hsic.de_thresholds_N)
+        hsic = c.gains("hsic")  # (a controller without thresholds: the plane drawn with HSIC's)
+        e_th, de_th = c.thresholds or (hsic.e_thresholds_N, hsic.de_thresholds_N)
         figs["force_phase_plane.png"] = plot_phase_plane(
             loop, e_th, de_th, f"Force error plane ({c.controller})", unit="N"
         )

@@ -25,7 +25,6 @@ The oracle of the cone range is a dense brute force over the wall's segments (te
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -36,6 +35,7 @@ from pydantic import Field, model_validator
 
 from polishbot._model import FrozenModel
 from polishbot.environment import Surface
+from polishbot.environment.surface import ray_kernel
 from polishbot.errors import ParameterError
 from polishbot.kernels import call, kernel
 from polishbot.layout import Field as Slot
@@ -268,27 +268,6 @@ def cone_range_kernel(
 
 
 @kernel
-def ray_kernel(
-    V: np.ndarray, ox: float, oy: float, dx: float, dy: float, max_distance: float
-) -> tuple[int, float]:
-    """Return (the segment, t) of the first hit of the ray (ox, oy) + t·(dx, dy), t > 0, with
-    the polyline ``V`` within ``max_distance`` (segment −1: none), for a unit direction."""
-    best_k = -1
-    best_t = math.inf
-    for k in range(V.shape[0] - 1):
-        ax, ay = V[k, 0], V[k, 1]
-        ex, ey = V[k + 1, 0] - ax, V[k + 1, 1] - ay
-        wx, wy = ax - ox, ay - oy
-        den = dx * ey - dy * ex
-        t = (wx * ey - wy * ex) / den
-        u = (wx * dy - wy * dx) / den
-        ok = abs(den) > 1e-15 and t > 1e-12 and u >= 0.0 and u <= 1.0 and t <= max_distance
-        if ok and (best_k < 0 or t < best_t):
-            best_k, best_t = k, t
-    return best_k, best_t
-
-
-@kernel
 def edge_rays(
     V: np.ndarray, ox: float, oy: float, ux: float, uy: float, half_angle: float, max_range: float
 ) -> tuple[int, float, float, float]:
@@ -319,7 +298,9 @@ def measure(
     sx, sy = fx, fy
     if shift != 0.0:  # a wall shifted by Δy is the given one seen from a face shifted by −Δy
         sx, sy = fx - 0.0, fy - shift
-    status, dist, _, _ = cone_range_kernel(V, sx, sy, ax, ay, spec_[i, S.half_angle], spec_[i, S.max_range], COARSE)
+    status, dist, _, _ = cone_range_kernel(
+        V, sx, sy, ax, ay, spec_[i, S.half_angle], spec_[i, S.max_range], COARSE
+    )
     u_drop, u_spike, extra, noise = rng.random(), rng.random(), rng.random(), rng.standard_normal()
     row[R.taken], row[R.sensor] = t, i
     row[R.face_x], row[R.face_y], row[R.axis_x], row[R.axis_y] = fx, fy, ax, ay
@@ -373,7 +354,8 @@ def array_step(
                     faces[m, 1] = (jy + geo[G.a]) + b * axes[m, 1]
             n = int(state[A.queued])
             measure(
-                i, t, faces[i, 0], faces[i, 1], axes[i, 0], axes[i, 1], shift, spec_, blackouts, V, rng, queue[n]
+                i, t, faces[i, 0], faces[i, 1], axes[i, 0], axes[i, 1], shift, spec_, blackouts, V, rng,
+                queue[n]
             )  # fmt: skip
             queue[n, R.delivered] = t + spec_[i, SENSOR.latency]
             state[A.queued] = n + 1
@@ -423,7 +405,7 @@ def sensor_poses(geometry: ArrayGeometry, pose: ArrayPose) -> tuple[Array, Array
 
 
 def cone_range(
-    surface: Surface, face: Array, axis: Array, half_angle: float, max_range: float
+    surface: Surface, face: Array, axis: Array, half_angle: float, max_range: float, compiled: bool = True
 ) -> tuple[float, Array] | None:
     """Return (distance, point) of the wall point nearest to ``face`` inside the beam, or None
     (:func:`cone_range_kernel`). A face or axis that is not two finite numbers, a zero axis, α
@@ -433,13 +415,15 @@ def cone_range(
     ax, ay = _pair("axis", axis)
     if ax == 0.0 and ay == 0.0:
         raise ParameterError("axis", axis, "must not be zero")
+    norm = math.sqrt(ax * ax + ay * ay)
+    ax, ay = ax / norm, ay / norm
     alpha, reach = float(half_angle), float(max_range)
     if not 0.0 < alpha < 0.5 * math.pi:
         raise ParameterError("half_angle", half_angle, "must be in (0, π/2) rad")
     if not 0.0 < reach < math.inf:
         raise ParameterError("max_range", max_range, "must be finite and > 0")
     V = np.ascontiguousarray(surface.vertices, dtype=np.float64)
-    status, dist, x, y = call(cone_range_kernel, V, fx, fy, ax, ay, alpha, reach, COARSE)
+    status, dist, x, y = call(cone_range_kernel, V, fx, fy, ax, ay, alpha, reach, COARSE, compiled=compiled)
     return (float(dist), np.array((x, y))) if status == 1 else None
 
 
@@ -510,7 +494,9 @@ class RangefinderArray:
         self.rng = np.random.default_rng(self.seed)
         self.state = new(ARRAY)
         # Stagger the sensors within their periods so that they do not fire together.
-        self.state[ARRAY.next_t : ARRAY.next_t + 3] = [k / (3.0 * s.rate_hz) for k, s in enumerate(self.sensors)]
+        self.state[ARRAY.next_t : ARRAY.next_t + 3] = [
+            k / (3.0 * s.rate_hz) for k, s in enumerate(self.sensors)
+        ]
         self.queue = np.zeros((self.pending, spec(READING).size))
         self._log = np.zeros((self.pending + 3, spec(READING).size))
         self._faces, self._axes = np.zeros((3, 2)), np.zeros((3, 2))

@@ -46,20 +46,30 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from numba import types
 from pydantic import Field, model_validator
 
 from polishbot._model import FrozenModel
 from polishbot.errors import ParameterError
-from numba import types
-
 from polishbot.kernels import Fn, FunctionKind, call, kernel
 from polishbot.layout import Field as Slot
 from polishbot.layout import layout, new, spec, unpack
 from polishbot.sensing.array import READING, STATUS_CODES, Reading
-from polishbot.sensing.fit import CFG, FIT, answer_at, focus, gamma_at_point, principal_angle, ray_hit, refit_window, world_point
+from polishbot.sensing.fit import (
+    CFG,
+    FIT,
+    answer_at,
+    focus,
+    gamma_at_point,
+    principal_angle,
+    ray_hit,
+    refit_window,
+    world_point,
+)
 
 __all__ = [
-    "ANSWER", "EST", "FAULT_KINDS", "LAST", "QUERY", "UPDATE", "ContactTarget", "EstimatorConfig", "WallEstimate",
+    "ANSWER", "EST", "FAULT_KINDS", "LAST", "QUERY", "UPDATE", "ContactTarget", "EstimatorConfig",
+    "WallEstimate",
     "WallEstimator", "est_query", "est_update",
 ]  # fmt: skip
 
@@ -138,7 +148,8 @@ class EstimatorConfig(FrozenModel):
             min_points=c.min_points, refit_every=c.refit_every, stale_after=c.stale_after,
             gamma_growth=c.gamma_growth, distance_growth=c.distance_growth, bandwidth=c.bandwidth,
             iterations=c.iterations, max_sigma_gamma=c.max_sigma_gamma, max_extrapolation=c.max_extrapolation,
-            top=self.top_order, half_angle=half_angle, cold_extra=COLD_START_EXTRA, restart_after=RESTART_AFTER,
+            top=self.top_order, half_angle=half_angle, cold_extra=COLD_START_EXTRA,
+            restart_after=RESTART_AFTER,
             huber=c.huber, gate=c.gate, curvature_significance=c.curvature_significance,
             cubic_significance=c.cubic_significance, cubic_reach=c.cubic_reach,
         )  # fmt: skip
@@ -250,12 +261,15 @@ _F_DROPOUT, _F_OOR, _F_OUTLIER, _F_STALE, _F_RESTART = range(5)
 _V, _M, _B = types.float64[::1], types.float64[:, ::1], types.boolean[::1]
 #: :func:`est_update` as a function of this kind (compiled once, for the estimator and the loop).
 UPDATE = FunctionKind(
-    "estimator update", types.void(_V, _V, _M, _M, _V, _V, _M, _B, _M, types.int64, types.int64, types.float64)
+    "estimator update",
+    types.void(_V, _V, _M, _M, _V, _V, _M, _B, _M, types.int64, types.int64, types.float64),
 )
 #: :func:`est_query` likewise.
 QUERY = FunctionKind(
     "estimator query",
-    types.void(_V, _V, _M, _M, _V, _M, _B, _V, _V, _V, types.float64, types.float64, types.float64, types.float64, _V),
+    types.void(
+        _V, _V, _M, _M, _V, _M, _B, _V, _V, _V, types.float64, types.float64, types.float64, types.float64, _V
+    ),
 )
 
 
@@ -385,7 +399,9 @@ def _world(fit: np.ndarray, u: float) -> tuple[float, float]:
 def _gamma_at(fit: np.ndarray, x: float, y: float, reach: float) -> float:
     """Return the fit's γ at the u of (x, y), u clipped to ±reach."""
     c = FIT.coef
-    return gamma_at_point(fit[FIT.ox], fit[FIT.oy], fit[FIT.angle], fit[c + 1], fit[c + 2], fit[c + 3], x, y, reach)
+    return gamma_at_point(
+        fit[FIT.ox], fit[FIT.oy], fit[FIT.angle], fit[c + 1], fit[c + 2], fit[c + 3], x, y, reach
+    )
 
 
 @kernel
@@ -507,7 +523,8 @@ def est_query(
     c, v = FIT.coef, FIT.cov
     gamma, kk, sig_g, sig_d = answer_at(
         model[FIT.angle], model[c + 1], model[c + 2], model[c + 3], model[v], model[v + 1], model[v + 2],
-        model[v + 3], model[v + 5], model[v + 6], model[v + 7], model[v + 10], model[v + 11], model[v + 15], u,
+        model[v + 3], model[v + 5], model[v + 6], model[v + 7], model[v + 10], model[v + 11],
+        model[v + 15], u,
     )  # fmt: skip
     if stale:
         age = X[EST.now] - X[EST.accept] - cfg[CFG.stale_after]
@@ -590,7 +607,8 @@ class Fit:
     def local(self, p: Array) -> Array:
         """Return world points (..., 2) [m] in the fit's frame (u along, v across)."""
         c, s = math.cos(self.angle), math.sin(self.angle)
-        return (np.asarray(p) - self.origin) @ np.array([[c, -s], [s, c]])
+        out: Array = (np.asarray(p) - self.origin) @ np.array([[c, -s], [s, c]])
+        return out
 
     def height(self, u: Any) -> Any:
         """Return v(u) [m]."""
@@ -600,7 +618,9 @@ class Fit:
     def gamma_at(self, x: float, y: float, reach: float = math.inf) -> float:
         """Return the fit's γ [rad] at the u of (x, y), u clipped to ±reach."""
         _, c1, c2, c3 = self.coef.tolist()
-        return float(gamma_at_point(float(self.origin[0]), float(self.origin[1]), self.angle, c1, c2, c3, x, y, reach))
+        return float(
+            gamma_at_point(float(self.origin[0]), float(self.origin[1]), self.angle, c1, c2, c3, x, y, reach)
+        )
 
 
 class WallEstimator:
@@ -715,7 +735,9 @@ class WallEstimator:
         for i, r in enumerate(readings):
             ok = r.status == "ok" and r.range is not None and math.isfinite(r.range)
             if ok and not math.isfinite(r.face[0] + r.face[1] + r.axis[0] + r.axis[1] + r.t):
-                raise ParameterError("reading", r, "an echo's face, axis and time must be finite (a fault of the array)")
+                raise ParameterError(
+                    "reading", r, "an echo's face, axis and time must be finite (a fault of the array)"
+                )
             rows[i, READING.taken], rows[i, READING.delivered], rows[i, READING.sensor] = r.t, t, r.sensor
             rows[i, READING.face_x : READING.face_x + 2] = r.face
             rows[i, READING.axis_x : READING.axis_x + 2] = r.axis
@@ -756,7 +778,8 @@ class WallEstimator:
         a = unpack(ANSWER, self.out)
         sig_g = a["sigma_gamma"]
         return WallEstimate(
-            a["valid"], (a["x"], a["y"]), a["distance"], a["gamma"], a["curvature"], sig_g, a["sigma_distance"],
+            a["valid"], (a["x"], a["y"]), a["distance"], a["gamma"], a["curvature"], sig_g,
+            a["sigma_distance"],
             1.0 / (1.0 + (sig_g / self.config.gamma_ref) ** 2) if self.X[EST.model] != 0.0 else 0.0,
             a["stale"], a["n"], self.faults, a["extrapolation"],
         )  # fmt: skip

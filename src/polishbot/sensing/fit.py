@@ -29,7 +29,8 @@ from polishbot.kernels import kernel
 from polishbot.layout import Field, layout
 
 __all__ = [
-    "CFG", "FIT", "answer_at", "coefficients_in", "fit_ranges", "focus", "foot_step", "gamma_at_point", "predict",
+    "CFG", "FIT", "answer_at", "coefficients_in", "fit_ranges", "focus", "foot_step",
+    "gamma_at_point", "predict",
     "principal_angle", "quadratic_roots", "ray_hit", "refit_window", "world_point",
 ]  # fmt: skip
 
@@ -641,7 +642,6 @@ def principal_angle(points: np.ndarray, fx: float, fy: float, reach: float, min_
             syy += ey * ey
             sxy += ex * ey
     return 0.5 * math.atan2(2.0 * sxy, sxx - syy)
-
 
 
 @kernel

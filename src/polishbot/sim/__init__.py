@@ -21,7 +21,8 @@ import importlib
 from typing import Any
 
 __all__ = [
-    "ArmPlant", "CoverageResult", "JobResult", "LoopLog", "Scenario", "run_closed_loop", "run_coverage", "run_job",
+    "ArmPlant", "CoverageResult", "JobResult", "LoopLog", "Scenario", "run_closed_loop",
+    "run_coverage", "run_job",
 ]  # fmt: skip
 
 _WHERE = {

@@ -19,8 +19,17 @@ import os
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
-__all__ = ["marker", "needed", "warm", "warm_estimation", "warm_motion"]
+__all__ = [
+    "compile_plugins",
+    "compile_registration",
+    "marker",
+    "needed",
+    "warm",
+    "warm_estimation",
+    "warm_motion",
+]
 
 #: The shares of the work, by name, in the order they are handed to processes.
 SHARES = ("motion", "estimation")
@@ -42,14 +51,53 @@ def needed() -> bool:
     return m is not None and not m.is_file()
 
 
+def compile_registration(item: Any) -> None:
+    """Compile (or load) a controller's, limit's or contact law's kernels as the compiled loop
+    takes them (first-class functions of their kinds). A plugin's that numba cannot compile is a
+    :class:`~polishbot.plugins.PluginError` naming it and its entry point; polishbot's own, a
+    :class:`~polishbot.kernels.CompileError`."""
+    from polishbot import plugins
+    from polishbot.kernels import CompileError, first_class
+
+    kinds: tuple[tuple[Any, Callable[..., Any]], ...]
+    if isinstance(item, plugins.Controller):
+        kinds = ((plugins.CONTROLLER_UPDATE, item.update), (plugins.CONTROLLER_RESET, item.reset))
+    elif isinstance(item, plugins.Limit):
+        kinds = ((plugins.LIMIT_CHECK, item.check),)
+    else:
+        kinds = ((plugins.CONTACT_FORCE, item.force), (plugins.CONTACT_DEPTH, item.depth))
+    origin = plugins.origin(type(item), item.name)
+    for kind, fn in kinds:
+        try:
+            first_class(kind, fn)
+        except CompileError as exc:
+            if origin == "polishbot":
+                raise
+            raise plugins.PluginError(f"{origin} cannot be compiled as a {kind.name}: {exc}") from None
+
+
+def _registrations() -> list[Any]:
+    from polishbot import plugins
+
+    return [*plugins.controllers().values(), *plugins.limits().values(), *plugins.contact_laws().values()]
+
+
+def compile_plugins() -> None:
+    """Compile (or load) every installed plugin's kernels (:func:`compile_registration`)."""
+    from polishbot import plugins
+
+    for item in _registrations():
+        if plugins.origin(type(item), item.name) != "polishbot":
+            compile_registration(item)
+
+
 def warm_motion() -> None:
     """Compile the loop with the plant in it (a short pass without sensing), every registered
     controller's, limit's and contact law's functions, the planner and the wall's nearest points."""
-    from polishbot import plugins
     from polishbot.control import HSIC
     from polishbot.environment import Surface
-    from polishbot.kernels import first_class
-    from polishbot.planning import Line, Path, PathLimits, plan_path
+    from polishbot.planning import Line, PathLimits, plan_path
+    from polishbot.planning import Path as Segments
     from polishbot.robot import RobotParams
     from polishbot.sim.loop.blocks.supervisor import SupervisorLimits
     from polishbot.sim.loop.run import run_closed_loop
@@ -57,19 +105,15 @@ def warm_motion() -> None:
 
     robot = RobotParams()
     plant = ArmPlant(robot, Surface.shell(), compiled=True)
-    line = plan_path(Path((Line((0.8, 0.313), (0.8006, 0.313)),)), [0.02], PathLimits(amax=1.0, jmax=20.0))
+    line = plan_path(
+        Segments((Line((0.8, 0.313), (0.8006, 0.313)),)), [0.02], PathLimits(amax=1.0, jmax=20.0)
+    )
     hsic = HSIC(6.5, 165.0, 0.0, 1e-3, 20.0, (8.9, 3.0, 0.9, 0.09), (5.0, 2.0, 0.5, 0.1))
     limits = SupervisorLimits(1e3, 1.0, 1.6, 1.0, (robot.d1_range, robot.theta2_range, robot.theta3_range))
     run_closed_loop(robot, plant.surface, line.sample(1e-3), hsic, plant=plant, limits=limits, compiled=True)
     plant.surface.closest([0.5, 0.1])
-    for c in plugins.controllers().values():
-        first_class(plugins.CONTROLLER_UPDATE, c.update)
-        first_class(plugins.CONTROLLER_RESET, c.reset)
-    for limit in plugins.limits().values():
-        first_class(plugins.LIMIT_CHECK, limit.check)
-    for law in plugins.contact_laws().values():
-        first_class(plugins.CONTACT_FORCE, law.force)
-        first_class(plugins.CONTACT_DEPTH, law.depth)
+    for item in _registrations():
+        compile_registration(item)
 
 
 def warm_estimation() -> None:
@@ -92,8 +136,11 @@ def warm_estimation() -> None:
         if k % 10 == 0:
             est.estimate((0.8, 0.1), (0.0, 1.0))
     cone_range(wall, np.array([0.8, 0.1]), np.array([0.0, 1.0]), 0.14, 0.8)
+    wall.intersect_ray(np.array([0.8, 0.1]), np.array([0.0, 1.0]), 0.8)
     grid = RemovalGrid.regular(0.1, lambda s: np.full_like(s, 0.3), 0.005, 0.02)
-    swept_depth(grid, np.array([0.0, 0.05, 0.1]), np.array([0.0, 0.1, 0.2]), np.array([1.0, 1.0]), 0.01, 1e-10)
+    swept_depth(
+        grid, np.array([0.0, 0.05, 0.1]), np.array([0.0, 0.1, 0.2]), np.array([1.0, 1.0]), 0.01, 1e-10
+    )
     plan_spiral(0.01, Table.constant(0.3), Table.constant(0.005), 0.1, SpiralLimits(2.0, 10.0, 100.0))
 
 

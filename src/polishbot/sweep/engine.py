@@ -53,33 +53,43 @@ def run_one(scenario_json: str) -> dict[str, Any]:
 
     A job that fails returns a row with ``error`` (the exception's type and message) and
     ``status`` "error" instead of raising: one bad run does not stop the sweep. Pure: the same
-    scenario gives the same row, bit for bit, on any worker."""
+    scenario gives the same row, bit for bit, on any worker. Where the worker's numba cannot
+    compile the kernels, the run is run interpreted (the same results)."""
+    from polishbot.kernels import CompileError
     from polishbot.sim.job.scenario import Scenario
 
     try:
         scenario = Scenario.from_mapping(json.loads(scenario_json))
-        from polishbot.io import load_workpiece_drawing
-
-        loaded = load_workpiece_drawing(scenario.workpiece)  # the sweep resolved its path
-        drawing = loaded.path if loaded is not None else None
-        if scenario.coverage.is_full:
-            from polishbot.io import load_target_map
-            from polishbot.sim.coverage import run_coverage
-
-            cov = scenario.coverage
-            # A target map's path, like a drawing's, was resolved by the sweep.
-            target = load_target_map(cov.target) if cov.target is not None and cov.target_is_file else None
-            metrics = run_coverage(scenario, jobs=1, drawing=drawing, target=target).metrics
-        else:
-            from polishbot.sim.job import run_job
-
-            metrics = run_job(scenario, drawing=drawing).metrics
+        try:
+            metrics = _metrics(scenario)
+        except CompileError:
+            sim = scenario.simulation.replace(kernels="interpreted")
+            metrics = _metrics(scenario.model_copy(update={"simulation": sim}))
     except Exception as exc:  # the sweep's contract: a failed run is a row, never a lost sweep
         kind = "bad input" if isinstance(exc, PolishbotError) else "fault"
         return {"status": "error", "error": f"{kind}: {type(exc).__name__}: {exc}"}
     row = flatten_metrics(metrics)
     row["error"] = None
     return row
+
+
+def _metrics(scenario: Any) -> dict[str, Any]:
+    """Return the metrics of the job, or full coverage, of a resolved scenario."""
+    from polishbot.io import load_workpiece_drawing
+
+    loaded = load_workpiece_drawing(scenario.workpiece)  # the sweep resolved its path
+    drawing = loaded.path if loaded is not None else None
+    if scenario.coverage.is_full:
+        from polishbot.io import load_target_map
+        from polishbot.sim.coverage import run_coverage
+
+        cov = scenario.coverage
+        # A target map's path, like a drawing's, was resolved by the sweep.
+        target = load_target_map(cov.target) if cov.target is not None and cov.target_is_file else None
+        return run_coverage(scenario, jobs=1, drawing=drawing, target=target).metrics
+    from polishbot.sim.job import run_job
+
+    return run_job(scenario, drawing=drawing).metrics
 
 
 @contextmanager

@@ -1,6 +1,7 @@
 """Tuning the force loop's gains per controller with Optuna (TPE, seeded) on the sweep engine.
 
-Each trial proposes gains in wide log-uniform bounds (:data:`BOUNDS`); its value is the force
+Each trial proposes gains in the bounds each controller's registration gives
+(:attr:`polishbot.plugins.Controller.tune`, :func:`search_space`); its value is the force
 error RMS over the polishing averaged over K seeds (each seed other sensor noise and another
 part), plus penalties: :data:`PENALTY_ABORT_N` for each run the supervisor stopped or that
 failed, :data:`PENALTY_EXCURSION_N` per force excursion and :data:`PENALTY_CONTACT_N` times the
@@ -22,16 +23,32 @@ from typing import Any
 from polishbot.sweep.engine import client_for, stream_runs
 from polishbot.sweep.spec import Run, run_digest, set_dotted
 
-__all__ = ["BOUNDS", "TuneResult", "objective", "tune_force_loop"]
+__all__ = ["TuneResult", "is_factor", "objective", "search_space", "tunable", "tune_force_loop"]
 
-#: The search space per controller: (scenario key under control.<section>, low, high), log-uniform;
-#: ``e_scale`` multiplies the four error thresholds of the HSICs.
-BOUNDS: dict[str, tuple[tuple[str, float, float], ...]] = {
-    "pid": (("kp", 0.01, 10.0), ("ki", 1.0, 5000.0), ("kd", 1e-6, 1e-2)),
-    "hsic": (("kp", 0.01, 10.0), ("ki", 1.0, 5000.0), ("e_scale", 0.1, 10.0)),
-    "extended-hsic": (("kp", 0.01, 10.0), ("ki", 1.0, 5000.0), ("e_scale", 0.1, 10.0)),
-}
-SECTION = {"pid": "pid", "hsic": "hsic", "extended-hsic": "extended_hsic"}
+
+def search_space(controller: str) -> tuple[tuple[str, float, float, bool], ...]:
+    """Return the registered controller's search space: (scenario key under
+    ``control.<section>``, low, high, log scale) each; a list key's value is a factor on its
+    values in the base scenario."""
+    from polishbot import plugins
+
+    return tuple((k, lo, hi, log) for k, (lo, hi, log) in plugins.controller(controller).tune.items())
+
+
+def is_factor(controller: str, key: str) -> bool:
+    """Return whether the controller's key ``key`` is searched as a factor (a list of values)."""
+    from polishbot import plugins
+
+    return isinstance(plugins.controller(controller).config().model_dump().get(key), (list, tuple))
+
+
+def tunable() -> list[str]:
+    """Return the registered controllers that name a search space."""
+    from polishbot import plugins
+
+    return [name for name, c in plugins.controllers().items() if c.tune]
+
+
 PENALTY_ABORT_N = 10.0
 PENALTY_EXCURSION_N = 1.0
 PENALTY_CONTACT_N = 20.0
@@ -65,15 +82,16 @@ class TuneResult:
 
 
 def _scenario_for(base: dict[str, Any], controller: str, params: dict[str, float], seed: int) -> str:
+    from polishbot import plugins
+
     sc = copy.deepcopy(base)
-    sec = SECTION[controller]
+    sec = plugins.controller(controller).section
     set_dotted(sc, "control.controller", controller)
-    gains = sc["control"][sec]
+    gains = sc["control"].setdefault(sec, {})
+    defaults = plugins.controller(controller).config().model_dump()
     for name, value in params.items():
-        if name == "e_scale":
-            gains["e_thresholds_N"] = [t * value for t in base["control"][sec]["e_thresholds_N"]]
-        else:
-            gains[name] = value
+        given = base["control"].get(sec, {}).get(name, defaults.get(name))
+        gains[name] = [t * value for t in given] if isinstance(given, (list, tuple)) else value
     sc["seed"] = seed
     sc["deviations"]["seed"] = seed
     return json.dumps(sc, sort_keys=True)
@@ -97,13 +115,13 @@ def tune_force_loop(
     with client_for(scheduler, workers) as client:
         width = max(1, len(client.scheduler_info()["workers"]))
         for controller in controllers:
-            space = BOUNDS[controller]
+            space = search_space(controller)
             sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=min(10, trials))
             study = optuna.create_study(direction="minimize", sampler=sampler)
             history: list[tuple[dict[str, float], float]] = []
             while len(history) < trials:
                 batch = [study.ask() for _ in range(min(width, trials - len(history)))]
-                params = [{n: t.suggest_float(n, lo, hi, log=True) for n, lo, hi in space} for t in batch]
+                params = [{n: t.suggest_float(n, lo, hi, log=log) for n, lo, hi, log in space} for t in batch]
                 runs = []
                 for i, p in enumerate(params):
                     for s in range(seeds):
@@ -122,8 +140,9 @@ def tune_force_loop(
                     progress(controller, len(history), trials)
             best_params, best_value = min(history, key=lambda h: h[1])
             on_bound = []
-            for name, lo, hi in space:
-                x = (math.log(best_params[name]) - math.log(lo)) / (math.log(hi) - math.log(lo))
+            for name, lo, hi, log in space:
+                v = best_params[name]
+                x = (math.log(v / lo) / math.log(hi / lo)) if log else (v - lo) / (hi - lo)
                 if x < EDGE or x > 1 - EDGE:
                     on_bound.append(f"{name} {'low' if x < EDGE else 'high'}")
             out.append(TuneResult(controller, best_params, best_value, on_bound, history))

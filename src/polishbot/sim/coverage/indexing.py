@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+
 from polishbot.planning import plan_scurve
 from polishbot.sim.loop.blocks.deputy import DeputyParams, deputy_step, rotor_gains
 

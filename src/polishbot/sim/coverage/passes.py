@@ -130,6 +130,6 @@ def run_coverage(
         moves.append(move)
         starts.append(t_end + max(move.duration, return_time))
     angles = 2.0 * math.pi * np.arange(n) / n
-    return coverage_result(scenario, tuple(results), angles, np.array(starts), tuple(moves), return_time, target)
-
-
+    return coverage_result(
+        scenario, tuple(results), angles, np.array(starts), tuple(moves), return_time, target
+    )

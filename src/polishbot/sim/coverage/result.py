@@ -66,12 +66,6 @@ def radius(job: JobResult, s: Array) -> Array:
     return np.abs(np.interp(s, job.trajectory.s, job.trajectory.point[:, 1]))
 
 
-def radius(job: JobResult, s: Array) -> Array:
-    """Return ρ(s) [m], the distance of the drawing's wall from the x axis (the shell's axis,
-    y = 0) at arc lengths s [m] of the job's path."""
-    return np.abs(np.interp(s, job.trajectory.s, job.trajectory.point[:, 1]))
-
-
 def coverage_result(
     scenario: Scenario, passes: tuple[JobResult, ...], angles: Array, start_times: Array,
     moves: tuple[IndexMove, ...], return_time: float, target: TargetMap | None, **parts: Any,

@@ -23,10 +23,9 @@ force loop, the contact and the sensors see it move.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 

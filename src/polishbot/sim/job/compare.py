@@ -12,10 +12,9 @@ from typing import Any
 from polishbot.sim.job.job import run_job
 from polishbot.sim.job.scenario import Scenario
 
-__all__ = ["CONTROLLERS", "KEY_METRICS", "PLANNERS", "MatrixRow", "run_matrix"]
+__all__ = ["KEY_METRICS", "PLANNERS", "MatrixRow", "run_matrix"]
 
 PLANNERS = ("scurve", "trapezoid", "stop")
-CONTROLLERS = ("pid", "hsic", "extended-hsic")
 #: The metrics of the table, in its order.
 KEY_METRICS = (
     "cycle_time_s",
@@ -53,12 +52,17 @@ def _cell(args: tuple[Scenario, str, str]) -> MatrixRow:
 def run_matrix(
     scenario: Scenario,
     planners: Sequence[str] = PLANNERS,
-    controllers: Sequence[str] = CONTROLLERS,
+    controllers: Sequence[str] | None = None,
     jobs: int = 1,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[MatrixRow]:
     """Return the single job's metrics for every planner × controller (each controller with
-    its own gains from the scenario), in ``jobs`` processes (0: one per CPU)."""
+    its own gains from the scenario; default: every registered controller), in ``jobs``
+    processes (0: one per CPU)."""
+    if controllers is None:
+        from polishbot import plugins
+
+        controllers = list(plugins.controllers())
     cells = [(scenario, p, c) for p, c in itertools.product(planners, controllers)]
     workers = (os.cpu_count() or 1) if jobs == 0 else max(1, jobs)
     rows: list[MatrixRow] = []

@@ -46,11 +46,11 @@ from polishbot.sim.plant.stepping import StepChoice, stable_substeps
 
 __all__ = [
     "JobResult",
-    "force_controller",
     "ScanAbortedError",
     "ScanOutcome",
     "check_workpiece",
     "drawing_path",
+    "force_controller",
     "plan_job",
     "run_job",
     "run_pass",

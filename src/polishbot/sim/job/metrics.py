@@ -19,16 +19,24 @@ __all__ = ["Measured", "job_metrics", "removal_uniformity"]
 
 class Measured(Protocol):
     """What the metrics are taken from: a job's scenario, plan, log and walls
-    (:class:`~polishbot.sim.job.result.JobResult`'s fields)."""
+    (:class:`~polishbot.sim.job.result.JobResult`'s fields, read only)."""
 
-    scenario: Scenario
-    trajectory: PathTrajectory
-    log: LoopLog
-    junction_times: tuple[float, ...]
-    real_wall: Surface | None
-    scan: Any
-    steps: Any
-    plan: PathPlan | None
+    @property
+    def scenario(self) -> Scenario: ...
+    @property
+    def trajectory(self) -> PathTrajectory: ...
+    @property
+    def log(self) -> LoopLog: ...
+    @property
+    def junction_times(self) -> tuple[float, ...]: ...
+    @property
+    def real_wall(self) -> Surface | None: ...
+    @property
+    def scan(self) -> Any: ...
+    @property
+    def steps(self) -> Any: ...
+    @property
+    def plan(self) -> PathPlan | None: ...
 
 
 def _rms(x: np.ndarray) -> float | None:

@@ -165,6 +165,11 @@ class ControlConfig(FrozenModel):
     def _flat(self, handler: Any) -> dict[str, Any]:
         return flatten_sections(handler(self), plugins.controllers())
 
+    @classmethod
+    def sections(cls) -> dict[str, type[FrozenModel]]:
+        """Return the registered controllers' sections (``[control.<section>]``) and their models."""
+        return {r.section: r.config for r in plugins.controllers().values()}
+
     @model_validator(mode="after")
     def _authority(self) -> ControlConfig:
         names = plugins.controllers()
@@ -307,6 +312,11 @@ class SupervisorConfig(FrozenModel):
     @model_serializer(mode="wrap")
     def _flat(self, handler: Any) -> dict[str, Any]:
         return flatten_sections(handler(self), plugins.limits())
+
+    @classmethod
+    def sections(cls) -> dict[str, type[FrozenModel]]:
+        """Return the plugin limits' sections (``[supervisor.<section>]``) and their models."""
+        return {r.section: r.config for r in plugins.limits().values() if r.config is not None}
 
 
 class ApproachConfig(FrozenModel):

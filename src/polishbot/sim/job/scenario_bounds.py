@@ -19,7 +19,7 @@ from pydantic import BaseModel
 
 from polishbot.sim.job.scenario import Scenario
 
-__all__ = ["annotate_bounds", "key_bounds"]
+__all__ = ["annotate_bounds", "key_bounds", "registered_sections"]
 
 _KEY = re.compile(r"^(?P<key>[A-Za-z_][A-Za-z0-9_]*)\s*=\s*(?P<value>.*)$")
 _SECTION = re.compile(r"^\[(?P<name>[A-Za-z0-9_.]+)\]")
@@ -61,6 +61,13 @@ def _element_bounds(annotation: Any) -> str | None:
     return None
 
 
+def registered_sections(model: type[BaseModel]) -> dict[str, type[BaseModel]]:
+    """Return a model's sections that the registries add (a controller's keys under
+    ``[control]``, a plugin limit's under ``[supervisor]``), by name."""
+    sections = getattr(model, "sections", None)
+    return dict(sections()) if callable(sections) else {}
+
+
 def key_bounds(dotted: str) -> str | None:
     """Return the bounds of the scenario key ``dotted`` (e.g. ``"contact.stiffness"``) as
     ``"[lo, hi]"``, or None for a key that is not numeric (or not a key)."""
@@ -68,6 +75,10 @@ def key_bounds(dotted: str) -> str | None:
     parts = dotted.split(".")
     for i, part in enumerate(parts):
         field = model.model_fields.get(part)
+        registered = registered_sections(model).get(part)
+        if registered is not None and i < len(parts) - 1:
+            model = registered
+            continue
         if field is None:
             return None
         ann = field.annotation

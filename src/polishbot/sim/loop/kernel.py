@@ -359,7 +359,11 @@ def run(
                     )  # fmt: skip
                 nq = int(S[LOOP.n_queries])
                 row_q = queries[nq]
-                row_q[QUERY.k], row_q[QUERY.valid], row_q[QUERY.stale] = k, 1.0 if ok else 0.0, o[ANSWER.stale]
+                row_q[QUERY.k], row_q[QUERY.valid], row_q[QUERY.stale] = (
+                    k,
+                    1.0 if ok else 0.0,
+                    o[ANSWER.stale],
+                )
                 row_q[QUERY.point] = o[ANSWER.x] if ok else 0.0
                 row_q[QUERY.point + 1] = o[ANSWER.y] if ok else 0.0
                 row_q[QUERY.gamma] = o[ANSWER.gamma] if ok else 0.0
@@ -396,7 +400,9 @@ def run(
                     comp = depth(plant.law_params, fn)
                     wo, wa = touch_measurement(comp, r, cx, cy, nxc, nyc, px, py, nx, ny, gamma)
                     S[LOOP.touched_at] = k
-                    touch(tp, ts, held, correct, s, wo, wa, K[CONFIG.sigma_offset], K[CONFIG.sigma_angle], True)
+                    touch(
+                        tp, ts, held, correct, s, wo, wa, K[CONFIG.sigma_offset], K[CONFIG.sigma_angle], True
+                    )
                     corr_g, off = ts[ANGLE, TRACK.output], ts[OFFSET, TRACK.output]
                     pcx, pcy = px - off * nx, py - off * ny
                     bite_now = -((S[C] - pcx) * nx + (S[C + 1] - pcy) * ny - r)
@@ -404,7 +410,7 @@ def run(
             elif max(gap_drawn, gap_sensed) < -K[CONFIG.overrun] and S[LOOP.abort] == 0.0:
                 S[LOOP.abort] = OVERRUN
                 A[ABORT.t], A[ABORT.centre], A[ABORT.centre + 1], A[ABORT.s] = t, cx, cy, s
-        if phase == LANDING or phase == POLISH:
+        if phase == LANDING or phase == POLISH:  # noqa: SIM109  (numba: two compares, no tuple)
             if has_sense and fn > 0.0 and k % every == 0:
                 # The contact measures the wall where the tool is.
                 comp = depth(plant.law_params, fn)
@@ -468,7 +474,11 @@ def run(
             if phase != RETRACT and S[LOOP.abort] == 0.0:
                 S[LOOP.abort] = UNREACHABLE
                 A[ABORT.t], A[ABORT.centre], A[ABORT.centre + 1], A[ABORT.s] = t, cx, cy, s
-                A[ABORT.target], A[ABORT.target + 1], A[ABORT.target + 2] = cx_ref - r * ntx, cy_ref - r * nty, g_tool
+                A[ABORT.target], A[ABORT.target + 1], A[ABORT.target + 2] = (
+                    cx_ref - r * ntx,
+                    cy_ref - r * nty,
+                    g_tool,
+                )
                 A[ABORT.ref23], A[ABORT.ref23 + 1] = S[B], S[B + 1]
         S[Q], S[Q + 1], S[Q + 2] = q1r, q2r, q3r
         In = LOOP.integ
@@ -500,7 +510,11 @@ def run(
         row[LOG.u], row[LOG.u + 1], row[LOG.u + 2] = s1, s2, s3
         row[LOG.normal_force], row[LOG.bite], row[LOG.wall_mode] = fn, bite, y[6]
         row[LOG.tool_centre], row[LOG.tool_centre + 1], row[LOG.gamma_cmd] = cx, cy, g_tool
-        row[LOG.correction], row[LOG.saturated], row[LOG.sensed] = off, S[LOOP.saturated], 1.0 if have else 0.0
+        row[LOG.correction], row[LOG.saturated], row[LOG.sensed] = (
+            off,
+            S[LOOP.saturated],
+            1.0 if have else 0.0,
+        )
         row[LOG.phase], row[LOG.plan_index] = phase, j
         row[LOG.qd], row[LOG.qd + 1], row[LOG.qd + 2], row[LOG.wall_rate] = y[3], y[4], y[5], y[7]
         W = LOG.contact_wrench
@@ -514,7 +528,7 @@ def run(
             for i in range(7):
                 row[G + i] = 0.0
         row[LOG.force_ref], row[LOG.mount_angle] = ctrl.force[FORCE.used], mount
-        if phase == LANDING or phase == POLISH:
+        if phase == LANDING or phase == POLISH:  # noqa: SIM109  (numba: two compares, no tuple)
             row[LOG.mode] = ctrl.state[int(K[CONFIG.mode_slot])]
         else:
             row[LOG.mode] = K[CONFIG.n_modes] + (0.0 if phase == APPROACH else 1.0)
@@ -568,4 +582,3 @@ def _start_retract(
     rs0, rs1, rs2, rs3, rs4 = retract_start(cx, cy, s, feed, px, py, nx, ny, off, g_tool, gamma)
     S[R], S[R + 1], S[R + 2], S[R + 3], S[R + 4] = rs0, rs1, rs2, rs3, rs4
     S[LOOP.r_k], S[LOOP.phase_t] = 0.0, 0.0
-

@@ -28,6 +28,7 @@ from polishbot import plugins
 from polishbot.kernels import kernel
 from polishbot.layout import Field, layout, new
 from polishbot.sim.loop.blocks.supervisor import INPUTS, SupervisorLimits
+from polishbot.sim.loop.phases import APPROACH, POLISH
 
 __all__ = ["FORCE", "RING"]
 
@@ -118,9 +119,13 @@ def _penetration_message(p: dict[str, Any], s: dict[str, Any], x: dict[str, Any]
     return f"the tool is {x['penetration'] * 1e3:.4g} mm into the wall, beyond {p['max'] * 1e3:.4g} mm"
 
 
+def _penetration_params(lim: SupervisorLimits, keys: Any = None) -> np.ndarray:
+    return new(DEPTH_PARAMS, enabled=1.0, max=lim.penetration_max)
+
+
 PENETRATION = plugins.Limit(
     "penetration", DEPTH_PARAMS, NO_STATE,
-    lambda lim, keys=None: new(DEPTH_PARAMS, enabled=1.0, max=lim.penetration_max),
+    _penetration_params,
     penetration_check, _penetration_message, doc="the tool deeper in the wall than its limit",
 )  # fmt: skip
 
@@ -143,8 +148,13 @@ def _angle_message(p: dict[str, Any], s: dict[str, Any], x: dict[str, Any], deta
     )
 
 
+def _angle_params(lim: SupervisorLimits, keys: Any = None) -> np.ndarray:
+    return new(ANGLE_PARAMS, enabled=1.0, max=lim.tool_angle_max)
+
+
 TOOL_ANGLE = plugins.Limit(
-    "tool_angle", ANGLE_PARAMS, NO_STATE, lambda lim, keys=None: new(ANGLE_PARAMS, enabled=1.0, max=lim.tool_angle_max),
+    "tool_angle", ANGLE_PARAMS, NO_STATE,
+    _angle_params,
     tool_angle_check, _angle_message, doc="the tool axis off the wall's normal, either way",
 )  # fmt: skip
 
@@ -212,9 +222,13 @@ def _workspace_message(p: dict[str, Any], s: dict[str, Any], x: dict[str, Any], 
     return f"the tool centre ({x['cx']:.4g}, {x['cy']:.4g}) m left the workspace"
 
 
+def _workspace_params(lim: SupervisorLimits, keys: Any = None) -> np.ndarray:
+    return new(BOX_PARAMS, enabled=1.0, x=lim.workspace_x, y=lim.workspace_y)
+
+
 WORKSPACE = plugins.Limit(
     "workspace", BOX_PARAMS, NO_STATE,
-    lambda lim, keys=None: new(BOX_PARAMS, enabled=1.0, x=lim.workspace_x, y=lim.workspace_y),
+    _workspace_params,
     workspace_check, _workspace_message, doc="the tool centre out of the workspace's box",
 )  # fmt: skip
 
@@ -227,16 +241,20 @@ def approach_check(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> int:
     """Trip where the approach has run longer than its timeout without touching."""
     if x[INPUTS.checking] == 0.0 or p[TIMEOUT_PARAMS.enabled] == 0.0:
         return 0
-    return 1 if x[INPUTS.phase] == 0.0 and x[INPUTS.phase_time] > p[TIMEOUT_PARAMS.timeout] else 0
+    return 1 if x[INPUTS.phase] == APPROACH and x[INPUTS.phase_time] > p[TIMEOUT_PARAMS.timeout] else 0
 
 
 def _approach_message(p: dict[str, Any], s: dict[str, Any], x: dict[str, Any], detail: int) -> str:
     return f"no contact after {x['phase_time']:.3g} s of approach: no wall where expected"
 
 
+def _timeout_params(lim: SupervisorLimits, keys: Any = None) -> np.ndarray:
+    return new(TIMEOUT_PARAMS, enabled=1.0, timeout=lim.approach_timeout_s)
+
+
 NO_CONTACT = plugins.Limit(
     "no_contact", TIMEOUT_PARAMS, NO_STATE,
-    lambda lim, keys=None: new(TIMEOUT_PARAMS, enabled=1.0, timeout=lim.approach_timeout_s),
+    _timeout_params,
     approach_check, _approach_message, doc="the approach longer than its timeout",
 )  # fmt: skip
 
@@ -254,7 +272,7 @@ def contact_lost_check(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> int:
     """Trip, while polishing after the touch, when the contact has been lost for too long."""
     if x[INPUTS.checking] == 0.0 or p[LOSS_PARAMS.enabled] == 0.0:
         return 0
-    if not (x[INPUTS.phase] == 2.0 and x[INPUTS.touched] != 0.0):
+    if not (x[INPUTS.phase] == POLISH and x[INPUTS.touched] != 0.0):
         return 0
     if x[INPUTS.fn] <= 0.0:
         if s[LOSS_STATE.lost] == 0.0:
@@ -270,9 +288,13 @@ def _loss_message(p: dict[str, Any], s: dict[str, Any], x: dict[str, Any], detai
     return f"contact lost for more than {p['longest']:.3g} s (since t = {s['since']:.4g} s)"
 
 
+def _loss_params(lim: SupervisorLimits, keys: Any = None) -> np.ndarray:
+    return new(LOSS_PARAMS, enabled=1.0, longest=lim.contact_loss_s)
+
+
 CONTACT_LOST = plugins.Limit(
     "contact_lost", LOSS_PARAMS, LOSS_STATE,
-    lambda lim, keys=None: new(LOSS_PARAMS, enabled=1.0, longest=lim.contact_loss_s),
+    _loss_params,
     contact_lost_check, _loss_message, doc="no contact for too long once the polishing has touched",
 )  # fmt: skip
 

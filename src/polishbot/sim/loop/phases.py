@@ -22,7 +22,8 @@ from polishbot.kernels import kernel
 from polishbot.planning import plan_scurve
 
 __all__ = [
-    "APPROACH", "LANDING", "PHASES", "POLISH", "RETRACT", "ApproachParams", "RetractParams", "retract_profile",
+    "APPROACH", "LANDING", "PHASES", "POLISH", "RETRACT", "ApproachParams", "RetractParams",
+    "retract_profile",
     "retract_start", "touch_measurement",
 ]  # fmt: skip
 

@@ -32,7 +32,8 @@ from polishbot.robot import RobotParams, UnreachableError, inverse_kinematics, i
 from polishbot.robot.kinematics import ik_geometry
 from polishbot.sensing import RangefinderArray, WallEstimator
 from polishbot.sensing.array import ARRAY, GEOMETRY, READING, SENSOR
-from polishbot.sensing.estimator import ANSWER, EST, LAST, QUERY as EST_QUERY, UPDATE, Window, est_query, est_update
+from polishbot.sensing.estimator import ANSWER, EST, LAST, UPDATE, Window, est_query, est_update
+from polishbot.sensing.estimator import QUERY as EST_QUERY
 from polishbot.sensing.fit import CFG, FIT
 from polishbot.sim.loop import kernel as lk
 from polishbot.sim.loop.blocks.deputy import DeputyBlock
@@ -44,7 +45,7 @@ from polishbot.sim.loop.blocks.tracker import PARAMS as TRACK_PARAMS
 from polishbot.sim.loop.blocks.tracker import STATE as TRACK
 from polishbot.sim.loop.blocks.tracker import track_reset
 from polishbot.sim.loop.log import LOG, QUERY, LoopLog
-from polishbot.sim.loop.phases import POLISH, ApproachParams, RetractParams, retract_profile
+from polishbot.sim.loop.phases import APPROACH, POLISH, ApproachParams, RetractParams, retract_profile
 from polishbot.sim.plant.arm import OBS, ArmPlant, non_finite
 
 __all__ = ["CHUNK_ROWS", "TOUCH_SIGMA_ANGLE", "TOUCH_SIGMA_OFFSET", "run_closed_loop"]
@@ -146,13 +147,21 @@ def run_closed_loop(
     )  # fmt: skip
     if approach is not None:
         a = approach
-        K[lk.CONFIG.v_max], K[lk.CONFIG.v_touch], K[lk.CONFIG.approach_gain] = a.max_speed, a.touch_speed, a.gain
-        K[lk.CONFIG.approach_accel], K[lk.CONFIG.f_touch], K[lk.CONFIG.ramp] = a.accel, a.touch_force, a.ramp_s
+        K[lk.CONFIG.v_max], K[lk.CONFIG.v_touch], K[lk.CONFIG.approach_gain] = (
+            a.max_speed,
+            a.touch_speed,
+            a.gain,
+        )
+        K[lk.CONFIG.approach_accel], K[lk.CONFIG.f_touch], K[lk.CONFIG.ramp] = (
+            a.accel,
+            a.touch_force,
+            a.ramp_s,
+        )
         K[lk.CONFIG.max_landing], K[lk.CONFIG.overrun] = a.max_landing_s, a.overrun
     if retract is not None:
         K[lk.CONFIG.retract_accel] = retract.accel
     S = new(
-        lk.LOOP, phase=lk.APPROACH if approach is not None else POLISH, touched=float(approach is None),
+        lk.LOOP, phase=APPROACH if approach is not None else POLISH, touched=float(approach is None),
         touched_at=-1e9, g_tool=float(gam[0]), q_last=q0t, ref23=q0t[1:], observed=float(plant.observed),
         a_centre=(float(start[0] + robot.r * normals[0][0]), float(start[1] + robot.r * normals[0][1])),
     )  # fmt: skip
@@ -170,7 +179,11 @@ def run_closed_loop(
         )  # fmt: skip
         K[lk.CONFIG.runout], K[lk.CONFIG.runout_phase] = deputy.runout, deputy.runout_phase
         S[lk.LOOP.deputy], S[lk.LOOP.deputy + 1] = deputy.angle, deputy.rate
-        plan = plan._replace(deputy=np.ascontiguousarray(np.column_stack([np.asarray(r, dtype=np.float64) for r in deputy.ref])))
+        plan = plan._replace(
+            deputy=np.ascontiguousarray(
+                np.column_stack([np.asarray(r, dtype=np.float64) for r in deputy.ref])
+            )
+        )
     y0 = np.array([*q0t, 0.0, 0.0, 0.0, 0.0, 0.0])
     arm = lk.Plant(
         plant.params, plant.inputs, plant.law_params, plant.vertices, plant.tangents, plant.hint, y0,
@@ -181,7 +194,9 @@ def run_closed_loop(
         ik_geometry(robot),
     )  # fmt: skip
     fd0 = desired_force if force_profile is None else float(force_profile[0])
-    ctrl = lk.Control(force_controller.params, force_controller.state, new(FORCE, f0=desired_force, fd=fd0, used=fd0))
+    ctrl = lk.Control(
+        force_controller.params, force_controller.state, new(FORCE, f0=desired_force, fd=fd0, used=fd0)
+    )
     reg.reset(ctrl.params, ctrl.state)
     if approach is None:  # the force block's start at the nominal bite
         ctrl.force[FORCE.base], ctrl.force[FORCE.f0] = bite0, desired_force
@@ -245,6 +260,7 @@ def run_closed_loop(
         wall, robot.r, pts, gam, deputy, reg.modes, faults, why, peak,
     )  # fmt: skip
 
+
 @kernel
 def _no_update(
     X: Array, cfg: Array, bf: Array, ba: Array, br: Array, bt: Array, bp: Array, bfl: Array, rows: Array,
@@ -269,7 +285,9 @@ def _sensing(sensing: SensingLoop | None, dt: float, K: Array) -> tuple[lk.Track
     sensing); the array's and the estimator's are those objects' own, so that they end as the
     pass left them."""
     if sensing is None:
-        tracks = lk.Tracks(np.zeros((2, spec(TRACK_PARAMS).size)), np.zeros((2, spec(TRACK).size)), np.zeros((2, 1, 3)))
+        tracks = lk.Tracks(
+            np.zeros((2, spec(TRACK_PARAMS).size)), np.zeros((2, spec(TRACK).size)), np.zeros((2, 1, 3))
+        )
         sensors = lk.Sensors(
             np.zeros((2, 2)), np.zeros((3, spec(SENSOR).size)), new(GEOMETRY), np.zeros((0, 2)),
             np.random.default_rng(0), new(ARRAY), np.zeros((1, spec(READING).size)),
@@ -314,11 +332,21 @@ def _reason(
     source = int(S[lk.LOOP.abort])
     if source == 0:
         return None
-    t, cx, cy, s = float(A[lk.ABORT.t]), float(A[lk.ABORT.centre]), float(A[lk.ABORT.centre + 1]), float(A[lk.ABORT.s])
+    t, cx, cy, s = (
+        float(A[lk.ABORT.t]),
+        float(A[lk.ABORT.centre]),
+        float(A[lk.ABORT.centre + 1]),
+        float(A[lk.ABORT.s]),
+    )
     if source == lk.OVERRUN:
         assert approach is not None
         return AbortReason(
-            "no_contact", f"no contact {approach.overrun * 1e3:.3g} mm past where the wall was expected", t, cx, cy, s
+            "no_contact",
+            f"no contact {approach.overrun * 1e3:.3g} mm past where the wall was expected",
+            t,
+            cx,
+            cy,
+            s,
         )
     if source == lk.UNREACHABLE:
         x, y, g = (float(v) for v in A[lk.ABORT.target : lk.ABORT.target + 3])
@@ -335,14 +363,20 @@ def _reason(
 
 def _estimates(
     q: Array, gam: Array
-) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], Array, Array, npt.NDArray[np.bool_]]:
+) -> tuple[
+    npt.NDArray[np.int64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], Array, Array, npt.NDArray[np.bool_]
+]:
     """Return the estimator's answers at its queries (rows of :data:`QUERY`) as arrays, those not
     valid replaced by the last valid answer (before the first: zeros and the drawing's γ), so
     that no NaN is logged."""
     cols = table(QUERY, q)
     valid = cols["valid"]
     # Each row's last valid row (−1 before the first): its answer is the row's.
-    last = np.maximum.accumulate(np.where(valid, np.arange(len(q)), -1)) if len(q) else np.zeros(0, dtype=np.int64)
+    last = (
+        np.maximum.accumulate(np.where(valid, np.arange(len(q)), -1))
+        if len(q)
+        else np.zeros(0, dtype=np.int64)
+    )
     held = np.maximum(last, 0)
     before = last < 0
     point = np.where(before[:, None], 0.0, cols["point"][held])
@@ -388,4 +422,3 @@ def _assemble(
         slip=c["slip"], deputy=c["deputy"] if deputy is not None else None, force_ref=c["force_ref"],
         touch_s=touch_s, wanted_s=wanted_s,
     )  # fmt: skip
-

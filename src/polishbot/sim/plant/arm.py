@@ -38,7 +38,7 @@ import numpy.typing as npt
 from polishbot import plugins
 from polishbot.environment import Surface
 from polishbot.errors import PolishbotError
-from polishbot.kernels import Fn, call, kernel
+from polishbot.kernels import Bound, Fn, call, kernel
 from polishbot.layout import Field, layout, new, unpack
 from polishbot.robot import RobotParams, kinetic_energy, potential_energy
 from polishbot.robot import _dynamics_generated as gen
@@ -47,8 +47,19 @@ from polishbot.sim.plant.contact import ContactParams
 from polishbot.sim.plant.wall import WallModeParams
 
 __all__ = [
-    "ARM", "INPUTS", "MAX_WALK", "OBS", "RESYNC_EVERY", "WORK_ROWS", "Y", "ArmPlant", "IntegrationError",
-    "advance", "non_finite", "observe",
+    "ARM",
+    "INPUTS",
+    "MAX_WALK",
+    "OBS",
+    "RESYNC_EVERY",
+    "WORK_ROWS",
+    "ArmPlant",
+    "IntegrationError",
+    "Y",
+    "advance",
+    "contact_at",
+    "non_finite",
+    "observe",
 ]  # fmt: skip
 
 Array = npt.NDArray[np.float64]
@@ -191,20 +202,16 @@ def nearest(
 
 
 @kernel(inline=True)
-def contact(
-    y: np.ndarray, s2: float, c2: float, s3: float, c3: float, P: np.ndarray, inputs: np.ndarray,
-    cp: np.ndarray, law: Any, V: np.ndarray, T: np.ndarray, hint: np.ndarray, exact: bool, tau: float,
-    obs: np.ndarray,
+def tool_contact(
+    px: float, py: float, vx: float, vy: float, th3d: float, s3: float, c3: float, w: float, wd: float,
+    P: np.ndarray, inputs: np.ndarray, cp: np.ndarray, law: Any, V: np.ndarray, T: np.ndarray,
+    hint: np.ndarray, exact: bool, tau: float, obs: np.ndarray,
 ) -> None:  # fmt: skip
-    """Fill ``obs`` (:data:`OBS`) with the contact at state y, ``tau`` [s] into the period, the
-    normal force from the contact law ``law`` with its parameters ``cp``."""
-    th3d, w, wd = y[Y.theta3_rate], y[Y.w], y[Y.w_rate]
-    d1d, th2d = y[Y.d1_rate], y[Y.theta2_rate]
-    l2, l3, r = P[ARM.l2], P[ARM.l3], P[ARM.r]
-    px = y[Y.d1] + P[ARM.l1] + l2 * c2 + l3 * c3
-    py = l2 * s2 + l3 * s3
-    vx = d1d - l2 * s2 * th2d - l3 * s3 * th3d
-    vy = l2 * c2 * th2d + l3 * c3 * th3d
+    """Fill ``obs`` (:data:`OBS`) with the contact of the tool's sphere, centre (px, py) [m]
+    moving at (vx, vy) [m/s] and turning at θ̇3 [rad/s], its axis at (cos θ3, sin θ3), with the
+    wall moved by its mode (w [m], ẇ [m/s]) and by the deputy body's inputs, ``tau`` [s] into the
+    period; the normal force from the contact law ``law`` with its parameters ``cp``."""
+    r = P[ARM.r]
     dy0, vyw = inputs[INPUTS.shift], inputs[INPUTS.shift_rate]
     dy = dy0 + vyw * tau
     qx, qy, nx, ny = nearest(V, T, px, py - dy, hint, exact)
@@ -232,6 +239,24 @@ def contact(
     obs[OBS.fn], obs[OBS.delta], obs[OBS.slip], obs[OBS.nx], obs[OBS.ny] = fn, delta, slip, nx, ny
     obs[OBS.px], obs[OBS.py], obs[OBS.fx], obs[OBS.fy], obs[OBS.moment] = px, py, fx, fy, moment
     obs[OBS.slip_z], obs[OBS.force_z], obs[OBS.shell_torque] = vz, fz, -pcy * fz
+
+
+@kernel(inline=True)
+def contact(
+    y: np.ndarray, s2: float, c2: float, s3: float, c3: float, P: np.ndarray, inputs: np.ndarray,
+    cp: np.ndarray, law: Any, V: np.ndarray, T: np.ndarray, hint: np.ndarray, exact: bool, tau: float,
+    obs: np.ndarray,
+) -> None:  # fmt: skip
+    """Fill ``obs`` (:data:`OBS`) with the contact at the arm's state y (:func:`tool_contact` at
+    its tool centre), ``tau`` [s] into the period."""
+    th3d, w, wd = y[Y.theta3_rate], y[Y.w], y[Y.w_rate]
+    d1d, th2d = y[Y.d1_rate], y[Y.theta2_rate]
+    l2, l3 = P[ARM.l2], P[ARM.l3]
+    px = y[Y.d1] + P[ARM.l1] + l2 * c2 + l3 * c3
+    py = l2 * s2 + l3 * s3
+    vx = d1d - l2 * s2 * th2d - l3 * s3 * th3d
+    vy = l2 * c2 * th2d + l3 * c3 * th3d
+    tool_contact(px, py, vx, vy, th3d, s3, c3, w, wd, P, inputs, cp, law, V, T, hint, exact, tau, obs)
 
 
 @kernel(inline=True)
@@ -301,6 +326,53 @@ def advance(
             y[n] = y[n] + (h / 6.0) * (W[0, n] + 2.0 * W[1, n] + 2.0 * W[2, n] + W[3, n])
 
 
+def contact_at(
+    surface: Surface,
+    centre: tuple[float, float],
+    velocity: tuple[float, float],
+    radius: float,
+    contact: ContactParams | None = None,
+    wall_offset: float = 0.0,
+    wall_velocity: float = 0.0,
+    tool_rate: float = 0.0,
+    tool_angle: float | None = None,
+    spindle: float = 0.0,
+    shell_rate: float = 0.0,
+    wall_shift: tuple[float, float] = (0.0, 0.0),
+    compiled: bool = False,
+) -> dict[str, float]:
+    """Return the contact (:data:`OBS`'s fields by name) of a tool's sphere of ``radius`` [m],
+    centre [m] and velocity [m/s], with ``surface`` (:func:`tool_contact`, the plant's own kernel;
+    in the interpreter unless ``compiled``). ``wall_offset`` w [m] and ``wall_velocity`` ẇ [m/s]
+    move the wall along its normal (the flexible mode; positive into the free side);
+    ``tool_rate`` θ̇3 [rad/s] turns the tool about its centre; ``tool_angle`` θ3 [rad] is its
+    axis's direction and ``spindle`` ω_s [rad/s] its spin about it (None angle: along −n̂, where
+    the spin slides nothing); ``shell_rate`` φ̇ [rad/s] turns the shell about x; ``wall_shift``
+    (Δy [m], its rate [m/s]) moves the whole wall along y (the runout)."""
+    c = contact or ContactParams()
+    law = plugins.contact_law(c.law)
+    P = new(
+        ARM,
+        r=radius,
+        mu=c.friction,
+        v_eps=c.slip_velocity,
+        spindle=spindle if tool_angle is not None else 0.0,
+    )
+    inputs = new(INPUTS, shell_rate=shell_rate, shift=wall_shift[0], shift_rate=wall_shift[1])
+    cp = np.ascontiguousarray(law.build(c), dtype=np.float64)
+    V = np.ascontiguousarray(surface.vertices, dtype=np.float64)
+    T = np.ascontiguousarray(surface.tangents, dtype=np.float64)
+    angle = 0.0 if tool_angle is None else float(tool_angle)
+    obs = new(OBS)
+    call(
+        tool_contact, float(centre[0]), float(centre[1]), float(velocity[0]), float(velocity[1]),
+        float(tool_rate), math.sin(angle), math.cos(angle), float(wall_offset), float(wall_velocity), P,
+        inputs, cp, Fn(plugins.CONTACT_FORCE, law.force), V, T, np.array([-1], dtype=np.int64), True, 0.0,
+        obs, compiled=compiled,
+    )  # fmt: skip
+    return {k: float(v) for k, v in unpack(OBS, obs).items()}
+
+
 class ArmPlant:
     """The arm on its wall, stepped by RK4 (:func:`advance`) and observed (:func:`observe`),
     compiled or (``compiled=False``) in the interpreter: the same kernels the loop runs.
@@ -340,6 +412,8 @@ class ArmPlant:
         self.observed = -1
         self._work = np.empty((WORK_ROWS, 8))
         self._scratch = new(OBS)
+        # The kernels, their compiled entries found at the first call (on arguments of fixed types).
+        self._observe, self._advance, self._rhs = (Bound(f, compiled) for f in (observe, advance, rhs))
 
     def depth(self, force: float) -> float:
         """Return the contact law's penetration holding ``force`` [N] at rest [m]."""
@@ -360,9 +434,9 @@ class ArmPlant:
         whole observation. Every ``RESYNC_EVERY`` calls the nearest point is searched afresh."""
         self.observed += 1
         exact = self.observed % RESYNC_EVERY == 0
-        call(
-            observe, self._state(y), self.params, self.inputs, self.law_params, self._fn(), self.vertices,
-            self.tangents, self.hint, exact, self.obs, compiled=self.compiled,
+        self._observe(
+            self._state(y), self.params, self.inputs, self.law_params, self._fn(), self.vertices,
+            self.tangents, self.hint, exact, self.obs,
         )  # fmt: skip
         o = self.obs
         return float(o[OBS.fn]), float(o[OBS.nx]), float(o[OBS.ny]), float(o[OBS.px]), float(o[OBS.py])
@@ -371,25 +445,39 @@ class ArmPlant:
         """Return the observation at state y by field (:data:`OBS`), the walk's state kept."""
         hint = self.hint.copy()
         obs = new(OBS)
-        call(
-            observe, self._state(y), self.params, self.inputs, self.law_params, self._fn(), self.vertices,
-            self.tangents, hint, True, obs, compiled=self.compiled,
+        self._observe(
+            self._state(y), self.params, self.inputs, self.law_params, self._fn(), self.vertices,
+            self.tangents, hint, True, obs,
         )  # fmt: skip
         return unpack(OBS, obs)
+
+    def derivative(self, y: Any, u: Any, tau: float = 0.0) -> Array:
+        """Return ẏ at state y under the motor forces u, ``tau`` [s] into the period (:func:`rhs`,
+        the right-hand side RK4 integrates: for another integrator, as the tests' DOP853)."""
+        uu = np.ascontiguousarray(u, dtype=np.float64)
+        if uu.shape != (3,):
+            raise ValueError(f"the motor forces are 3, not {uu.size}")
+        out = np.empty(8)
+        self._rhs(
+            self._state(y), uu.copy(), self.params, self.inputs, self.law_params, self._fn(),
+            self.vertices, self.tangents, self.hint.copy(), float(tau), new(OBS), out,
+        )  # fmt: skip
+        return out
 
     def step(self, y: Any, u: Any, dt: float, substeps: int = 4) -> Array:
         """Return the state after ``dt`` seconds of RK4 in ``substeps`` equal steps, u held;
         raise :class:`IntegrationError` if it turns non-finite."""
         if not (isinstance(substeps, int) and substeps >= 1) or not (math.isfinite(dt) and dt > 0.0):
-            raise ValueError(f"dt = {dt!r} must be finite and > 0 and substeps = {substeps!r} an integer >= 1")
+            raise ValueError(
+                f"dt = {dt!r} must be finite and > 0 and substeps = {substeps!r} an integer >= 1"
+            )
         state = self._state(y)
         uu = np.ascontiguousarray(u, dtype=np.float64)
         if uu.shape != (3,):
             raise ValueError(f"the motor forces are 3, not {uu.size}")
-        call(
-            advance, state, uu.copy(), float(dt), int(substeps), self.params, self.inputs, self.law_params,
+        self._advance(
+            state, uu.copy(), float(dt), int(substeps), self.params, self.inputs, self.law_params,
             self._fn(), self.vertices, self.tangents, self.hint, self._work, self._scratch,
-            compiled=self.compiled,
         )  # fmt: skip
         if not np.isfinite(state).all():
             raise non_finite(dt / substeps)

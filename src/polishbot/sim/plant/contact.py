@@ -70,7 +70,7 @@ def force(p: np.ndarray, delta: float, rate: float) -> float:
 @kernel
 def depth(p: np.ndarray, fn: float) -> float:
     """Return the penetration δ = F/k [m] that holds the force F [N] at rest."""
-    return fn / p[LinearParams.k]
+    return fn / float(p[LinearParams.k])
 
 
 def _build(contact: ContactParams) -> np.ndarray:

@@ -33,7 +33,9 @@ FORCE = layout(
 
 
 @kernel
-def force_start(fs: np.ndarray, cp: np.ndarray, cs: np.ndarray, reset: Any, bite: float, force: float, ramp: float) -> None:
+def force_start(
+    fs: np.ndarray, cp: np.ndarray, cs: np.ndarray, reset: Any, bite: float, force: float, ramp: float
+) -> None:
     """Take over at bite ``bite`` [m] and contact force ``force`` [N]: the controller (``reset``,
     its parameters ``cp`` and state ``cs``) from rest, the set point ramping to F_d over
     ``ramp`` [s]."""

@@ -28,7 +28,7 @@ from polishbot.robot import RobotParams, inverse_kinematics_s, mass_matrix
 from polishbot.robot import _dynamics_generated as gen
 from polishbot.robot.kinematics import ik_core, ik_geometry
 
-__all__ = ["GAINS", "JOINT_CONTROL", "JointBlock", "joint_law", "joint_gains"]
+__all__ = ["GAINS", "JOINT_CONTROL", "JointBlock", "joint_gains", "joint_law"]
 
 #: The inner joint loops (see the module).
 JOINT_CONTROL = ("computed-torque", "pid", "pid+feedforward")
@@ -45,7 +45,9 @@ GAINS = layout(
 )
 
 
-def joint_gains(robot: RobotParams, bandwidth_hz: float, dt: float, q0: tuple[float, float, float]) -> np.ndarray:
+def joint_gains(
+    robot: RobotParams, bandwidth_hz: float, dt: float, q0: tuple[float, float, float]
+) -> np.ndarray:
     """Return the gains (:data:`GAINS`) at natural frequency ``bandwidth_hz`` [Hz], damping 0.9,
     the joint PIDs' from the diagonal of M(q0), their integral corner at a fifth of it."""
     wn = 2.0 * math.pi * bandwidth_hz
@@ -103,7 +105,9 @@ def joint_law(
 
 
 @kernel
-def _reference(geo: np.ndarray, x: float, y: float, g_tool: float, ref2: float, ref3: float) -> tuple[bool, float, float, float]:
+def _reference(
+    geo: np.ndarray, x: float, y: float, g_tool: float, ref2: float, ref3: float
+) -> tuple[bool, float, float, float]:
     return ik_core(geo, x, y, g_tool, ref2, ref3, 0.5 * math.pi)
 
 

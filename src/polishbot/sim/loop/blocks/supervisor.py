@@ -157,9 +157,7 @@ def tables(limits: SupervisorLimits) -> Tables:
     return Tables(tuple(item.name for item in reg), tuple(item.check for item in reg), lp, ls)
 
 
-def reason(
-    tab: Tables, st: np.ndarray, x_at: np.ndarray, s_at: np.ndarray
-) -> AbortReason | None:
+def reason(tab: Tables, st: np.ndarray, x_at: np.ndarray, s_at: np.ndarray) -> AbortReason | None:
     """Return the reason of the limit the supervisor's state ``st`` names (None: none)."""
     if st[STATE.reported] == 0.0:
         return None
@@ -208,9 +206,10 @@ class Supervisor:
         x[INPUTS.touched], x[INPUTS.phase_time] = float(touched), phase_time
         tab = self.tables
         checks = tuple(Fn(plugins.LIMIT_CHECK, c) for c in tab.checks)
-        tripped = call(supervise, x, self.state, tab.lp, tab.ls, self.x_at, self.s_at, checks, compiled=self.compiled)
+        tripped = call(
+            supervise, x, self.state, tab.lp, tab.ls, self.x_at, self.s_at, checks, compiled=self.compiled
+        )
         if not tripped:
             return None
         self.reason = reason(tab, self.state, self.x_at, self.s_at)
         return self.reason
-

@@ -39,7 +39,16 @@ import numpy.typing as npt
 from polishbot.kernels import kernel
 from polishbot.layout import Field, layout, new, unpack
 
-__all__ = ["PARAMS", "STATE", "Track", "TrackParams", "track_reset", "track_snap", "track_step", "track_update"]
+__all__ = [
+    "PARAMS",
+    "STATE",
+    "Track",
+    "TrackParams",
+    "track_reset",
+    "track_snap",
+    "track_step",
+    "track_update",
+]
 
 Array = npt.NDArray[np.float64]
 
@@ -82,7 +91,8 @@ class TrackParams:
             slope_var=self.initial_slope_sigma * self.initial_slope_sigma, q=self.q,
             sigma_floor=self.sigma_floor, gate=self.gate, reset_after=float(self.reset_after),
             reset_span=self.reset_span, min_spacing=self.min_spacing, max_rate=self.max_rate,
-            max_step=self.max_step, limit=self.limit, alpha=1.0 - math.exp(-dt / tc) if tc > 0 else 1.0, dt=dt,
+            max_step=self.max_step, limit=self.limit,
+            alpha=1.0 - math.exp(-dt / tc) if tc > 0 else 1.0, dt=dt,
         )  # fmt: skip
 
 
