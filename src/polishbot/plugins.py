@@ -28,7 +28,7 @@ from typing import Any, cast
 import numpy as np
 from numba import types
 
-from polishbot._model import FrozenModel
+from polishbot._model import FrozenModel  # (a plugin's keys derive from it)
 from polishbot._numba_cache import ENTRY_POINT_GROUPS
 from polishbot.errors import PolishbotError
 from polishbot.kernels import FunctionKind
@@ -37,6 +37,7 @@ from polishbot.layout import spec
 __all__ = [
     "CONTACT_DEPTH",
     "CONTACT_FORCE",
+    "FrozenModel",
     "CONTROLLER_RESET",
     "CONTROLLER_UPDATE",
     "LIMIT_CHECK",

@@ -20,6 +20,7 @@ from scipy.spatial.transform import Rotation
 
 from polishbot.sim.job import JobResult, run_job
 from polishbot.sim.job.scenario import Scenario
+from polishbot.sensing.array import READING
 
 reader = pytest.importorskip("mcap_ros2.reader")
 
@@ -173,20 +174,20 @@ def test_one_range_message_per_reading_inf_without_an_echo(
     assert rd is not None and len(rd) > 100
     for i in range(3):
         msgs = messages[f"/rangefinder_{i + 1}/range"]
-        mine = rd[rd[:, 2] == i]
+        mine = rd[rd[:, READING.sensor] == i]
         assert len(msgs) == len(mine)
         values = np.array([m.ros_msg.range for m in msgs], dtype=np.float64)
-        no_echo = ~np.isfinite(mine[:, 7])
+        no_echo = ~np.isfinite(mine[:, READING.range])
         assert no_echo.any() and (~no_echo).any()
         assert np.all(np.isposinf(values[no_echo]))
-        np.testing.assert_allclose(values[~no_echo], mine[~no_echo, 7], rtol=1e-6)  # float32
+        np.testing.assert_allclose(values[~no_echo], mine[~no_echo, READING.range], rtol=1e-6)  # float32
         first = msgs[0].ros_msg
         assert first.radiation_type == 0 and first.header.frame_id == f"rangefinder_{i + 1}"
         assert first.field_of_view == pytest.approx(2 * spec.beam_half_angle, rel=1e-6)
         assert (first.min_range, first.max_range) == pytest.approx((spec.min_range, spec.max_range), rel=1e-6)
         stamps = np.array([_t(m.ros_msg.header.stamp) for m in msgs])
-        np.testing.assert_allclose(stamps, mine[:, 0], atol=1e-9)
-        np.testing.assert_allclose([m.log_time_ns * 1e-9 for m in msgs], mine[:, 1], atol=1e-9)
+        np.testing.assert_allclose(stamps, mine[:, READING.taken], atol=1e-9)  # stamped when taken
+        np.testing.assert_allclose([m.log_time_ns * 1e-9 for m in msgs], mine[:, READING.delivered], atol=1e-9)
 
 
 def test_mode_changes_walls_and_removal(job: JobResult, messages: dict[str, list[Any]]) -> None:

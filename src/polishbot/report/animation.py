@@ -18,6 +18,7 @@ import numpy as np
 from polishbot import units
 from polishbot.geometry.revolve import thin_polyline
 from polishbot.robot import forward_kinematics
+from polishbot.sensing.array import READING
 from polishbot.sim.job import JobResult
 
 __all__ = ["MAX_FRAMES", "animation_data", "animation_html"]
@@ -56,14 +57,18 @@ def animation_data(result: JobResult, max_frames: int = MAX_FRAMES) -> dict[str,
     if rd is not None and len(rd):
         t_frames = log.t[idx]
         for k in range(3):
-            mine = rd[rd[:, 2] == k]
+            mine = rd[rd[:, READING.sensor] == k]
             if not len(mine):
                 continue
-            last = np.searchsorted(mine[:, 1], t_frames + 1e-12, side="right") - 1
+            last = np.searchsorted(mine[:, READING.delivered], t_frames + 1e-12, side="right") - 1
             for f, i in enumerate(last.tolist()):
                 if i < 0:
                     continue
-                _, _, _, fx, fy, ax, ay, rng, _ = mine[i]
+                row = mine[i]
+                fx, fy, ax, ay = (
+                    row[c] for c in (READING.face_x, READING.face_y, READING.axis_x, READING.axis_y)
+                )
+                rng = row[READING.range]
                 hit = math.isfinite(rng)
                 reach = rng if hit else spec.max_range
                 end = (fx + reach * ax, fy + reach * ay)

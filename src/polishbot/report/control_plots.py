@@ -86,5 +86,6 @@ def plot_phase_plane(
     ax.set_xlabel(f"e [{unit}]")
     ax.set_ylabel(f"Δe per sample [{unit}]")
     ax.set_title(title)
-    ax.legend(fontsize=8, loc="upper right")
+    if ax.get_legend_handles_labels()[0]:  # (a controller of its own may name no mode drawn here)
+        ax.legend(fontsize=8, loc="upper right")
     return fig

@@ -22,6 +22,7 @@ from polishbot.report.figures import envelope
 from polishbot.robot import forward_kinematics
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
+from polishbot.sim.loop.log import DEPUTY_LOG as DL
 from polishbot.sim.loop.phases import LANDING, POLISH
 
 __all__ = ["plot_coverage", "plot_job"]
@@ -203,12 +204,12 @@ def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
     if dep is not None:
         log = result.passes[0].log
         fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
-        a1.plot(*envelope(log.t, dep[:, 2]), lw=0.8)
+        a1.plot(*envelope(log.t, dep[:, DL.rate]), lw=0.8)
         a1.set_ylabel("shell rate φ̇ [rad/s]")
-        a2.plot(*envelope(log.t, units.rad_to_deg(dep[:, 0] - dep[:, 1]) * 3600.0), lw=0.8)
+        a2.plot(*envelope(log.t, units.rad_to_deg(dep[:, DL.phi] - dep[:, DL.phi_ref]) * 3600.0), lw=0.8)
         a2.set_ylabel("tracking error [arcsec]")
-        a3.plot(*envelope(log.t, dep[:, 3]), lw=0.8, label="motor")
-        a3.plot(*envelope(log.t, dep[:, 4]), lw=0.8, label="tool's friction (load)")
+        a3.plot(*envelope(log.t, dep[:, DL.torque]), lw=0.8, label="motor")
+        a3.plot(*envelope(log.t, dep[:, DL.load]), lw=0.8, label="tool's friction (load)")
         a3.axhline(result.scenario.deputy.torque_max_N_m, color="r", lw=0.8, ls="--", label="limit")
         a3.set_ylabel("torque [N·m]")
         a3.set_xlabel("time [s]")

@@ -21,6 +21,7 @@ import numpy as np
 from polishbot import __version__, units
 from polishbot.io import atomic_directory
 from polishbot.io.tables import arrow_table, write_table_csv, write_table_parquet
+from polishbot.layout import spec
 from polishbot.report.animation import animation_data, animation_html
 from polishbot.report.figures import png_bytes
 from polishbot.report.html import html_report
@@ -28,6 +29,9 @@ from polishbot.report.run_mcap import write_description_mcap, write_run_mcap_fil
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
 from polishbot.sim.job.scenario import Scenario
+from polishbot.sim.loop.log import DEPUTY_LOG as DL
+from polishbot.sim.loop.log import LOG, export_columns
+from polishbot.sim.loop.phases import PHASES, POLISH
 
 __all__ = [
     "resolved_scenario_toml",
@@ -69,29 +73,33 @@ TIME_BASE = (
     "loop commanded at that sample (references, bite, motor forces held over [t_s, t_s + dt))"
 )
 #: The phases by name, as in the ``phase`` column.
-PHASE_NAMES = ("approach", "landing", "polish", "retract")
+PHASE_NAMES = PHASES
 
 
 def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: float = 0.0) -> dict[str, Any]:
-    """Return the job's time series as columns, the unit in each name (mm and deg at this edge);
-    the time base is :data:`TIME_BASE`."""
+    """Return the job's time series as columns, the unit in each name (mm and deg at this edge):
+    the plan's and the pass's columns, then every logged field's (:data:`~polishbot.sim.loop.log.LOG`'s
+    ``columns``, :func:`~polishbot.sim.loop.log.export_columns`), then the path error, the force
+    loop's mode and the deputy body's; the time base is :data:`TIME_BASE`."""
     log = result.log
     n = len(log.t)
-    gamma_cmd = log.gamma_cmd if log.gamma_cmd is not None else np.zeros(n)
-    corr = log.correction if log.correction is not None else np.zeros(n)
     plan = log.plan_index if log.plan_index is not None else np.arange(n)
-    phase = log.phase if log.phase is not None else np.full(n, 2, dtype=np.int8)
+    phase = log.phase if log.phase is not None else np.full(n, POLISH, dtype=np.int8)
     traj = result.trajectory
     dep = log.deputy
-    slip = log.slip if log.slip is not None else np.zeros((n, 2))
-    shell = dep[:, 0] if dep is not None else np.full(n, angle)
+    shell = dep[:, DL.phi] if dep is not None else np.full(n, angle)
+    logged = export_columns(log)
+    for f in spec(LOG):  # a field the run did not log (a test's log, no sensing): zeros
+        for name, _ in f.columns:
+            logged.setdefault(name, np.zeros(n, dtype=np.int64 if f.dtype == "bool" else np.float64))
+    logged.pop("t_s")
     spiral: dict[str, Any] = {}
     if dep is not None:  # the deputy body turning the shell in the loop
         spiral = {
-            "shell_rate_deg_s": units.rad_to_deg(dep[:, 2]),
-            "deputy_torque_Nm": dep[:, 3],
-            "deputy_load_Nm": dep[:, 4],
-            "runout_shift_mm": units.m_to_mm(dep[:, 6]),
+            "shell_rate_deg_s": units.rad_to_deg(dep[:, DL.rate]),
+            "deputy_torque_Nm": dep[:, DL.torque],
+            "deputy_load_Nm": dep[:, DL.load],
+            "runout_shift_mm": units.m_to_mm(dep[:, DL.shift]),
         }
     return {
         "t_s": log.t + t0,
@@ -99,36 +107,12 @@ def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: f
         "shell_angle_deg": units.rad_to_deg(shell),
         "phase": np.array([PHASE_NAMES[int(p)] for p in phase], dtype=object),
         "s_mm": units.m_to_mm(traj.s[plan]),
-        "feed_mm_s": np.where(phase == 2, units.m_to_mm(traj.v[plan]), 0.0),
+        "feed_mm_s": np.where(phase == POLISH, units.m_to_mm(traj.v[plan]), 0.0),
         "planned_x_mm": units.m_to_mm(traj.point[plan, 0]),
         "planned_y_mm": units.m_to_mm(traj.point[plan, 1]),
-        "d1_m": log.q[:, 0],
-        "theta2_rad": log.q[:, 1],
-        "theta3_rad": log.q[:, 2],
-        "d1_rate_m_s": log.qd[:, 0] if log.qd is not None else np.zeros(n),
-        "theta2_rate_rad_s": log.qd[:, 1] if log.qd is not None else np.zeros(n),
-        "theta3_rate_rad_s": log.qd[:, 2] if log.qd is not None else np.zeros(n),
-        "d1_ref_m": log.q_ref[:, 0],
-        "theta2_ref_rad": log.q_ref[:, 1],
-        "theta3_ref_rad": log.q_ref[:, 2],
-        "F1_N": log.u[:, 0],
-        "u2_Nm": log.u[:, 1],
-        "u3_Nm": log.u[:, 2],
-        "normal_force_N": log.normal_force,
-        "force_set_point_N": log.force_ref if log.force_ref is not None else np.zeros(n),
-        "slip_mm_s": units.m_to_mm(slip[:, 0]),
-        "slip_out_of_plane_mm_s": units.m_to_mm(slip[:, 1]),
-        "bite_mm": units.m_to_mm(log.bite),
+        **logged,
         "path_error_mm": units.m_to_mm(log.path_error),
-        "wall_mode_mm": units.m_to_mm(log.wall_mode),
-        "wall_mode_rate_mm_s": units.m_to_mm(log.wall_rate) if log.wall_rate is not None else np.zeros(n),
-        "tool_angle_deg": units.rad_to_deg(gamma_cmd),
-        "distance_correction_mm": units.m_to_mm(corr),
-        "saturated": log.saturated.astype(np.int64),
-        "sensed": log.sensed.astype(np.int64),
         "force_mode": np.array(log.force_mode if log.force_mode else [""] * n, dtype=object),
-        "tool_x_mm": units.m_to_mm(log.tool_centre[:, 0]) if log.tool_centre is not None else np.zeros(n),
-        "tool_y_mm": units.m_to_mm(log.tool_centre[:, 1]) if log.tool_centre is not None else np.zeros(n),
         **spiral,
     }
 

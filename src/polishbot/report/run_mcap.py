@@ -45,9 +45,12 @@ from polishbot import __version__
 from polishbot.geometry.revolve import revolve_profile, thin_polyline
 from polishbot.io.mcap_log import Ros2Log
 from polishbot.io.urdf import JOINT_NAMES, joint_transforms, urdf_joint_positions, urdf_joints, urdf_text
+from polishbot.sensing.array import READING
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
 from polishbot.sim.job.scenario import Scenario
+from polishbot.sim.loop.log import DEPUTY_LOG as DL
+from polishbot.sim.loop.log import WRENCH
 
 __all__ = [
     "DEFAULT_RATE_HZ",
@@ -220,9 +223,9 @@ def _write_pass(
     qd = lg.qd if lg.qd is not None else np.zeros((n, 3))
     # The shell's angle: the pass's, or the deputy body's in the loop (the spiral).
     dep = lg.deputy
-    shell = dep[idx, 0] if dep is not None else seg.angle
-    shell_rate = dep[idx, 2] if dep is not None else np.zeros(len(idx))
-    shell_torque = dep[idx, 3] if dep is not None else np.zeros(len(idx))
+    shell = dep[idx, DL.phi] if dep is not None else seg.angle
+    shell_rate = dep[idx, DL.rate] if dep is not None else np.zeros(len(idx))
+    shell_torque = dep[idx, DL.torque] if dep is not None else np.zeros(len(idx))
     pos = urdf_joint_positions(lg.q[idx], mount_full[idx], shell)
     vel = np.column_stack([qd[idx, 0], qd[idx, 1], qd[idx, 2] - qd[idx, 1], mount_rate[idx], shell_rate])
     eff = np.column_stack([lg.u[idx], np.zeros(len(idx)), shell_torque])
@@ -237,8 +240,8 @@ def _write_pass(
         np.stack([q for _, q in tfs], axis=1),
     )  # fmt: skip
     w = wrench[idx]
-    force = np.column_stack([w[:, 0], w[:, 1], zeros])
-    torque = np.column_stack([zeros, zeros, w[:, 2]])
+    force = np.column_stack([w[:, WRENCH.fx], w[:, WRENCH.fy], zeros])
+    torque = np.column_stack([zeros, zeros, w[:, WRENCH.moment]])
     wrenches = log.encode_wrenches(t, "base_link", force, torque)
     log.add_interleaved(
         [("/joint_states", "sensor_msgs/JointState", joint_states), ("/tf", "tf2_msgs/TFMessage", tf_msgs),
@@ -263,12 +266,13 @@ def _write_readings(
 ) -> None:
     """Write each reading's Range and its beam (face to echo, grey to the largest range without
     one), in the log's order, delivered at its delivery time, stamped when taken."""
-    taken, delivered = readings[:, 0] + t0, readings[:, 1] + t0
-    sensor = readings[:, 2].astype(np.int64)
-    value = readings[:, 7]
+    taken, delivered = readings[:, READING.taken] + t0, readings[:, READING.delivered] + t0
+    sensor = readings[:, READING.sensor].astype(np.int64)
+    value = readings[:, READING.range]
     hit = np.isfinite(value)
     reach = np.where(hit, value, max_range)
-    face, axis = readings[:, 3:5], readings[:, 5:7]
+    face = readings[:, [READING.face_x, READING.face_y]]
+    axis = readings[:, [READING.axis_x, READING.axis_y]]
     end = face + reach[:, None] * axis
     points = np.zeros((len(readings), 2, 3))
     points[:, 0, :2], points[:, 1, :2] = face, end

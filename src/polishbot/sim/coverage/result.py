@@ -17,6 +17,7 @@ from polishbot.sim.coverage.removal import RemovalGrid, footprint_segments, swep
 from polishbot.sim.coverage.target import MAP_DPHI, MAP_DS, TargetMap
 from polishbot.sim.job.result import JobResult
 from polishbot.sim.job.scenario import Scenario
+from polishbot.sim.loop.log import DEPUTY_LOG as DL
 
 __all__ = ["CoverageResult", "coverage_result", "pass_removal", "radius", "removal_grid", "removal_map"]
 
@@ -99,7 +100,7 @@ def pass_removal(job: JobResult, phi: Array | float, grid: RemovalGrid) -> Array
     wall = job.drawing if job.drawing is not None else job.real_wall
     assert wall is not None
     # The touch in the wall's own frame (the runout moved the spiral's wall along y).
-    shift = log.deputy[:, 6] if log.deputy is not None else np.zeros(len(fn))
+    shift = log.deputy[:, DL.shift] if log.deputy is not None else np.zeros(len(fn))
     s, _, _ = wall.closest(log.touch - np.column_stack([np.zeros(len(fn)), shift]))
     slip = log.slip if log.slip is not None else np.zeros((len(fn), 2))
     work = np.where(fn > 0.0, fn * np.hypot(slip[:, 0], slip[:, 1]) * dt, 0.0)
@@ -131,7 +132,7 @@ def removal_map(result: CoverageResult) -> tuple[Array, Array, Array]:
     grid = removal_grid(result.scenario, result.passes[0])
     out = np.zeros(grid.shape)
     for p, phi_i in zip(result.passes, result.angles, strict=True):
-        phi = p.log.deputy[:, 0] if p.log.deputy is not None else float(phi_i)
+        phi = p.log.deputy[:, DL.phi] if p.log.deputy is not None else float(phi_i)
         out += pass_removal(p, phi, grid)
     return grid.s, grid.phi, out
 

@@ -41,6 +41,7 @@ from polishbot.sim.coverage.target import MAP_DPHI, MAP_DS, TargetMap
 from polishbot.sim.job.job import drawing_path, run_pass
 from polishbot.sim.job.scenario import Scenario
 from polishbot.sim.loop.blocks.deputy import DeputyBlock
+from polishbot.sim.loop.log import DEPUTY_LOG as DL
 
 __all__ = ["plan_coverage_spiral", "run_spiral", "spiral_pitch"]
 
@@ -153,11 +154,13 @@ def run_spiral(
         "spiral_pitch_mm": units.m_to_mm(pitch),
         "spiral_turns": plan.turns,
         "surface_speed_m_s": float(np.max(plan.surface_speed)),
-        "deputy_torque_peak_N_m": float(np.max(np.abs(dep[:, 3]))),
+        "deputy_torque_peak_N_m": float(np.max(np.abs(dep[:, DL.torque]))),
         "deputy_torque_max_N_m": scenario.deputy.torque_max_N_m,
-        "deputy_load_peak_N_m": float(np.max(np.abs(dep[:, 4]))),
-        "deputy_saturated_s": float(np.sum(dep[:, 5]) * scenario.simulation.control_period_s),
-        "deputy_tracking_error_max_rad": float(np.max(np.abs(dep[pol, 0] - dep[pol, 1]), initial=0.0)),
+        "deputy_load_peak_N_m": float(np.max(np.abs(dep[:, DL.load]))),
+        "deputy_saturated_s": float(np.sum(dep[:, DL.saturated]) * scenario.simulation.control_period_s),
+        "deputy_tracking_error_max_rad": float(
+            np.max(np.abs(dep[pol, DL.phi] - dep[pol, DL.phi_ref]), initial=0.0)
+        ),
     }
     if dwell is not None:
         m["spiral_pitch_mm"] = [

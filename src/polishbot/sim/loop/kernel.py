@@ -37,10 +37,12 @@ import numpy as np
 
 from polishbot._jitmath import remainder
 from polishbot.kernels import kernel
-from polishbot.layout import Field, layout
+from polishbot.layout import Field, layout, spec
 from polishbot.robot.kinematics import ik_core
 from polishbot.sensing.array import ARRAY, array_step
 from polishbot.sensing.estimator import ANSWER
+from polishbot.sim.loop.blocks.deputy import PARAMS as DEP_P
+from polishbot.sim.loop.blocks.deputy import STATE as DEP_S
 from polishbot.sim.loop.blocks.deputy import deputy_step, wall_shift
 from polishbot.sim.loop.blocks.force import FORCE, force_start, force_step
 from polishbot.sim.loop.blocks.joints import joint_law
@@ -48,10 +50,14 @@ from polishbot.sim.loop.blocks.sensing import ANGLE, OFFSET, mount_angle, offer,
 from polishbot.sim.loop.blocks.supervisor import INPUTS, supervise
 from polishbot.sim.loop.blocks.tracker import STATE as TRACK
 from polishbot.sim.loop.blocks.tracker import track_step
-from polishbot.sim.loop.log import LOG, QUERY
+from polishbot.sim.loop.log import DEPUTY_LOG as DL
+from polishbot.sim.loop.log import LOG, QUERY, WRENCH
 from polishbot.sim.loop.phases import APPROACH, LANDING, POLISH, RETRACT, retract_start, touch_measurement
 from polishbot.sim.plant.arm import INPUTS as PLANT_INPUTS
 from polishbot.sim.plant.arm import OBS, advance, observe
+
+#: The slots of the deputy body's part of a log row.
+DEPUTY_SIZE = spec(DL).size
 
 __all__ = [
     "ABORT", "CHUNK", "CONFIG", "DONE", "FAULT", "LOOP", "PLAN", "Control", "Estimator", "Joints", "Logs",
@@ -96,7 +102,12 @@ CONFIG = layout(
     Field("joint_mode", "", "the joint loops (JOINT_CONTROL's index)", "i8"),
     Field("has_profile", "", "F_d follows a profile per plan sample", "bool"),
     Field("has_deputy", "", "the deputy body turns the shell", "bool"),
-    Field("deputy", "kg·m², N·m·s, N·m, 1/s², 1/s", "its J, b, τ_max, K_p, K_d", length=5),
+    Field(
+        "deputy",
+        ", ".join(f.unit for f in spec(DEP_P)),
+        "its rotor and PD (DEPUTY_PARAMS)",
+        length=spec(DEP_P).size,
+    ),
     Field("runout", "m", "the shell's eccentricity on the deputy body"),
     Field("runout_phase", "rad", "its phase"),
     Field("resync", "", "observations between the nearest point's searches afresh", "i8"),
@@ -122,7 +133,12 @@ LOOP = layout(
     Field("ref23", "rad", "the inverse kinematics' branch: θ2, θ3 last", length=2),
     Field("integ", "m·s, rad·s, rad·s", "the joint PIDs' integrals", length=3),
     Field("saturated", "", "the motors saturated at the last sample", "bool"),
-    Field("deputy", "rad, rad/s, N·m, ", "the deputy body's φ, φ̇, last torque, saturated", length=4),
+    Field(
+        "deputy",
+        ", ".join(f.unit for f in spec(DEP_S)),
+        "the deputy body's state (DEPUTY_STATE)",
+        length=spec(DEP_S).size,
+    ),
     Field("observed", "", "the plant's observations so far", "i8"),
     Field("n_rows", "", "rows in the log's chunk", "i8"),
     Field("n_queries", "", "rows in the queries' chunk", "i8"),
@@ -290,7 +306,9 @@ def run(
         shift0 = shift1 = 0.0
         D = LOOP.deputy
         if has_dep:
-            shift0, shift1 = wall_shift(K[CONFIG.runout], K[CONFIG.runout_phase], S[D], S[D + 1])
+            shift0, shift1 = wall_shift(
+                K[CONFIG.runout], K[CONFIG.runout_phase], S[D + DEP_S.angle], S[D + DEP_S.rate]
+            )
         # 1. Sensing: the readings due, the estimator's update and query.
         mount = 0.0
         if has_sense:
@@ -317,7 +335,7 @@ def run(
                     est.cand, est.last, qx + 0.1 * qnx, qy + 0.1 * qny, -qnx, -qny, est.out,
                 )  # fmt: skip
         if has_dep:
-            plant.inputs[PLANT_INPUTS.shell_rate] = S[D + 1]
+            plant.inputs[PLANT_INPUTS.shell_rate] = S[D + DEP_S.rate]
             plant.inputs[PLANT_INPUTS.shift], plant.inputs[PLANT_INPUTS.shift_rate] = shift0, shift1
         S[LOOP.observed] += 1.0
         exact = int(S[LOOP.observed]) % int(K[CONFIG.resync]) == 0
@@ -332,14 +350,15 @@ def run(
         d_phi = d_ref = d_rate = 0.0
         if has_dep:
             G = CONFIG.deputy
-            d_rate = S[D + 1]
-            d_phi, d_ref = S[D], plan.deputy[j, 0]
+            d_rate = S[D + DEP_S.rate]
+            d_phi, d_ref = S[D + DEP_S.angle], plan.deputy[j, 0]
             tau_s, sat, phi, phid = deputy_step(
-                K[G], K[G + 1], K[G + 2], K[G + 3], K[G + 4], S[D], S[D + 1], plan.deputy[j, 0],
-                plan.deputy[j, 1], plan.deputy[j, 2], load, dt,
+                K[G + DEP_P.inertia], K[G + DEP_P.friction], K[G + DEP_P.torque_max], K[G + DEP_P.kp],
+                K[G + DEP_P.kd], S[D + DEP_S.angle], S[D + DEP_S.rate], plan.deputy[j, 0], plan.deputy[j, 1],
+                plan.deputy[j, 2], load, dt,
             )  # fmt: skip
-            S[D + 2], S[D + 3] = tau_s, 1.0 if sat else 0.0
-            S[D], S[D + 1] = phi, phid
+            S[D + DEP_S.torque], S[D + DEP_S.saturated] = tau_s, 1.0 if sat else 0.0
+            S[D + DEP_S.angle], S[D + DEP_S.rate] = phi, phid
         px, py, nx, ny = tab[j, P.x], tab[j, P.y], tab[j, P.nx], tab[j, P.ny]
         gamma, s = tab[j, P.gamma], tab[j, P.s]
         # The query's answer offered to the tracks, then their outputs.
@@ -518,14 +537,19 @@ def run(
         row[LOG.phase], row[LOG.plan_index] = phase, j
         row[LOG.qd], row[LOG.qd + 1], row[LOG.qd + 2], row[LOG.wall_rate] = y[3], y[4], y[5], y[7]
         W = LOG.contact_wrench
-        row[W], row[W + 1], row[W + 2] = obs[OBS.fx], obs[OBS.fy], obs[OBS.moment]
+        row[W + WRENCH.fx], row[W + WRENCH.fy], row[W + WRENCH.moment] = (
+            obs[OBS.fx],
+            obs[OBS.fy],
+            obs[OBS.moment],
+        )
         row[LOG.slip], row[LOG.slip + 1] = slip_in, obs[OBS.slip_z]
         G = LOG.deputy
         if has_dep:
-            row[G], row[G + 1], row[G + 2], row[G + 3] = d_phi, d_ref, d_rate, S[D + 2]
-            row[G + 4], row[G + 5], row[G + 6] = load, S[D + 3], shift0
+            row[G + DL.phi], row[G + DL.phi_ref], row[G + DL.rate] = d_phi, d_ref, d_rate
+            row[G + DL.torque], row[G + DL.load] = S[D + DEP_S.torque], load
+            row[G + DL.saturated], row[G + DL.shift] = S[D + DEP_S.saturated], shift0
         else:
-            for i in range(7):
+            for i in range(DEPUTY_SIZE):
                 row[G + i] = 0.0
         row[LOG.force_ref], row[LOG.mount_angle] = ctrl.force[FORCE.used], mount
         if phase == LANDING or phase == POLISH:  # noqa: SIM109  (numba: two compares, no tuple)

@@ -21,10 +21,29 @@ from polishbot.layout import Field, layout, spec
 from polishbot.sim.loop.blocks.supervisor import AbortReason
 from polishbot.sim.loop.phases import POLISH
 
-__all__ = ["LOG", "QUERY", "LoopLog", "export_columns"]
+__all__ = ["DEPUTY_LOG", "LOG", "QUERY", "WRENCH", "LoopLog", "export_columns"]
 
 Array = npt.NDArray[np.float64]
 
+#: The deputy body's part of a log row (:data:`LOG`'s ``deputy``).
+DEPUTY_LOG = layout(
+    "deputy body log",
+    Field("phi", "rad", "the shell's angle φ"),
+    Field("phi_ref", "rad", "its reference φ_ref"),
+    Field("rate", "rad/s", "its rate φ̇"),
+    Field("torque", "N·m", "the motor's torque"),
+    Field("load", "N·m", "the tool's friction's load on the shell"),
+    Field("saturated", "", "the motor saturated", "bool"),
+    Field("shift", "m", "the runout's shift of the wall along y"),
+)
+#: The wall's force on the tool (:data:`LOG`'s ``contact_wrench``): in the arm's plane with the
+#: friction, and its moment about the tool's centre.
+WRENCH = layout(
+    "contact wrench",
+    Field("fx", "N", "the force, x"),
+    Field("fy", "N", "the force, y"),
+    Field("moment", "N·m", "the moment about the tool's centre"),
+)
 #: One row of the log: the state at t_k and what the loop commanded at sample k (held to t_k+1).
 LOG = layout(
     "loop log row",
@@ -79,7 +98,12 @@ LOG = layout(
         columns=(("d1_rate_m_s", "m/s"), ("theta2_rate_rad_s", "rad/s"), ("theta3_rate_rad_s", "rad/s")),
     ),
     Field("wall_rate", "m/s", "the wall mode's rate ẇ", columns=(("wall_mode_rate_mm_s", "mm/s"),)),
-    Field("contact_wrench", "N, N, N·m", "the wall's force on the tool (F_x, F_y) and its moment", length=3),
+    Field(
+        "contact_wrench",
+        ", ".join(f.unit for f in spec(WRENCH)),
+        "the wall's force on the tool (WRENCH)",
+        length=spec(WRENCH).size,
+    ),
     Field(
         "slip",
         "m/s",
@@ -89,10 +113,9 @@ LOG = layout(
     ),
     Field(
         "deputy",
-        "rad, rad, rad/s, N·m, N·m, , m",
-        "the deputy body: φ, φ_ref, φ̇, the motor's torque, the friction's load, saturated, "
-        "the runout's shift",
-        length=7,
+        ", ".join(f.unit for f in spec(DEPUTY_LOG)),
+        "the deputy body (DEPUTY_LOG)",
+        length=spec(DEPUTY_LOG).size,
     ),
     Field("force_ref", "N", "the force loop's set point F_ref", columns=(("force_set_point_N", "N"),)),
     Field("mount_angle", "rad", "the sensor mount's angle φ"),

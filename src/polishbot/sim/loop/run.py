@@ -36,6 +36,8 @@ from polishbot.sensing.estimator import ANSWER, EST, LAST, UPDATE, Window, est_q
 from polishbot.sensing.estimator import QUERY as EST_QUERY
 from polishbot.sensing.fit import CFG, FIT
 from polishbot.sim.loop import kernel as lk
+from polishbot.sim.loop.blocks.deputy import PARAMS as DEP_P
+from polishbot.sim.loop.blocks.deputy import STATE as DEP_S
 from polishbot.sim.loop.blocks.deputy import DeputyBlock
 from polishbot.sim.loop.blocks.force import FORCE
 from polishbot.sim.loop.blocks.joints import JOINT_CONTROL, joint_gains
@@ -174,11 +176,14 @@ def run_closed_loop(
     if deputy is not None:
         K[lk.CONFIG.has_deputy] = 1.0
         d = deputy.p
-        K[lk.CONFIG.deputy : lk.CONFIG.deputy + 5] = (
-            d.inertia_kg_m2, d.friction_N_m_s, d.torque_max_N_m, deputy.kp, deputy.kd
+        G = lk.CONFIG.deputy
+        K[G : G + spec(DEP_P).size] = new(
+            DEP_P, inertia=d.inertia_kg_m2, friction=d.friction_N_m_s, torque_max=d.torque_max_N_m,
+            kp=deputy.kp, kd=deputy.kd,
         )  # fmt: skip
         K[lk.CONFIG.runout], K[lk.CONFIG.runout_phase] = deputy.runout, deputy.runout_phase
-        S[lk.LOOP.deputy], S[lk.LOOP.deputy + 1] = deputy.angle, deputy.rate
+        D = lk.LOOP.deputy
+        S[D + DEP_S.angle], S[D + DEP_S.rate] = deputy.angle, deputy.rate
         plan = plan._replace(
             deputy=np.ascontiguousarray(
                 np.column_stack([np.asarray(r, dtype=np.float64) for r in deputy.ref])
@@ -241,8 +246,8 @@ def run_closed_loop(
     plant.observed = int(S[lk.LOOP.observed])
     if deputy is not None:
         D = lk.LOOP.deputy
-        deputy.angle, deputy.rate = float(S[D]), float(S[D + 1])
-        deputy.torque, deputy.saturated = float(S[D + 2]), bool(S[D + 3])
+        deputy.angle, deputy.rate = float(S[D + DEP_S.angle]), float(S[D + DEP_S.rate])
+        deputy.torque, deputy.saturated = float(S[D + DEP_S.torque]), bool(S[D + DEP_S.saturated])
         if sensing is not None:
             sensing.array.wall_shift_y = deputy.runout * math.cos(deputy.angle + deputy.runout_phase)
     why = _reason(robot, approach, S, abort, tab, sup)

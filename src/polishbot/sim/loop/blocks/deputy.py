@@ -20,8 +20,31 @@ from pydantic import Field
 
 from polishbot._model import FrozenModel
 from polishbot.kernels import kernel
+from polishbot.layout import Field as Slot
+from polishbot.layout import layout
 
-__all__ = ["DeputyBlock", "DeputyParams", "deputy_step", "rotor_advance", "rotor_gains", "wall_shift"]
+__all__ = [
+    "PARAMS", "STATE", "DeputyBlock", "DeputyParams", "deputy_step", "rotor_advance", "rotor_gains",
+    "wall_shift",
+]  # fmt: skip
+
+#: The rotor and its controller as the loop takes them.
+PARAMS = layout(
+    "deputy body parameters",
+    Slot("inertia", "kg·m²", "J"),
+    Slot("friction", "N·m·s", "b"),
+    Slot("torque_max", "N·m", "τ_max"),
+    Slot("kp", "1/s²", "the PD's K_p"),
+    Slot("kd", "1/s", "the PD's K_d"),
+)
+#: The rotor's state in the loop.
+STATE = layout(
+    "deputy body state",
+    Slot("angle", "rad", "φ"),
+    Slot("rate", "rad/s", "φ̇"),
+    Slot("torque", "N·m", "the motor's last torque"),
+    Slot("saturated", "", "it saturated", "bool"),
+)
 
 
 class DeputyParams(FrozenModel):
