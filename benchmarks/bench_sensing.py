@@ -2,10 +2,10 @@
 
 Measures (1) one sensor reading (the nearest wall point in the beam, ``cone_range``) beside a
 dense numpy brute force of the same query, (2) one estimator query with a refit, beside
-``numpy.linalg.lstsq`` fitting a line to the same number of points (the floor of any fit) and
-beside the same query refitted by the numpy reference, and the refit alone, compiled and
-reference, (3) the cost per 1 kHz control sample of the whole chain in a scan (three sensors at 50 Hz,
-estimates every sample), and the scan's real-time factor.
+``numpy.linalg.lstsq`` fitting a line to the same number of points (the floor of any fit), and
+the refit alone (the kernel ``fit_ranges``) compiled, beside the same lstsq and the same kernel
+in the interpreter, (3) the cost per 1 kHz control sample of the whole chain in a scan (three
+sensors at 50 Hz, estimates every sample), and the scan's real-time factor.
 
 Targets: measurement plus estimation <= 50 µs per sample (issue 5); one estimate with a refit
 <= 100 µs (issue 13).
@@ -27,6 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import fmt, per_call
 
 from polishbot.environment import Surface
+from polishbot.kernels import call
 from polishbot.sensing import (
     ArrayGeometry,
     ArrayPose,
@@ -38,7 +39,8 @@ from polishbot.sensing import (
     scan_surface,
     sensor_poses,
 )
-from polishbot.sensing.estimator import _LocalFit
+from polishbot.sensing.estimator import EST
+from polishbot.sensing.fit import fit_ranges, focus
 
 
 def main() -> None:
@@ -66,23 +68,29 @@ def main() -> None:
     origin, look = np.array([0.48, 0.06]), np.array([0.0, 1.0])
 
     def query() -> None:
-        est._dirty = True
+        est.X[EST.dirty] = 1.0  # a refit due
         est.estimate(origin, look)
 
     t_query = per_call(query, repeat=3)
-    est.compiled = False  # the same query refitted by the numpy reference
-
-    t_query_ref = per_call(query, repeat=3)
-    est.compiled = True
-    # The refit alone (the kernel's share of a query), compiled and reference, on the same window.
-    focus = est._focus(origin, look)
-    assert focus is not None and est.model is not None
+    # The refit alone (the kernel's share of a query), on the window around the query's focus.
+    ahead, fx, fy = call(focus, est.points, est.flagged, *origin, *look, max(3, est.config.min_points))
+    assert ahead and est.model is not None
     cfg_e = est.config
-    around = np.flatnonzero(np.hypot(*(est.points - focus).T) < 2.0 * cfg_e.bandwidth)
-    window = (est.faces[around], est.axes[around], est.ranges[around], est.points[around], focus, cfg_e)
-    start = float(est.model.gamma_at(focus[None], cfg_e.bandwidth)[0])
-    t_refit = per_call(lambda: _LocalFit.fit_ranges_compiled(*window, start, est.half_angle, est.model))
-    t_refit_ref = per_call(lambda: _LocalFit.fit_ranges(*window, start, est.half_angle, est.model))
+    around = np.flatnonzero(np.hypot(est.points[:, 0] - fx, est.points[:, 1] - fy) < 2.0 * cfg_e.bandwidth)
+    start = est.model.gamma_at(fx, fy, cfg_e.bandwidth)
+    n_w = len(around)
+
+    window = (est.faces[around], est.axes[around], est.ranges[around], est.points[around])
+    out = (np.zeros(4), np.zeros((4, 4)), np.empty(n_w), np.empty((n_w, 2)))
+
+    def refit(compiled: bool) -> None:
+        call(
+            fit_ranges, *window, fx, fy, start, est.cfg, True, est.fit_held, int(cfg_e.iterations), *out,
+            compiled=compiled,
+        )  # fmt: skip
+
+    t_refit = per_call(lambda: refit(True))
+    t_refit_interp = per_call(lambda: refit(False), repeat=2)
     pts = est.points[-len(est.points) :]
     a = np.column_stack([np.ones(len(pts)), pts[:, 0]])
     t_lstsq = per_call(lambda: np.linalg.lstsq(a, pts[:, 1], rcond=None))
@@ -133,8 +141,8 @@ def main() -> None:
     rows = [
         ("one reading (cone_range)", t_meas, t_brute, "dense numpy brute force"),
         ("one estimate with refit", t_query, t_lstsq, "numpy lstsq line fit, same points"),
-        ("one estimate with refit", t_query, t_query_ref, "the same with the numpy refit"),
-        ("one refit (compiled)", t_refit, t_refit_ref, "its numpy reference"),
+        ("one refit (compiled)", t_refit, t_lstsq, "numpy lstsq line fit, same points"),
+        ("one refit (compiled)", t_refit, t_refit_interp, "the same kernel in the interpreter"),
     ]
     for name, ours, ref, ref_name in rows:
         print(f"{name:<32}{fmt(ours):>12}   vs {ref_name}: {fmt(ref)} ({ours / ref:.1f}x)")

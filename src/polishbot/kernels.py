@@ -87,8 +87,7 @@ def entry(fn: Callable[..., Any], signature: Any = None, nogil: bool = False) ->
 def compiled_call(dispatcher: Any, *args: Any) -> Any:
     """Return ``dispatcher(*args)``; numba's failure to compile it as :class:`CompileError`."""
     try:
-        with quiet():
-            return dispatcher(*args)
+        return dispatcher(*args)
     except NumbaError as exc:
         raise CompileError(_one_line(dispatcher.py_func, exc)) from None
 
@@ -98,19 +97,28 @@ def _one_line(fn: Callable[..., Any], exc: Exception) -> str:
     return f"numba could not compile {fn.__module__}.{fn.__qualname__}: {first}"
 
 
+#: numba's notice that first-class functions are "experimental" (they are numba's documented API,
+#: and the notice would repeat at each call) is not shown; nothing else of numba's is hidden.
+warnings.filterwarnings(
+    "ignore",
+    message=".*[Ff]irst-class function type feature is experimental",
+    category=NumbaExperimentalFeatureWarning,
+)
+
+
 @contextlib.contextmanager
 def quiet() -> Iterator[None]:
-    """A context where numba's notice that first-class functions are 'experimental' is not
-    shown (they are numba's documented API; the notice would repeat at each call)."""
+    """A context where numba's experimental-feature notices are not shown (while compiling)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
         yield
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FunctionKind:
     """The signature shared by every function of one kind (a controller's update, a limit's
-    check, ...), and its first-class type in the compiled loop."""
+    check, ...), and its first-class type in the compiled loop. Each kind is one object (compared
+    and hashed by identity)."""
 
     name: str
     signature: Any
@@ -121,10 +129,17 @@ class FunctionKind:
         return types.FunctionType(self.signature)
 
 
+_FIRST: dict[tuple[FunctionKind, Callable[..., Any]], Any] = {}
+
+
 def first_class(kind: FunctionKind, fn: Callable[..., Any]) -> Any:
     """Return ``fn`` compiled with ``kind``'s signature, for the compiled loop to call it
-    (numba converts it to the first-class function type where it is passed)."""
-    return entry(fn, kind.signature)
+    (numba converts it to the first-class function type where it is passed); called from
+    Python, it is a compiled entry like any other."""
+    found = _FIRST.get((kind, fn))
+    if found is None:
+        found = _FIRST[(kind, fn)] = entry(fn, kind.signature)
+    return found
 
 
 @dataclass(frozen=True)
@@ -187,12 +202,40 @@ class Bound:
         return compiled_call(self._dispatcher, *[_compiled(a) for a in args])
 
 
+#: The compiled entry of each kernel by its arguments' types (a cheap key), with the positions
+#: of the arguments that are functions (converted to their compiled forms at each call).
+_ENTRIES: dict[tuple[Any, ...], tuple[Any, tuple[int, ...]]] = {}
+
+
+def _key(arg: Any) -> Any:
+    """A cheap key of an argument's type: a function's kind (and a tuple of them, its length),
+    else the Python type (numba's dispatch, after, tells arrays of other dtypes or layouts)."""
+    t = type(arg)
+    if t is Fn:
+        return arg.kind
+    if t is tuple and arg and type(arg[0]) is Fn:
+        return (arg[0].kind, len(arg))
+    return t
+
+
 def call(fn: Callable[..., Any] | Fn, *args: Any, compiled: bool = True) -> Any:
     """Return the kernel ``fn`` run on ``args``: compiled (its entry for the arguments' types, each
     :class:`Fn`, or tuple of them, as first-class functions; ``fn`` an :class:`Fn`: its compiled
-    form of its kind, the one the loop is handed), or in the interpreter."""
+    form of its kind, the one the loop is handed), or in the interpreter. The entry is found by a
+    cheap key of the arguments' types (numba's own typing only the first time)."""
     if not compiled:
         with np.errstate(all="ignore"):  # numpy's scalars warn where numba's error model is silent
             return _source(fn)(*[_source(a) for a in args])
-    dispatcher = _compiled(fn) if isinstance(fn, Fn) else entry(fn, signature(*args))
-    return compiled_call(dispatcher, *[_compiled(a) for a in args])
+    key = (fn, *[_key(a) for a in args])
+    found = _ENTRIES.get(key)
+    if found is None:
+        dispatcher = first_class(fn.kind, fn.fn) if isinstance(fn, Fn) else entry(fn, signature(*args))
+        positions = tuple(i for i, a in enumerate(args) if isinstance(a, Fn) or _is_fns(a))
+        found = _ENTRIES[key] = (dispatcher, positions)
+    dispatcher, positions = found
+    if positions:
+        converted = list(args)
+        for i in positions:
+            converted[i] = _compiled(args[i])
+        args = tuple(converted)
+    return compiled_call(dispatcher, *args)

@@ -141,13 +141,14 @@ def unpack(lay: Any, arr: npt.NDArray[np.float64]) -> dict[str, Any]:
     """Return the fields of one array of the layout by name, each as its logical dtype (a
     Python float, int or bool; an array for a vector field)."""
     sp = spec(lay)
+    values = np.asarray(arr).tolist()
     out: dict[str, Any] = {}
     for f, i in zip(sp.fields, sp.starts, strict=True):
-        dt = DTYPES[f.dtype]
         if f.length == 1:
-            out[f.name] = dt(arr[i]).item()
+            v = values[i]
+            out[f.name] = v if f.dtype == "f8" else (v != 0.0 if f.dtype == "bool" else int(v))
         else:
-            out[f.name] = np.asarray(arr[i : i + f.length]).astype(dt)
+            out[f.name] = np.asarray(arr[i : i + f.length]).astype(DTYPES[f.dtype])
     return out
 
 

@@ -37,12 +37,12 @@ from polishbot.layout import spec
 __all__ = [
     "CONTACT_DEPTH",
     "CONTACT_FORCE",
-    "FrozenModel",
     "CONTROLLER_RESET",
     "CONTROLLER_UPDATE",
     "LIMIT_CHECK",
     "ContactLaw",
     "Controller",
+    "FrozenModel",
     "Limit",
     "PluginError",
     "contact_law",

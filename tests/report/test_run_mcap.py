@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from polishbot.sensing.array import READING
 from polishbot.sim.job import JobResult, run_job
 from polishbot.sim.job.scenario import Scenario
-from polishbot.sensing.array import READING
 
 reader = pytest.importorskip("mcap_ros2.reader")
 
@@ -187,7 +187,9 @@ def test_one_range_message_per_reading_inf_without_an_echo(
         assert (first.min_range, first.max_range) == pytest.approx((spec.min_range, spec.max_range), rel=1e-6)
         stamps = np.array([_t(m.ros_msg.header.stamp) for m in msgs])
         np.testing.assert_allclose(stamps, mine[:, READING.taken], atol=1e-9)  # stamped when taken
-        np.testing.assert_allclose([m.log_time_ns * 1e-9 for m in msgs], mine[:, READING.delivered], atol=1e-9)
+        np.testing.assert_allclose(
+            [m.log_time_ns * 1e-9 for m in msgs], mine[:, READING.delivered], atol=1e-9
+        )
 
 
 def test_mode_changes_walls_and_removal(job: JobResult, messages: dict[str, list[Any]]) -> None:

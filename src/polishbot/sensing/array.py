@@ -329,6 +329,17 @@ def measure(
 
 
 @kernel
+def nothing_due(t: float, state: np.ndarray, queue: np.ndarray) -> bool:
+    """Return whether at t [s] no sensor takes a reading and none is delivered (the step does
+    nothing)."""
+    A = ARRAY
+    for i in range(3):
+        if t + 1e-12 >= state[A.next_t + i]:
+            return False
+    return not (state[A.queued] > 0.0 and queue[0, READING.delivered] <= t + 1e-12)
+
+
+@kernel
 def array_step(
     t: float, jx: float, jy: float, mount: float, shift: float, state: np.ndarray, spec_: np.ndarray,
     geo: np.ndarray, blackouts: np.ndarray, V: np.ndarray, rng: np.random.Generator, queue: np.ndarray,
@@ -339,6 +350,8 @@ def array_step(
     log (rows from ``state[ARRAY.logged]``, their delivery time t); return how many were
     delivered. ``faces`` and ``axes`` (3, 2) receive the sensors' poses."""
     A, R, G = ARRAY, READING, GEOMETRY
+    if nothing_due(t, state, queue):
+        return 0
     psi, b = geo[G.psi], geo[G.b]
     computed = False
     for i in range(3):
@@ -509,6 +522,8 @@ class RangefinderArray:
     def step(self, t: float, pose: ArrayPose) -> list[Reading]:
         """Return the readings delivered at time t [s] (taken at their due times, then delayed)."""
         self.state[ARRAY.logged] = 0.0
+        if nothing_due(t, self.state, self.queue):  # (in Python: cheaper than the call)
+            return []
         count = call(
             array_step, float(t), float(pose.joint_x), float(pose.joint_y), float(pose.mount_angle),
             float(self.wall_shift_y), self.state, self.spec, self.geo, self.blackout_table, self.vertices,

@@ -51,7 +51,7 @@ from pydantic import Field, model_validator
 
 from polishbot._model import FrozenModel
 from polishbot.errors import ParameterError
-from polishbot.kernels import Fn, FunctionKind, call, kernel
+from polishbot.kernels import Bound, FunctionKind, first_class, kernel
 from polishbot.layout import Field as Slot
 from polishbot.layout import layout, new, spec, unpack
 from polishbot.sensing.array import READING, STATUS_CODES, Reading
@@ -745,10 +745,18 @@ class WallEstimator:
             rows[i, READING.status] = STATUS_CODES[r.status]
         self._room(len(readings))
         w = self.window
-        call(
-            Fn(UPDATE, est_update), self.X, self.cfg, w.faces, w.axes, w.ranges, w.times, w.points, w.flagged,
-            rows, 0, len(readings), float(t), compiled=self.compiled,
+        self._kernels()[0](
+            self.X, self.cfg, w.faces, w.axes, w.ranges, w.times, w.points, w.flagged, rows, 0, len(readings),
+            float(t),
         )  # fmt: skip
+
+    def _kernels(self) -> tuple[Any, Any]:
+        """Return the update and the query: compiled (their first-class entries, the ones the
+        compiled loop is handed) or the interpreter's (a numba failure to compile them as
+        :class:`~polishbot.kernels.CompileError`)."""
+        if not self.compiled:
+            return Bound(est_update, False), Bound(est_query, False)
+        return first_class(UPDATE, est_update), first_class(QUERY, est_query)
 
     def _room(self, n: int) -> None:
         """Grow the buffers where the window and ``n`` new readings would not fit."""
@@ -771,9 +779,9 @@ class WallEstimator:
             bad = ("origin", origin) if not math.isfinite(ox + oy) else ("direction", direction)
             raise ParameterError(bad[0], bad[1], "must be finite, and the direction not zero")
         w = self.window
-        call(
-            Fn(QUERY, est_query), self.X, self.cfg, w.faces, w.axes, w.ranges, w.points, w.flagged,
-            self.fit_held, self.fit_cand, self.last_held, ox, oy, dx, dy, self.out, compiled=self.compiled,
+        self._kernels()[1](
+            self.X, self.cfg, w.faces, w.axes, w.ranges, w.points, w.flagged, self.fit_held, self.fit_cand,
+            self.last_held, ox, oy, dx, dy, self.out,
         )  # fmt: skip
         a = unpack(ANSWER, self.out)
         sig_g = a["sigma_gamma"]
