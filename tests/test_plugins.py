@@ -158,3 +158,16 @@ def test_a_plugins_keys_that_fail_validation_name_the_dotted_key(tmp_path: Path)
     last = done.stderr.strip().splitlines()[-1]
     assert last.startswith("polishbot: error:") and "control.leaky_pi.kp" in last and "-1.0" in last
     assert not (tmp_path / "run").exists()
+
+
+def test_the_extending_doc_shows_the_example_plugins_whole() -> None:
+    """docs/extending.md shows the example's modules as they are (the controller as a diff)."""
+    doc = (REPO / "docs" / "extending.md").read_text()
+    pkg = EXAMPLE / "polishbot-extras" / "src" / "polishbot_extras"
+    diff = "\n".join("+" + line for line in (pkg / "leaky_pi.py").read_text().rstrip("\n").split("\n"))
+    assert diff in doc
+    assert (pkg / "force_rate.py").read_text().rstrip() in doc
+    assert (EXAMPLE / "leaky_pi.toml").read_text().rstrip() in doc
+    for line in (EXAMPLE / "polishbot-extras" / "pyproject.toml").read_text().splitlines():
+        if line.startswith(("leaky-pi =", "force-rate =")):
+            assert line in doc
