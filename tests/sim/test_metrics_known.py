@@ -505,3 +505,33 @@ def test_each_estimator_series_missing_on_its_own_gives_no_gamma_error(missing: 
     m = build(np.full(N, FD), est_point=np.zeros((len(rows), 2)), **series).metrics
     assert m["gamma_estimation_rms_deg"] is None
     assert m["tool_angle_error_rms_deg"] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("missing", ["touch", "gamma_cmd"])
+def test_each_tool_series_missing_on_its_own_gives_no_angle_errors(missing: str) -> None:
+    """The tool angle's error needs where the tool touched and the angle commanded: without
+    either neither angle error is reported (the plan's rows every log has)."""
+    rows = np.arange(0, PRE + N, 10)
+    series: dict[str, object] = {
+        "est_index": rows,
+        "est_valid": np.ones(len(rows), dtype=bool),
+        "est_gamma": np.full(len(rows), math.radians(1.0)),
+        "est_point": np.zeros((len(rows), 2)),
+    }
+    assert build(np.full(N, FD), **series).metrics["tool_angle_error_rms_deg"] == pytest.approx(
+        0.0, abs=1e-12
+    )
+    series[missing] = None
+    m = build(np.full(N, FD), **series).metrics
+    assert m["gamma_estimation_rms_deg"] is None and m["tool_angle_error_rms_deg"] is None
+
+
+def test_a_bin_is_polished_above_a_millionth_of_the_most() -> None:
+    """removal_uniformity: a bin holding 1.5 millionths of the most counts (it is the minimum),
+    one holding half a millionth does not; nothing polished is 0."""
+    from polishbot.sim.job.metrics import removal_uniformity
+
+    assert removal_uniformity(np.array([1.0, 1.5e-6, 0.5])) == pytest.approx(1.5e-6)
+    assert removal_uniformity(np.array([1.0, 0.5e-6, 0.5])) == pytest.approx(0.5)
+    assert removal_uniformity(np.array([1.0, 1e-6, 0.5])) == pytest.approx(0.5)  # exactly: not
+    assert removal_uniformity(np.zeros(4)) == 0.0 and removal_uniformity(np.zeros(0)) == 0.0
