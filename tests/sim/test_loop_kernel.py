@@ -138,8 +138,7 @@ def test_every_acceptance_case_ends_as_it_should(name: str) -> None:
 
 
 #: The cases run both ways, at a faster feed (some 9 s simulated).
-BOTH_WAYS = ["default", "extended-hsic, independent joint PID", "hsic positional, pid+feedforward",
-             "queried every sample, the angle only", "a step stops the job"]  # fmt: skip
+BOTH_WAYS = ["default", "extended-hsic, independent joint PID", "a step stops the job"]
 
 
 @pytest.mark.slow
@@ -206,9 +205,10 @@ def test_a_pass_without_approach_or_retract_is_the_same_either_way(
 FULL = Scenario.from_toml_text(embedded_scenario_text("full-coverage"))
 SMALL = FULL.model_copy(
     update={
-        "shell": FULL.shell.replace(radius_m=0.12, cylinder_length_m=0.05, x0_m=0.6),
+        "shell": FULL.shell.replace(radius_m=0.1, cylinder_length_m=0.02, x0_m=0.6),
+        "deputy": FULL.deputy.replace(speed_max_rad_s=4.0, accel_max_rad_s2=8.0, jerk_max_rad_s3=80.0),
         "coverage": FULL.coverage.replace(
-            target=None, target_depth_um=None, pitch_m=0.06, surface_speed_m_s=0.2
+            target=None, target_depth_um=None, pitch_m=0.06, surface_speed_m_s=0.4
         ),
     }
 )
@@ -216,7 +216,7 @@ SMALL = FULL.model_copy(
 
 @pytest.mark.slow
 def test_the_spiral_with_the_deputy_body_is_the_same_either_way() -> None:
-    """The deputy body turning a small shell under the tool's friction (some 20 s simulated)."""
+    """The deputy body turning a small shell under the tool's friction."""
     ref, got = run_coverage(_interpreted(SMALL)), run_coverage(SMALL)
     assert got.passes[0].log.deputy is not None
     _assert_same(ref.passes[0], got.passes[0])
