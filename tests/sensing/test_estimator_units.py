@@ -997,3 +997,15 @@ def test_the_principal_angle_needs_min_points_exactly_and_at_least_two() -> None
     assert principal_angle(two, 0.5, 0.2, 0.5, 1) == pytest.approx(theta, abs=1e-12)
     assert math.isnan(principal_angle(np.ascontiguousarray(pts[:1]), 0.5, 0.2, 0.5, 1))
     assert math.isnan(principal_angle(np.zeros((0, 2)), 0.5, 0.2, 0.5, 0))
+
+
+def test_the_foot_s_newton_step_on_both_signs_of_its_slope() -> None:
+    """foot_step is g/g' with g = (u − fu) + (v − fv)·v' and g' = 1 + v'² + (v − fv)·v''; on the
+    parabola v = k u² at u = 0 from the face (fu, 1): g = −fu, g' = 1 − 2k. A negative g' (k =
+    0.75: −0.5) is taken as it is; a zero one (k = 0.5) as 1e-9."""
+    from polishbot.sensing.fit import foot_step
+
+    assert foot_step(0.0, 0.0, 0.75, 0.0, 0.1, 1.0, 0.0) == pytest.approx(-0.1 / -0.5, rel=1e-12)
+    assert foot_step(0.0, 0.0, 0.25, 0.0, 0.1, 1.0, 0.0) == pytest.approx(-0.1 / 0.5, rel=1e-12)
+    assert foot_step(0.0, 0.0, 0.5, 0.0, 0.1, 1.0, 0.0) == pytest.approx(-0.1 / 1e-9, rel=1e-12)
+    assert foot_step(0.0, 0.0, 0.5 + 1e-12, 0.0, 0.1, 1.0, 0.0) == pytest.approx(-0.1 / 1e-9, rel=1e-12)
