@@ -53,17 +53,30 @@ class CompileError(PolishbotError):
 @overload
 def kernel(fn: F) -> F: ...
 @overload
-def kernel(*, inline: bool = False) -> Callable[[F], F]: ...
+def kernel(*, inline: bool = False, expand: bool = False) -> Callable[[F], F]: ...
 
 
-def kernel(fn: F | None = None, *, inline: bool = False) -> Any:
+def kernel(fn: F | None = None, *, inline: bool = False, expand: bool = False) -> Any:
     """Return ``fn`` marked as a kernel: run as it is by the interpreter, compiled by numba
-    into the compiled entries that call it. ``@kernel(inline=True)``: it is compiled inline where
-    it is called (numba's ``forceinline``, LLVM's ``alwaysinline``: a small kernel on the hot path
-    then costs no call, nor the counting of its arrays' references, and little compile time)."""
+    into the compiled entries that call it.
+
+    ``@kernel(inline=True)``: it is compiled inline where it is called (numba's ``forceinline``,
+    LLVM's ``alwaysinline``): a small kernel on the hot path then costs no call, and little
+    compile time; numba's counting of its arrays' references stays (an atomic increment and
+    decrement of each array it is handed, at each call, where numba cannot prove them useless).
+
+    ``@kernel(expand=True)``: its body is expanded into its caller's before numba types it
+    (numba's ``inline="always"``), so that the arrays it is handed are the caller's, counted once:
+    for a kernel called many times a sample (the contact, sixteen times in a period of RK4). It
+    costs compile time at each place it is called, so it is kept to those."""
 
     def mark(f: F) -> F:
-        register_jitable(forceinline=True)(f) if inline else register_jitable(f)
+        if expand:
+            register_jitable(inline="always")(f)
+        elif inline:
+            register_jitable(forceinline=True)(f)
+        else:
+            register_jitable(f)
         return f
 
     return mark(fn) if fn is not None else mark

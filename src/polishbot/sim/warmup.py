@@ -7,8 +7,9 @@ first run after an install, or after an edit of the sources, pays. :func:`warm` 
 job uses on ``processes`` processes, each its share, all writing the same cache: the loop with
 the plant, the registered controllers, limits and contact laws, the planner and the wall's
 nearest points in one; the wall estimator, the rangefinders, the ray, the removal's sweep and
-the spiral's steps in the other. Then a marker in the cache folder records that these sources are warm (:func:`needed`
-looks for it). A kernel numba cannot compile is reported as :class:`~polishbot.kernels.CompileError`.
+the spiral's steps in the other. Then a marker in the cache folder records that these sources
+are warm (:func:`needed` looks for it). A kernel numba cannot compile is reported as
+:class:`~polishbot.kernels.CompileError`.
 """
 
 from __future__ import annotations
