@@ -1009,3 +1009,27 @@ def test_the_foot_s_newton_step_on_both_signs_of_its_slope() -> None:
     assert foot_step(0.0, 0.0, 0.25, 0.0, 0.1, 1.0, 0.0) == pytest.approx(-0.1 / 0.5, rel=1e-12)
     assert foot_step(0.0, 0.0, 0.5, 0.0, 0.1, 1.0, 0.0) == pytest.approx(-0.1 / 1e-9, rel=1e-12)
     assert foot_step(0.0, 0.0, 0.5 + 1e-12, 0.0, 0.1, 1.0, 0.0) == pytest.approx(-0.1 / 1e-9, rel=1e-12)
+
+
+def test_readings_out_of_time_order_are_trimmed_field_by_field(compiled: bool) -> None:
+    """Readings delivered out of time order (a late sensor), then a window that drops the old
+    ones: the rows kept are the young ones in their order of arrival, each with its own face,
+    axis, range, time and echo (every field moved together), and the window knows it is in
+    order again."""
+    est = WallEstimator(EstimatorConfig(window_time=1.0, min_points=100), compiled=compiled)
+    times = [0.5, 0.1, 1.4, 0.2, 1.2, 0.9, 1.6]
+    readings = []
+    for k, t in enumerate(times):
+        face = (0.01 * k + 0.3, 0.02 * k + 0.05)
+        axis = (math.sin(0.1 * k), math.cos(0.1 * k))
+        readings.append(Reading(k % 3, t, face, axis, 0.2 + 0.01 * k, "ok"))
+    est.update(readings, 1.6)
+    assert est.times.tolist() == [t for t in times if t >= 0.6]
+    kept = [k for k, t in enumerate(times) if t >= 0.6]
+    np.testing.assert_array_equal(est.faces, [readings[k].face for k in kept])
+    np.testing.assert_array_equal(est.axes, [readings[k].axis for k in kept])
+    np.testing.assert_array_equal(est.ranges, [readings[k].range for k in kept])
+    np.testing.assert_array_equal(est.points, est.faces + est.ranges[:, None] * est.axes)
+    assert not est.flagged.any()
+    est.update([], 1.61)
+    assert est.times.tolist() == [1.4, 1.2, 0.9, 1.6]  # the window's order stays the arrival's
