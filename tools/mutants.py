@@ -238,6 +238,8 @@ def _run(tests: list[str], timeout: float) -> bool:
             done = subprocess.run(cmd, env=env, capture_output=True, timeout=timeout, check=False)
         except subprocess.TimeoutExpired:
             return False  # a mutant that hangs the tests is caught (they would fail in CI)
+        if done.returncode == 5:  # pytest collected nothing: no test ran, so none caught it
+            raise SystemExit(f"no tests collected by: {' '.join(tests)}")
         return done.returncode == 0
 
 

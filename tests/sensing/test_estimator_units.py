@@ -1033,3 +1033,53 @@ def test_readings_out_of_time_order_are_trimmed_field_by_field(compiled: bool) -
     assert not est.flagged.any()
     est.update([], 1.61)
     assert est.times.tolist() == [1.4, 1.2, 0.9, 1.6]  # the window's order stays the arrival's
+
+
+def test_the_window_moved_to_the_buffers_front_keeps_every_field(compiled: bool) -> None:
+    """A short window over many readings: its rows reach the buffer's end again and again and are
+    moved to its front; after each update the rows kept are the young ones, each with its own
+    face, axis, range, time and echo."""
+    est = WallEstimator(EstimatorConfig(window_time=0.05, min_points=600), compiled=compiled)
+    capacity = est.window.capacity
+    sent: list[Reading] = []
+    k = 0
+    while len(sent) < 3 * capacity:
+        t = 0.01 * k
+        n = len(sent)
+        batch = [
+            Reading(i, t, (0.2 + 1e-4 * n + 1e-5 * i, 0.1 - 1e-5 * i),
+                    (math.sin(1e-3 * (n + i)), math.cos(1e-3 * (n + i))), 0.2 + 1e-6 * (n + i), "ok")
+            for i in range(3)
+        ]  # fmt: skip
+        sent.extend(batch)
+        est.update(batch, t)
+        kept = [r for r in sent if r.t >= t - 0.05]
+        assert est.times.tolist() == [r.t for r in kept]
+        np.testing.assert_array_equal(est.faces, [r.face for r in kept])
+        np.testing.assert_array_equal(est.axes, [r.axis for r in kept])
+        np.testing.assert_array_equal(est.ranges, [r.range for r in kept])
+        np.testing.assert_array_equal(est.points, est.faces + est.ranges[:, None] * est.axes)
+        k += 1
+    assert est.window.capacity == capacity  # moved to the front, not grown
+
+
+def test_a_cold_start_is_framed_on_the_echoes_near_the_focus_only(compiled: bool) -> None:
+    """No fit and no hint: the first frame is the principal direction of the echoes within
+    1.5 bandwidths of the focus. Echoes far along the wall, in another direction, do not turn
+    it."""
+    est = WallEstimator(EstimatorConfig(noise_std=1e-4), compiled=compiled)
+    tilt = 0.3
+    noise = np.random.default_rng(8)
+    far = [Reading(0, 0.0, (0.6 + 0.01 * i, 0.1), (0.0, 1.0), 0.5 + 0.004 * i, "ok") for i in range(30)]
+    est.update(far, 0.0)
+    for k in range(12):
+        t = 0.025 * k
+        rs = []
+        for i in range(3):
+            x = 0.2 + 0.1 * t + 0.01 * (i - 1)
+            wall_y = 0.3 + math.tan(tilt) * (x - 0.2)
+            rs.append(Reading(i, t, (x, 0.1), (0.0, 1.0), wall_y - 0.1 + noise.normal(0.0, 1e-4), "ok"))
+        est.update(rs, t)
+    est.estimate((0.21, 0.1), (0.0, 1.0))
+    assert est.model is not None
+    assert abs(math.remainder(est.model.angle - tilt, math.pi)) < math.radians(1.0)
