@@ -1083,3 +1083,20 @@ def test_a_cold_start_is_framed_on_the_echoes_near_the_focus_only(compiled: bool
     est.estimate((0.21, 0.1), (0.0, 1.0))
     assert est.model is not None
     assert abs(math.remainder(est.model.angle - tilt, math.pi)) < math.radians(1.0)
+
+
+def test_a_reading_older_than_the_last_kept_marks_the_window_out_of_order(compiled: bool) -> None:
+    """A reading that arrives older than the newest one kept, in a later update: the window is
+    no longer in time order, so the trim tests every row (a search by time would drop a young
+    reading behind the old one)."""
+    est = WallEstimator(EstimatorConfig(window_time=1.0), compiled=compiled)
+
+    def one(t: float) -> Reading:
+        return Reading(0, t, (0.2 + t, 0.1), (0.0, 1.0), 0.2 + 0.01 * t, "ok")
+
+    est.update([one(1.0)], 1.0)
+    est.update([one(0.5), one(1.1)], 1.1)
+    assert est.times.tolist() == [1.0, 0.5, 1.1]
+    est.update([], 1.55)  # the window from 0.55 s
+    assert est.times.tolist() == [1.0, 1.1]
+    np.testing.assert_array_equal(est.faces, [one(1.0).face, one(1.1).face])
