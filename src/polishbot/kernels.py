@@ -136,6 +136,10 @@ class FunctionKind:
     name: str
     signature: Any
 
+    def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and self.name):
+            raise TypeError(f"a function kind's name must be a non-empty string, not {self.name!r}")
+
     @property
     def type(self) -> Any:
         """Return numba's first-class function type of the kind."""
