@@ -67,7 +67,7 @@ def kernel(fn: F | None = None, *, inline: bool = False, expand: bool = False) -
 
     ``@kernel(expand=True)``: its body is expanded into its caller's before numba types it
     (numba's ``inline="always"``), so that the arrays it is handed are the caller's, counted once:
-    for a kernel called many times a sample (the contact, sixteen times in a period of RK4). It
+    for a kernel called many times a sample (the contact, four times a step of RK4). It
     costs compile time at each place it is called, so it is kept to those."""
 
     def mark(f: F) -> F:
