@@ -1,6 +1,6 @@
 """The layouts' declarations refuse what is not a declaration: a name that is not an
-identifier, an unknown dtype, a length below one, a unit that is not made of units; every
-layout of the package and of the example plugins passes."""
+identifier, an unknown dtype, a length below one, a unit that is a sentence; every layout of the
+package passes."""
 
 from __future__ import annotations
 
@@ -16,17 +16,26 @@ from polishbot.layout import Field, layout, new, spec, unpack
 
 
 @pytest.mark.parametrize(
-    "unit", ["", "m", "m/s²", "N·m·s", "kg·m², N·m·s, N·m, 1/s², 1/s", "u/(e·s)", "N/(m·s), N·m/(rad·s)"]
+    "unit",
+    [
+        "",
+        "m",
+        "m/s²",
+        "N·m·s",
+        "kg·m², N·m·s, N·m, 1/s², 1/s",
+        "u/(e·s)",
+        "N/(m·s), N·m/(rad·s)",
+        "mm",
+        "s^-1",
+    ],
 )
 def test_units_made_of_units_are_taken(unit: str) -> None:
     assert Field("x", unit, "a slot").unit == unit
 
 
-@pytest.mark.parametrize(
-    "unit", ["the clock: the last update's time", "metres", "m s", "mm", "deg", "N, foo"]
-)
-def test_a_unit_that_is_not_made_of_units_is_refused(unit: str) -> None:
-    with pytest.raises(ValueError, match="is not made of"):
+@pytest.mark.parametrize("unit", ["the clock: the last update's time", "m s", "N, per second", "x" * 25])
+def test_a_unit_that_is_a_sentence_is_refused(unit: str) -> None:
+    with pytest.raises(ValueError, match="is not a unit"):
         Field("x", unit, "a slot")
 
 

@@ -32,15 +32,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["DTYPES", "UNIT_SYMBOLS", "Field", "Spec", "layout", "new", "spec", "table", "unpack"]
+__all__ = ["DTYPES", "Field", "Spec", "layout", "new", "spec", "table", "unpack"]
 
 #: The logical dtypes a field may declare, by name, and numpy's.
 DTYPES = {"f8": np.float64, "i8": np.int64, "i1": np.int8, "bool": np.bool_}
-#: The symbols a field's unit is made of (SI, and a controller's ``e`` error and ``u`` output
-#: units), joined by ``·``, ``/``, powers ``²`` ``³`` and brackets; a vector's units separated
-#: by commas; ``""`` for a count, a flag or a ratio.
-UNIT_SYMBOLS = frozenset({"1", "m", "s", "rad", "N", "kg", "Hz", "J", "W", "Pa", "e", "u"})
-_UNIT_JOINS = re.compile(r"[·/()²³]")
+#: A field's unit: a compact symbol or product of symbols (``m``, ``N·m/rad``, ``u/(e·s)``), a
+#: vector's units separated by commas, ``""`` for a count, a flag or a ratio; never a sentence.
+_UNIT = re.compile(r"\S{0,24}")
 
 
 @dataclass(frozen=True)
@@ -69,13 +67,11 @@ class Field:
             raise ValueError(f"field {self.name!r}: length must be an integer >= 1, not {self.length!r}")
         if self.columns and len(self.columns) != self.length:
             raise ValueError(f"field {self.name!r}: {len(self.columns)} columns for {self.length} elements")
-        for part in self.unit.split(","):
-            symbols = [x for x in _UNIT_JOINS.split(part.strip()) if x]
-            if not all(x in UNIT_SYMBOLS for x in symbols):
-                raise ValueError(
-                    f"field {self.name!r}: unit {self.unit!r} is not made of "
-                    f"{', '.join(sorted(UNIT_SYMBOLS))} joined by ·, /, ², ³ and brackets"
-                )
+        if not all(_UNIT.fullmatch(part.strip()) for part in self.unit.split(",")):
+            raise ValueError(
+                f"field {self.name!r}: unit {self.unit!r} is not a unit (a symbol or a product of them, "
+                "without spaces; a vector's separated by commas)"
+            )
 
     @property
     def units(self) -> tuple[str, ...]:
