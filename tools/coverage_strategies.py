@@ -29,7 +29,7 @@ matplotlib.use("Agg")
 import numpy as np
 
 from polishbot import __version__
-from polishbot.io import load_target_map, write_target_map
+from polishbot.io import load_scenario_target, write_target_map
 from polishbot.planning import shell_inner_wall_path
 from polishbot.report.job_plots import plot_coverage
 from polishbot.sim.coverage import TargetMap, run_coverage
@@ -98,7 +98,7 @@ def cases() -> dict[str, tuple[str, Scenario, str]]:
 
 
 def run_case(name: str, label: str, scenario: Scenario, command: str, jobs: int) -> dict[str, Any]:
-    target = load_target_map(TARGET) if scenario.coverage.target_is_file else None
+    target = load_scenario_target(scenario, TARGET) if scenario.coverage.target_is_file else None
     t0 = time.perf_counter()
     result = run_coverage(scenario, jobs=jobs, target=target)
     wall = time.perf_counter() - t0

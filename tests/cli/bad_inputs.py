@@ -119,6 +119,9 @@ SCENARIO = {
     "coverage.pitch_m without the spiral": "[coverage]\npitch_m = 0.01\n",
     "coverage.target missing": "[coverage]\nstrategy = 'spiral'\ntarget = 'nothere.csv'\n",
     "coverage.runout_phase_rad huge": "[coverage]\nrunout_phase_rad = 1e9\n",
+    "coverage.target_interpolation unknown": "[coverage]\ntarget_interpolation = 'kriging'\n",
+    "coverage.target_smoothing negative": "[coverage]\ntarget_smoothing = -1.0\n",
+    "coverage.target_offset_max_mm zero": "[coverage]\ntarget_offset_max_mm = 0.0\n",
     "deputy.bandwidth_Hz huge": "[deputy]\nbandwidth_Hz = 1e9\n",
     "force_sensor.noise_std_N negative": "[force_sensor]\nenabled = true\nnoise_std_N = -0.1\n",
     "force_sensor.rate_Hz negative": "[force_sensor]\nenabled = true\nrate_Hz = -100.0\n",
@@ -255,6 +258,14 @@ TARGETS = {
     "phi of 360": "s_mm,phi_deg,depth_um\n0,360,1\n",
     "beyond the meridian": "s_mm,phi_deg,depth_um\n0,0,1\n1e6,0,1\n",
     "incomplete grid": "s_mm,phi_deg,depth_um\n0,0,0.2\n100,0,0.2\n0,180,0.2\n",
+    "one ring": "s_mm,phi_deg,depth_um\n100,0,0.2\n100,90,0.2\n100,180,0.2\n100,270,0.2\n",
+    "an empty trace file": "s_mm,phi_deg,depth_um\n",
+    # The drawing's cylinder, 313 mm off the axis, written in metres.
+    "a cloud in metres": "x_mm,y_mm,z_mm,depth_um\n"
+    + "".join(f"{0.6 + 0.05 * k},0.313,0,0.2\n" for k in range(8)),
+    "a cloud off the surface": "x_mm,y_mm,z_mm,depth_um\n"
+    + "".join(f"{600 + 50 * k},900,0,0.2\n" for k in range(8)),
+    "a cloud with a negative depth": "x_mm,y_mm,z_mm,depth_um\n800,313,0,-0.2\n",
 }
 for _name, _text in TARGETS.items():
     _argv, _files = _simulate(_SPIRAL_TARGET)

@@ -437,18 +437,21 @@ def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any)
     source = f"{config_file}: " if config_file is not None else ""
     target = None
     if cov.target_is_file:
-        from polishbot.io import load_target_map
+        from polishbot.io import load_scenario_target
 
         base = config_file.parent if config_file is not None else Path.cwd()
         file = Path(cov.target) if Path(cov.target).is_absolute() else base / cov.target
         if not file.is_file():
             raise ParameterError(f"{source}coverage.target", cov.target, f"no such file ({file.resolve()})")
-        length = None
-        if scenario.workpiece.drawing != "unknown":
-            from polishbot.sim.job import drawing_path
-
-            length = drawing_path(scenario, drawing).length
-        target = load_target_map(file, length)
+        target = load_scenario_target(scenario, file, drawing)
+        off = target.off_surface
+        if off is not None:
+            click.echo(
+                f"polishbot: {file}: {off['points_off_surface']} of {off['points']} points lie more than "
+                f"{off['offset_max_mm']:g} mm off the drawing's surface (the farthest, line "
+                f"{off['farthest_line']}, {off['farthest_mm']:.4g} mm); they are left out",
+                err=True,
+            )
         scenario = scenario.model_copy(update={"coverage": cov.replace(target=str(file.resolve()))})
     if cov.strategy == "spiral":
         from polishbot.sim.coverage.spiral import spiral_pitch

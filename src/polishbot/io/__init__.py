@@ -15,7 +15,7 @@ from polishbot.io.profile_csv import (
     read_profile_table,
     write_profile_csv,
 )
-from polishbot.io.target_map import TargetFileError, load_target_map, write_target_map
+from polishbot.io.target_map import TargetFileError, load_scenario_target, load_target_map, write_target_map
 from polishbot.io.toml_files import (
     ConfigFileError,
     load_robot_params,
@@ -36,6 +36,7 @@ __all__ = [
     "load_profile_csv",
     "load_real_wall",
     "load_robot_params",
+    "load_scenario_target",
     "load_target_map",
     "load_workpiece_drawing",
     "read_profile_points",

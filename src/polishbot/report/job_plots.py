@@ -152,6 +152,20 @@ def _map(
     )
     ax.figure.colorbar(img, ax=ax, label=label)
     ax.set_ylabel("angle about x φ [deg]")
+    # Where the target's data does not reach: hatched, left out of the error.
+    if result.target_covered is not None and not result.target_covered.all():
+        ax.contourf(
+            units.m_to_mm(s),
+            units.rad_to_deg(phi),
+            (~result.target_covered).T.astype(float),
+            levels=[0.5, 1.5],
+            colors="none",
+            hatches=["////"],
+        )
+        ax.contour(
+            units.m_to_mm(s), units.rad_to_deg(phi), (~result.target_covered).T.astype(float),
+            levels=[0.5], colors="k", linewidths=0.6,
+        )  # fmt: skip
     # The pole caps (ρ < a), where the removal is not judged.
     caps = ~result.outside_pole_caps
     for i in np.flatnonzero(np.diff(caps.astype(int)) != 0):
@@ -189,13 +203,21 @@ def plot_coverage(result: CoverageResult) -> dict[str, Figure]:
         )
         name = str(result.scenario.coverage.target)
         axes[1, 0].set_title(f"Target ({name if name == 'uniform' else Path(name).name})")
-        mean_goal = float(np.mean(goal_um[result.outside_pole_caps])) if body.size else 1.0
+        judged = np.broadcast_to(result.outside_pole_caps[:, None], m.shape)
+        if result.target_covered is not None:
+            judged = judged & result.target_covered
+        mean_goal = float(np.mean(goal_um[judged])) if judged.any() else 1.0
+        # The error where the map's data covers the surface (blank elsewhere: hatched).
         err_pct = 100.0 * (depth_um - goal_um) / max(mean_goal, 1e-300)
-        span = max(5.0, float(np.max(np.abs(err_pct[result.outside_pole_caps]))) if body.size else 5.0)
+        if result.target_covered is not None:
+            err_pct = np.where(result.target_covered, err_pct, np.nan)
+        span = max(5.0, float(np.max(np.abs(err_pct[judged]))) if judged.any() else 5.0)
         _map(axes[2, 0], result, err_pct, "achieved − target [% of the mean target]", "RdBu_r", (-span, span))
+        uncovered = metrics.get("target_uncovered_area_pct")
         axes[2, 0].set_title(
             f"Error: RMS {metrics['removal_error_rms_pct']:.2f} %, "
             f"largest {metrics['removal_error_max_pct']:.2f} % outside the pole caps"
+            + (f"; hatched: not in the map's data ({uncovered:.2f} % of the area)" if uncovered else "")
         )
     axes[-1, 0].set_xlabel("arc length along the meridian s [mm]")
     fig.tight_layout()

@@ -82,12 +82,16 @@ def _metrics(scenario: Any) -> dict[str, Any]:
     loaded = load_workpiece_drawing(scenario.workpiece)  # the sweep resolved its path
     drawing = loaded.path if loaded is not None else None
     if scenario.coverage.is_full:
-        from polishbot.io import load_target_map
+        from polishbot.io import load_scenario_target
         from polishbot.sim.coverage import run_coverage
 
         cov = scenario.coverage
         # A target map's path, like a drawing's, was resolved by the sweep.
-        target = load_target_map(cov.target) if cov.target is not None and cov.target_is_file else None
+        target = (
+            load_scenario_target(scenario, cov.target, drawing)
+            if cov.target is not None and cov.target_is_file
+            else None
+        )
         return run_coverage(scenario, jobs=1, drawing=drawing, target=target).metrics
     from polishbot.sim.job import run_job
 

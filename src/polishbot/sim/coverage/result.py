@@ -3,6 +3,7 @@ the surface and the aggregate metrics, built complete (:func:`coverage_result`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -24,6 +25,8 @@ __all__ = ["CoverageResult", "coverage_result", "pass_removal", "radius", "remov
 Array = npt.NDArray[np.float64]
 #: The longest segment of the footprint's path swept as a straight line [m].
 SEGMENT_M = 0.0025
+#: The uncovered regions of a target the summary lists, the largest first.
+MAX_REGIONS = 8
 
 
 @dataclass(frozen=True)
@@ -44,6 +47,8 @@ class CoverageResult:
     metrics: dict[str, Any] = field(default_factory=dict)
     #: The target's depth [m] at the map's cells (None without a target).
     target: Array | None = None
+    #: Which of the map's cells the target's data covers (None without a target).
+    target_covered: npt.NDArray[np.bool_] | None = None
     #: The spiral's plan (:class:`polishbot.planning.spiral.SpiralPlan`; None for meridians).
     spiral: SpiralPlan | None = None
     #: The spiral's dwell plan to a target map (:class:`polishbot.sim.coverage.dwell.DwellPlan`).
@@ -75,11 +80,12 @@ def coverage_result(
     metrics (``parts``: the spiral's plan and dwell)."""
     bare = CoverageResult(scenario, passes, angles, start_times, moves, return_time, **parts)
     removal = removal_map(bare)
-    on_map = None
+    on_map = covered = None
     if target is not None:
-        on_map = target.on(RemovalGrid(removal[0], removal[1], bare.map_radius))
-    measured = replace(bare, removal_map=removal, target=on_map)
-    return replace(measured, metrics=_metrics(measured))
+        grid = RemovalGrid(removal[0], removal[1], bare.map_radius)
+        on_map, covered = target.on(grid), target.covered_on(grid)
+    measured = replace(bare, removal_map=removal, target=on_map, target_covered=covered)
+    return replace(measured, metrics=_metrics(measured, target))
 
 
 def removal_grid(scenario: Scenario, job: JobResult) -> RemovalGrid:
@@ -156,10 +162,12 @@ def _max_of(values: list[float | None]) -> float | None:
     return max(known) if known else None
 
 
-def removal_metrics(res: CoverageResult) -> dict[str, Any]:
+def removal_metrics(res: CoverageResult, target: TargetMap | None = None) -> dict[str, Any]:
     """Return the removal's measures outside the pole caps: the mean depth (by area) [µm] and,
     with a target, the achieved less the target over the target's mean [%], RMS (by area) and
-    largest; with the share of the area more than 5 % of the mean short of the target."""
+    largest, with the share of the area more than 5 % of the mean short of the target, all where
+    the target's data covers the surface; and how the target was made (``target``, its
+    ``method``) and where its data does not reach (:func:`uncovered_regions`)."""
     m = res.removal_map[2]
     keep = res.outside_pole_caps
     rho = res.map_radius
@@ -174,17 +182,83 @@ def removal_metrics(res: CoverageResult) -> dict[str, Any]:
         "removal_error_max_pct": None,
         "removal_short_area_pct": None,
     }
-    if res.target is not None and body.size:
-        goal = res.target[keep]
+    if res.target is None:
+        return out
+    covered = np.ones(m.shape, dtype=bool) if res.target_covered is None else res.target_covered
+    judged = covered[keep]
+    if body.size and judged.any():
+        goal, body, area = res.target[keep][judged], body[judged], area[judged]
         goal_mean = float(np.sum(goal * area) / np.sum(area))
         err = (body - goal) / goal_mean
         out["removal_error_rms_pct"] = 100.0 * float(np.sqrt(np.sum(err**2 * area) / np.sum(area)))
         out["removal_error_max_pct"] = 100.0 * float(np.max(np.abs(err)))
         out["removal_short_area_pct"] = 100.0 * float(np.sum(area[err < -0.05]) / np.sum(area))
+    if target is not None and target.source != "uniform":
+        out["target_interpolation"] = target.method
+        if target.off_surface is not None:
+            out["target_points_off_surface"] = target.off_surface
+        out.update(uncovered_regions(res.removal_map[0], res.removal_map[1], res.map_radius, covered))
     return out
 
 
-def _metrics(res: CoverageResult) -> dict[str, Any]:
+def uncovered_regions(s: Array, phi: Array, rho: Array, covered: npt.NDArray[np.bool_]) -> dict[str, Any]:
+    """Return where a target's data does not reach on the map's cells (centres ``s`` [m], ``phi``
+    [rad], the wall ``rho`` [m] off the axis at each s): the area [m²] and its share of the
+    surface [%], and the connected regions (φ periodic), largest first (at most
+    :data:`MAX_REGIONS`), each with its area and its extents in s [mm] and φ [deg] (a region
+    across φ = 0 runs from its first angle through 360 to its last)."""
+    from scipy import ndimage
+
+    ds = float(s[1] - s[0]) if len(s) > 1 else 0.0
+    dphi = 2.0 * math.pi / len(phi)
+    cell = np.broadcast_to((rho * ds * dphi)[:, None], covered.shape)
+    gap = ~covered
+    labels = ndimage.label(gap)[0]
+    # φ is periodic: a region touching φ = 0 and 2π is one.
+    for a, b in zip(labels[:, 0].tolist(), labels[:, -1].tolist(), strict=True):
+        if a and b and a != b:
+            labels[labels == b] = a
+    regions: list[dict[str, Any]] = []
+    for k in np.unique(labels[labels > 0]).tolist():
+        rows, cols = np.nonzero(labels == k)
+        used = np.zeros(len(phi), dtype=bool)
+        used[cols] = True
+        # The region's angles: the circle less its widest run of unused columns.
+        free = np.flatnonzero(~used)
+        if free.size == 0:
+            lo, hi = 0.0, 360.0
+        else:
+            # Start at a free column after a used one, so that no free run wraps around.
+            start = int(free[np.flatnonzero(used[(free - 1) % len(phi)])[0]])
+            order = np.roll(np.arange(len(phi)), -start)
+            runs = np.split(order, np.flatnonzero(np.diff(used[order].astype(int)) != 0) + 1)
+            widest = max((r for r in runs if not used[r[0]]), key=len)
+            first, last = (int(widest[-1]) + 1) % len(phi), (int(widest[0]) - 1) % len(phi)
+            lo = float(units.rad_to_deg(phi[first] - 0.5 * dphi)) % 360.0
+            hi = float(units.rad_to_deg(phi[last] + 0.5 * dphi)) % 360.0 or 360.0
+        # Extents to 0.01 mm and 0.01° (the cells are 5 mm and 1°).
+        regions.append(
+            {
+                "area_m2": float(np.sum(cell[rows, cols])),
+                "s_mm": [
+                    round(max(float(units.m_to_mm(s[rows.min()] - 0.5 * ds)), 0.0), 2),
+                    round(float(units.m_to_mm(s[rows.max()] + 0.5 * ds)), 2),
+                ],
+                "phi_deg": [round(lo, 2), round(hi, 2)],
+            }
+        )
+    regions.sort(key=lambda r: -float(r["area_m2"]))
+    total = float(np.sum(cell))
+    area = float(np.sum(cell[gap]))
+    return {
+        "target_uncovered_area_m2": area,
+        "target_uncovered_area_pct": 100.0 * area / total if total > 0 else 0.0,
+        "target_uncovered_regions": regions[:MAX_REGIONS],
+        "target_uncovered_region_count": len(regions),
+    }
+
+
+def _metrics(res: CoverageResult, target: TargetMap | None) -> dict[str, Any]:
     per = [p.metrics for p in res.passes]
     counts = [int(p.log.polishing.sum()) for p in res.passes]
     stopped = [(i, pm) for i, pm in enumerate(per) if pm["status"] == "aborted"]
@@ -229,7 +303,7 @@ def _metrics(res: CoverageResult) -> dict[str, Any]:
         "saturation_time_s": float(sum(pm["saturation_time_s"] for pm in per)),
         "removal_uniformity": uniformity,
         "removal_uniformity_widest_band": uniformity_band,
-        **removal_metrics(res),
+        **removal_metrics(res, target),
         "faults": faults,
         "seed": res.scenario.seed,
         "version": __version__,

@@ -61,7 +61,7 @@ def spiral_pitch(scenario: Scenario, target: TargetMap | None) -> float:
     if cov.pitch_m is not None:
         return cov.pitch_m
     assert target is not None
-    depth = float(np.mean(target.depth))
+    depth = target.mean_depth
     fd, kp = scenario.control.desired_force_N, scenario.tool.preston_m2_N
     if target.source != "uniform":
         fd *= 1.0 - cov.force_modulation

@@ -383,8 +383,9 @@ class CoverageConfig(FrozenModel):
     pitch that removes the ``target``'s depth.
 
     ``target``: what the job should remove, ``"uniform"`` (``target_depth_um`` everywhere) or
-    the path of a CSV map (columns ``s_mm,phi_deg,depth_um``; read by
-    :func:`polishbot.io.load_target_map`); None: no target, the removal is only measured.
+    the path of a CSV map (columns ``s_mm,phi_deg,depth_um`` on any grid, traces or scattered, or
+    a point cloud ``x_mm,y_mm,z_mm,depth_um``; read by :func:`polishbot.io.load_target_map`);
+    None: no target, the removal is only measured.
     """
 
     strategy: Literal["meridians", "spiral"] = "meridians"
@@ -397,6 +398,12 @@ class CoverageConfig(FrozenModel):
     pitch_m: float | None = Field(None, gt=0, le=1.0, allow_inf_nan=False)
     target: str | None = Field(None, min_length=1)
     target_depth_um: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
+    #: How a map file becomes the planner's grid (polishbot.sim.coverage.metrology): "auto" (a
+    #: complete grid bilinear, meridian traces by a periodic spline, other points by the RBF),
+    #: or one of them; the RBF's smoothing (scipy's); a point cloud's farthest point kept [mm].
+    target_interpolation: Literal["auto", "bilinear", "traces", "rbf"] = "auto"
+    target_smoothing: float = Field(0.0, ge=0, le=1e6, allow_inf_nan=False)
+    target_offset_max_mm: float = Field(5.0, gt=0, le=1000.0, allow_inf_nan=False)
     #: A target map's dwell plan varies the force set point within desired_force_N·(1 ± this).
     force_modulation: float = Field(0.5, ge=0, lt=1, allow_inf_nan=False)
     #: Meridian passes: "constant" force, or "scheduled" along the meridian ∝ ρ(s) within the
