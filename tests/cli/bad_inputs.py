@@ -203,11 +203,12 @@ PROFILES: dict[str, str | bytes] = {
     "binary": b"\x89PNG\r\n\x1a\n\x00\x00",
     "negative sigma": "x_mm,y_mm,sigma_mm\n500,0,1\n900,300,-1\n1300,300,1\n1700,0,1\n",
 }
-_WALL_ONLY = {  # pole to pole and reachable: what a wall the arm polishes must be
+_WALL_ONLY = {  # pole to pole: what a wall the arm polishes must be
     "not pole to pole": "x_mm,y_mm\n500,0\n900,300\n1300,300\n1700,40\n",
     "below the axis": "x_mm,y_mm\n500,0\n900,300\n1300,-300\n1700,0\n",
-    "out of reach": "x_mm,y_mm\n500,0\n520,200\n700,600\n1300,600\n1480,200\n1500,0\n",
 }
+#: A drawing out of the arm's reach is refused; a real wall so is the world, found in the run.
+_OUT_OF_REACH = "x_mm,y_mm\n500,0\n520,200\n700,600\n1300,600\n1480,200\n1500,0\n"
 for _name, _text in PROFILES.items():
     _add(
         f"simulate --actual-surface: {_name}",
@@ -231,6 +232,11 @@ for _name, _text in _WALL_ONLY.items():
         ["simulate", "--drawing", "w.csv", "--out", "run"],
         {"w.csv": _text},
     )
+_add(
+    "simulate --drawing csv: out of reach",
+    ["simulate", "--drawing", "w.csv", "--out", "run"],
+    {"w.csv": _OUT_OF_REACH},
+)
 
 # -- DXF drawings and other drawing names.
 _add("simulate --drawing: missing DXF", ["simulate", "--drawing", "nothere.dxf", "--out", "run"])

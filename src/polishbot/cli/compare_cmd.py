@@ -9,7 +9,7 @@ from typing import Any
 import click
 
 from polishbot.cli.simulate_cmd import (
-    check_walls_in_reach,
+    check_drawing_in_reach,
     compile_ahead,
     load_scenario,
     prepare_kernels,
@@ -105,7 +105,7 @@ def compare(
         if twice:
             raise click.UsageError(f"{name}: {', '.join(twice)} given twice; name each once")
     scenario = load_scenario(config_file, embedded)
-    check_walls_in_reach(scenario, config_file)
+    check_drawing_in_reach(scenario, config_file)
     if scenario.coverage.is_full:
         scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
         click.echo("compare runs the single pass of the scenario (coverage.passes = 1)", err=True)

@@ -197,7 +197,7 @@ def simulate(
     spiral = scenario.coverage.strategy == "spiral"
     scenario, target = load_and_check_target(scenario, config_file, drawing)
     if scenario.workpiece.drawing != "unknown":
-        check_walls_in_reach(scenario, config_file, drawing, actual, actual_file, drawing_opt)
+        check_drawing_in_reach(scenario, config_file, drawing, drawing_opt)
     what = (
         "full coverage, a spiral"
         if spiral
@@ -235,9 +235,18 @@ def simulate(
     aborted = m.get("status") == "aborted"
     if aborted:
         r = m["abort_reason"]
+        met = ""
+        if "wall_offset_mm" in r:
+            off = r["wall_offset_mm"]
+            met = (
+                f"; the real wall there stands {abs(off):.2f} mm "
+                f"{'proud of' if off >= 0 else 'below'} the wall it planned on "
+                f"at s = {r['wall_s_mm']:.1f} mm; "
+                f"{r['unpolished_mm']:.0f} mm of the meridian left unpolished"
+            )
         click.echo(
             f"polishbot: aborted: {r['message']} at t = {r['t_s']:.3f} s, s = {r['s_mm']:.1f} mm "
-            f"(tool at x = {r['x_mm']:.1f}, y = {r['y_mm']:.1f} mm); the tool retracted",
+            f"(tool at x = {r['x_mm']:.1f}, y = {r['y_mm']:.1f} mm){met}; the tool retracted",
             err=True,
         )
     else:
@@ -395,30 +404,24 @@ def load_scenario(config_file: Path | None, embedded: str | None) -> Any:
     return Scenario.from_toml_text(embedded_scenario_text(name), f"{name} scenario")
 
 
-def check_walls_in_reach(
-    scenario: Any,
-    config_file: Path | None,
-    drawing: Any = None,
-    actual: Any = None,
-    actual_file: Path | None = None,
-    drawing_opt: str | None = None,
+def check_drawing_in_reach(
+    scenario: Any, config_file: Path | None, drawing: Any = None, drawing_opt: str | None = None
 ) -> None:
-    """Plan and check the walls' reach before any work (:func:`polishbot.sim.job.check_workpiece`):
-    the drawing (``drawing``, the path loaded from a file; None: the ``[shell]``) and the real wall
-    (``actual`` from ``actual_file``, or the drawing with ``[deviations]``). The error names the
-    wall's source: the real wall's file, ``--drawing``, or the scenario's file and key. Without a
-    loaded drawing, only a ``[shell]`` drawing is checked (files and "unknown" are checked where
-    they are loaded)."""
+    """Plan and check the drawing's reach before any work (:func:`polishbot.sim.job.check_workpiece`):
+    the drawing (``drawing``, the path loaded from a file; None: the ``[shell]``). The real wall
+    (``--actual-surface``, or the drawing with ``[deviations]``) is the world, checked only as a
+    profile where it is read, and its reach found in the run. The error names the
+    drawing's source: ``--drawing``, or the scenario's file and key. Without a loaded drawing,
+    only a ``[shell]`` drawing is checked (files and "unknown" are checked where they are
+    loaded)."""
     if drawing is None and scenario.workpiece.drawing != "shell":
         return
     from polishbot.errors import ParameterError
     from polishbot.sim.job import check_workpiece
 
     try:
-        check_workpiece(scenario, drawing, actual, str(actual_file or "--actual-surface"))
+        check_workpiece(scenario, drawing)
     except ParameterError as exc:
-        if actual_file is not None and exc.field.startswith(str(actual_file)):
-            raise
         if exc.field == "workpiece.drawing" and drawing_opt is not None:
             raise ParameterError(f"--drawing {drawing_opt}", exc.value, exc.rule) from None
         source = f"{config_file}: " if config_file is not None else ""

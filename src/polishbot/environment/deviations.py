@@ -1,6 +1,7 @@
-"""How a real part differs from its drawing: waviness, bumps and dents, a step, mounting errors.
+"""How a real part differs from its drawing: waviness, bumps and dents, a step, small sharp
+features (a weld bead, a nub, a dent), mounting errors.
 
-Each deviation is optional and seeded. Waviness, bumps, dents and steps are offsets δ(s) along
+Each deviation is optional and seeded. Waviness, bumps, dents, steps and features are offsets δ(s) along
 the wall's normal (positive into the free side, toward the tool), applied as
 P'(s) = P(s) + δ(s)·n̂(s), with the tangent from dP'/ds = t̂ + δ'(s)·n̂ + δ(s)·dn̂/ds. The mount's
 offset and tilt move the whole wall rigidly. All lengths in metres, angles in radians.
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -19,7 +21,7 @@ from polishbot._model import FrozenModel
 from polishbot.environment.surface import Surface
 from polishbot.errors import ParameterError
 
-__all__ = ["Deviations", "apply_normal_offset", "mount_error"]
+__all__ = ["Deviations", "Feature", "apply_normal_offset", "mount_error"]
 
 Array = npt.NDArray[np.float64]
 Offset = Callable[[Array], tuple[Array, Array]]  # s -> (δ, dδ/ds)
@@ -46,6 +48,42 @@ def mount_error(surface: Surface, offset: tuple[float, float] = (0.0, 0.0), tilt
     return surface.with_vertices(pts, surface.tangents @ rot.T)
 
 
+#: The vertex spacing across a feature and a feature's width either side of it [m].
+FEATURE_SPACING = 5e-5
+
+
+class Feature(FrozenModel):
+    """A small sharp feature of the real wall, a ring about the shell's axis: across the meridian
+    a raised cosine δ(s) = ±h·½(1 + cos(2π(s − at)/w)) for |s − at| < w/2, its slope continuous
+    and its curvature jumping at its edges. A ``bead`` (a weld bead) and a ``nub`` stand toward
+    the tool (+h), a ``dent`` goes into the wall (−h); at a pole (``at_m = 0``) it is half of one.
+
+    ``at_m``: its centre's arc length along the drawing's meridian from the near pole [m];
+    ``height_m``: h [m]; ``width_m``: w, its base [m]."""
+
+    kind: Literal["bead", "nub", "dent"]
+    at_m: float = Field(ge=0, le=20.0, allow_inf_nan=False)
+    height_m: float = Field(gt=0, le=0.01, allow_inf_nan=False)
+    width_m: float = Field(ge=5e-4, le=0.2, allow_inf_nan=False)
+
+    def offset(self, s: Array) -> tuple[Array, Array]:
+        """Return (δ, dδ/ds) at arc lengths s [m]."""
+        h = self.height_m if self.kind != "dent" else -self.height_m
+        k = 2.0 * math.pi / self.width_m
+        z = s - self.at_m
+        on = np.abs(z) < 0.5 * self.width_m
+        return np.where(on, 0.5 * h * (1.0 + np.cos(k * z)), 0.0), np.where(
+            on, -0.5 * h * k * np.sin(k * z), 0.0
+        )
+
+    def describe(self) -> str:
+        """Return the feature in words (mm), e.g. "a bead 1 mm high and 5 mm wide at s = 800 mm"."""
+        return (
+            f"a {self.kind} {self.height_m * 1e3:g} mm {'deep' if self.kind == 'dent' else 'high'} and "
+            f"{self.width_m * 1e3:g} mm wide at s = {self.at_m * 1e3:g} mm"
+        )
+
+
 class Deviations(FrozenModel):
     """Deviations of the real wall from its drawing (all optional; SI; seeded).
 
@@ -60,6 +98,8 @@ class Deviations(FrozenModel):
     step_at, step_height : float
         A step in the wall at arc length ``step_at`` [m] of height ``step_height`` [m] (e.g. a
         weld seam), spread over ``step_width`` [m] (at least 0.1 mm). 0 height: off.
+    features : list of Feature
+        Small sharp features at stated places (:class:`Feature`): weld beads, nubs, dents.
     offset_x, offset_y, tilt : float
         Mounting error: shift [m] and rotation [rad] of the whole part.
     seed : int
@@ -74,6 +114,7 @@ class Deviations(FrozenModel):
     step_at: float = Field(0.0, ge=0, le=20.0, allow_inf_nan=False)
     step_height: float = Field(0.0, ge=-0.05, le=0.05, allow_inf_nan=False)
     step_width: float = Field(0.001, ge=1e-4, le=1.0, allow_inf_nan=False)
+    features: tuple[Feature, ...] = Field((), max_length=100)
     offset_x: float = Field(0.0, ge=-0.1, le=0.1, allow_inf_nan=False)
     offset_y: float = Field(0.0, ge=-0.1, le=0.1, allow_inf_nan=False)
     tilt: float = Field(0.0, ge=-0.5, le=0.5, allow_inf_nan=False)
@@ -120,6 +161,14 @@ class Deviations(FrozenModel):
                 return h * smooth, h * 6 * z * (1 - z) * dz
 
             parts.append(step)
+        if self.features:
+            for i, f in enumerate(self.features):
+                if f.at_m > surface.length:
+                    raise ParameterError(
+                        f"features[{i}].at_m", f.at_m, f"lies beyond the wall ({surface.length:g} m long)"
+                    )
+                parts.append(f.offset)
+            surface = _refined(surface, self.features)
         out = surface
         if parts:
 
@@ -136,3 +185,14 @@ class Deviations(FrozenModel):
         if self.offset_x or self.offset_y or self.tilt:
             out = mount_error(out, (self.offset_x, self.offset_y), self.tilt)
         return out
+
+
+def _refined(surface: Surface, features: tuple[Feature, ...]) -> Surface:
+    """Return ``surface`` with vertices every FEATURE_SPACING across each feature and a width
+    either side (its own vertices kept), so that its edges are drawn sharp."""
+    extra = [
+        np.arange(max(0.0, f.at_m - f.width_m), min(surface.length, f.at_m + f.width_m), FEATURE_SPACING)
+        for f in features
+    ]
+    s = np.unique(np.concatenate([surface.s, *extra]))
+    return surface.with_vertices(surface.point(s), surface.tangent(s))

@@ -154,38 +154,28 @@ def plan_job(scenario: Scenario, drawing: Path | None = None) -> tuple[PathPlan,
     return plan, path
 
 
-def check_workpiece(
-    scenario: Scenario,
-    drawing: Path | None = None,
-    actual_surface: Surface | None = None,
-    actual_source: str = "--actual-surface",
-) -> tuple[PathPlan, Path]:
+def check_workpiece(scenario: Scenario, drawing: Path | None = None) -> tuple[PathPlan, Path]:
     """Return :func:`plan_job`'s plan and path after checking, before any work, that the tool can
-    reach the drawing and the real wall where the pass will touch it: the drawn path's points,
-    and the real wall's points nearest them (``actual_surface``, or the drawing with
-    ``[deviations]``), every 5 mm, the tool normal to the wall. Raises :class:`ParameterError`
-    naming the wall (``actual_source`` for a real wall given), the point and the joint's limit."""
+    reach the drawing: the drawn path's points every 5 mm, the tool normal to the wall. Raises
+    :class:`ParameterError` naming the drawing, the point and the joint's limit.
+
+    The real wall is not checked: the robot does not know it, and what it cannot reach there
+    (a nub, a bead, a wall other than drawn) it finds in the run, as a cell would, where the
+    supervisor stops it (exit 3) or it polishes over it."""
     plan, path = plan_job(scenario, drawing)
     surface = Surface.from_path(path, name="drawing")
     s = np.linspace(0.0, surface.length, max(2, math.ceil(surface.length / 0.005) + 1))
     drawn = surface.point(s)
-    real = actual_surface if actual_surface is not None else scenario.deviations.apply(surface)
-    s_real, touched, _ = real.closest(drawn)
-    for what, pts, gamma in (
-        ("shell" if drawing is None else "workpiece.drawing", drawn, surface.gamma(s)),
-        (actual_source if actual_surface is not None else "deviations", touched, real.gamma(s_real)),
-    ):
-        wall = "the drawn wall" if pts is drawn else "the real wall"
-        try:
-            inverse_kinematics(scenario.robot, pts[:, 0], pts[:, 1], gamma)
-        except UnreachableError as exc:
-            i = exc.index or 0
-            x, y = pts[i]
-            raise ParameterError(
-                what,
-                f"{wall} at s = {s[i] * 1e3:.0f} mm (x = {x * 1e3:.1f}, y = {y * 1e3:.1f} mm)",
-                f"is out of the arm's reach, the tool normal to it: {str(exc).split(': ', 1)[1]}",
-            ) from None
+    try:
+        inverse_kinematics(scenario.robot, drawn[:, 0], drawn[:, 1], surface.gamma(s))
+    except UnreachableError as exc:
+        i = exc.index or 0
+        x, y = drawn[i]
+        raise ParameterError(
+            "shell" if drawing is None else "workpiece.drawing",
+            f"the drawn wall at s = {s[i] * 1e3:.0f} mm (x = {x * 1e3:.1f}, y = {y * 1e3:.1f} mm)",
+            f"is out of the arm's reach, the tool normal to it: {str(exc).split(': ', 1)[1]}",
+        ) from None
     return plan, path
 
 
@@ -337,7 +327,9 @@ def run_pass(
             ap.max_landing_s,
             ap.overrun_m,
         ),
-        retract=RetractParams(rt.distance_m, rt.speed_m_s, rt.accel_m_s2, rt.jerk_m_s3, rt.hold_s),
+        retract=RetractParams(
+            rt.distance_m, rt.speed_m_s, rt.accel_m_s2, rt.jerk_m_s3, rt.hold_s, rt.stop_accel_m_s2
+        ),
         limits=_limits(scenario, real),
         deputy=deputy,
         force_profile=force_profile,

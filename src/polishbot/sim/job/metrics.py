@@ -32,6 +32,8 @@ class Measured(Protocol):
     @property
     def real_wall(self) -> Surface | None: ...
     @property
+    def drawing(self) -> Surface | None: ...
+    @property
     def scan(self) -> Any: ...
     @property
     def steps(self) -> Any: ...
@@ -106,7 +108,7 @@ def job_metrics(res: Measured, polish_time: float) -> tuple[dict[str, Any], tupl
         prof_max = units.m_to_mm(float(np.max(dist)))
     metrics = {
         "status": log.status,
-        "abort_reason": reason.as_dict() if reason is not None else None,
+        "abort_reason": None if reason is None else {**reason.as_dict(), **_wall_at_stop(res, reason.s)},
         "cycle_time_s": float(len(log.t) * dt) + (scan_time or 0.0),
         "scan_time_s": scan_time,
         "profile_error_rms_mm": prof_rms,
@@ -208,3 +210,25 @@ def _faults(res: Measured) -> dict[str, int]:
     out["force_excursion"] = _episodes(after_settle & (np.abs(fn - fd) > 0.5 * fd))
     out["saturation"] = _episodes(log.saturated)
     return out
+
+
+def _wall_at_stop(res: Measured, s: float) -> dict[str, float]:
+    """Return where a stopped job met the real wall: within two tool radii of the path's arc
+    length ``s`` [m], the place where the real wall stands farthest off the drawing (``wall_s_mm``,
+    along the drawing's meridian) and by how much, along the drawing's normal (``wall_offset_mm``:
+    + toward the tool, a bead or a nub; − into the wall, a dent), and how much of the meridian
+    the pass left (``unpolished_mm``). Empty without a drawing and a real wall."""
+    drawn, real = res.drawing, res.real_wall
+    if drawn is None or real is None:
+        return {}
+    reach = 2.0 * res.scenario.robot.r
+    ends = drawn.point(np.array([max(0.0, s - reach), min(drawn.length, s + reach)]))
+    lo, hi = np.sort(real.closest(ends)[0])
+    pts = real.point(np.linspace(lo, hi, 801))
+    off = drawn.signed_distance(pts)
+    k = int(np.argmax(np.abs(off)))
+    return {
+        "wall_s_mm": units.m_to_mm(float(drawn.closest(pts[k])[0])),
+        "wall_offset_mm": units.m_to_mm(float(off[k])),
+        "unpolished_mm": units.m_to_mm(max(0.0, drawn.length - s)),
+    }

@@ -337,13 +337,17 @@ class ApproachConfig(FrozenModel):
 
 
 class RetractConfig(FrozenModel):
-    """How the tool leaves the wall at the end or on an abort (SI)."""
+    """How the tool leaves the wall at the end or on an abort (SI): along its normal on an S-curve,
+    then a hold; on an abort the feed meanwhile comes to rest along the plan at
+    ``stop_accel_m_s2``, a controlled stop, faster than the planner's ``amax_m_s2`` (which is the
+    path's smoothness, not what the arm can do)."""
 
     distance_m: float = Field(0.02, gt=0, le=0.5, allow_inf_nan=False)
     speed_m_s: float = Field(0.05, gt=0, le=1.0, allow_inf_nan=False)
     accel_m_s2: float = Field(1.0, gt=0, le=10.0, allow_inf_nan=False)
     jerk_m_s3: float = Field(100.0, gt=0, le=1e4, allow_inf_nan=False)
     hold_s: float = Field(0.05, ge=0, le=10.0, allow_inf_nan=False)
+    stop_accel_m_s2: float = Field(5.0, gt=0, le=100.0, allow_inf_nan=False)
 
 
 class SimulationConfig(FrozenModel):

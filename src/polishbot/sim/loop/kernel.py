@@ -92,7 +92,7 @@ CONFIG = layout(
     Field("max_landing", "s", "the longest landing"),
     Field("overrun", "m", "how far past the expected wall the approach looks"),
     Field("has_retract", "", "a retract ends the pass", "bool"),
-    Field("retract_accel", "m/s²", "the feed's deceleration in the retract"),
+    Field("retract_accel", "m/s²", "the feed's deceleration in an abort's retract"),
     Field("n_retract", "", "the retract's samples", "i8"),
     Field("has_sense", "", "the sensors are in the loop", "bool"),
     Field("correct", "", "the sensed offset moves the planned point", "bool"),

@@ -60,14 +60,16 @@ class ApproachParams:
 class RetractParams:
     """How the tool leaves the wall (SI): ``distance`` along the normal on an S-curve of
     ``speed``, ``accel`` and ``jerk``, then ``hold`` [s] at rest. If the feed was moving (an
-    abort), it is brought to rest along the plan at ``accel`` meanwhile, so that the arm is not
-    stopped dead against a curving wall."""
+    abort), it is brought to rest along the plan at ``stop_accel`` meanwhile, so that the arm is
+    not stopped dead against a curving wall, nor carried far along it onto what stopped it (a
+    bead's flank)."""
 
     distance: float = 0.02
     speed: float = 0.05
     accel: float = 1.0
     jerk: float = 100.0
     hold: float = 0.05
+    stop_accel: float = 5.0
 
 
 def retract_profile(params: RetractParams, dt: float) -> npt.NDArray[np.float64]:

@@ -153,7 +153,7 @@ def run_closed_loop(
         n_traj=n_traj, k_max=n_traj + 10**7, has_retract=float(retract is not None),
         n_retract=len(retract_pos), has_supervisor=float(limits is not None),
         joint_mode=JOINT_CONTROL.index(joint_control), has_profile=float(force_profile is not None),
-        resync=10, mode_slot=spec(reg.state).start("mode"), n_modes=len(reg.modes),
+        resync=plant.resync, mode_slot=spec(reg.state).start("mode"), n_modes=len(reg.modes),
         every=sensing.estimate_every if sensing is not None else 1,
         has_force_sensor=float(force_sensor is not None), has_encoders=float(encoders is not None),
     )  # fmt: skip
@@ -171,7 +171,7 @@ def run_closed_loop(
         )
         K[lk.CONFIG.max_landing], K[lk.CONFIG.overrun] = a.max_landing_s, a.overrun
     if retract is not None:
-        K[lk.CONFIG.retract_accel] = retract.accel
+        K[lk.CONFIG.retract_accel] = retract.stop_accel
     S = new(
         lk.LOOP, phase=APPROACH if approach is not None else POLISH, touched=float(approach is None),
         touched_at=-1e9, g_tool=float(gam[0]), q_last=q0t, ref23=q0t[1:], observed=float(plant.observed),

@@ -11,8 +11,9 @@ wrist's link (θ3's generalized force): friction is taken at the contact point
 
 Per evaluation: the tool centre and its Jacobian from four sines and cosines, the wall's nearest
 point by a walk that starts at the previous one (the tool moves a fraction of a millimetre per
-step; every ``RESYNC_EVERY`` observations, or after a walk longer than ``MAX_WALK`` segments,
-from the nearest vertex by brute force), the contact and wall-mode forces, and the generated
+step; every ``RESYNC_EVERY`` observations, every observation on a wall sharper than the tool
+(:func:`resync_every`), or after a walk longer than ``MAX_WALK`` segments, from the nearest
+vertex by brute force), the contact and wall-mode forces, and the generated
 ``forward_terms`` (:mod:`polishbot.robot._dynamics_generated`) with a closed-form 3×3 solve.
 
 Distance: d is the projection (c − q)·n̂ of the centre on the normal interpolated at its nearest
@@ -61,6 +62,7 @@ __all__ = [
     "contact_at",
     "non_finite",
     "observe",
+    "resync_every",
 ]  # fmt: skip
 
 Array = npt.NDArray[np.float64]
@@ -68,6 +70,20 @@ Array = npt.NDArray[np.float64]
 MAX_WALK = 64
 #: Observations (control samples) between two restarts of the walk from the nearest vertex.
 RESYNC_EVERY = 10
+
+
+def resync_every(vertices: Array, tangents: Array, r: float) -> int:
+    """Return the observations between two searches of the nearest wall point afresh: every one
+    on a wall that bends anywhere more sharply than the tool (a curvature above 1/r, as at a weld
+    bead, a nub or a dent narrower than the tool): there a stretch of wall other than the one the
+    walk follows can come nearer within a sample, and found late, its penetration would enter the
+    force as a jump. :data:`RESYNC_EVERY` on a smoother wall."""
+    gamma = np.unwrap(np.arctan2(tangents[:, 1], tangents[:, 0]))
+    ds = np.hypot(*np.diff(vertices, axis=0).T)
+    kappa = np.abs(np.diff(gamma)) / np.maximum(ds, 1e-12)
+    return 1 if kappa.size and float(kappa.max()) > 1.0 / r else RESYNC_EVERY
+
+
 #: The rows of :func:`advance`'s scratch: the four stages' derivatives, the stage's state, the
 #: stage's motor forces as the actuators deliver them.
 WORK_ROWS = 6
@@ -518,6 +534,7 @@ class ArmPlant:
         self.vertices = np.ascontiguousarray(surface.vertices, dtype=np.float64)
         self.tangents = np.ascontiguousarray(surface.tangents, dtype=np.float64)
         self.hint = np.array([-1], dtype=np.int64)
+        self.resync = resync_every(self.vertices, self.tangents, robot.r)
         self.obs = new(OBS)
         self.observed = -1
         self._work = np.empty((WORK_ROWS, 8))
@@ -541,9 +558,10 @@ class ArmPlant:
 
     def observe(self, y: Any) -> tuple[float, float, float, float, float]:
         """Return (F_n [N], n̂_x, n̂_y, tool centre x, y [m]) at state y; ``obs`` then holds the
-        whole observation. Every ``RESYNC_EVERY`` calls the nearest point is searched afresh."""
+        whole observation. Every ``resync`` calls (:func:`resync_every`) the nearest point is
+        searched afresh."""
         self.observed += 1
-        exact = self.observed % RESYNC_EVERY == 0
+        exact = self.observed % self.resync == 0
         self._observe(
             self._state(y), self.params, self.inputs, self.law_params, self._fn(), self.vertices,
             self.tangents, self.hint, exact, self.obs,
