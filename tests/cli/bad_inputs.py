@@ -26,6 +26,7 @@ def _simulate(toml: str, *extra: str) -> tuple[list[str], Files]:
 
 # -- scenario TOML: every section, the classes NaN/inf, bool and string for a number, out of the
 # physical range at both ends, wrong length, cross-field rules, typos and broken TOML.
+_FEATURE = "[[deviations.features]]\nkind = '{kind}'\nat_m = {at}\nheight_m = {h}\nwidth_m = 0.005\n"
 SCENARIO = {
     "contact.stiffness bool": "[contact]\nstiffness = true\n",
     "contact.stiffness string": "[contact]\nstiffness = '5e4'\n",
@@ -120,6 +121,11 @@ SCENARIO = {
     "coverage.target missing": "[coverage]\nstrategy = 'spiral'\ntarget = 'nothere.csv'\n",
     "coverage.runout_phase_rad huge": "[coverage]\nrunout_phase_rad = 1e9\n",
     "coverage.target_interpolation unknown": "[coverage]\ntarget_interpolation = 'kriging'\n",
+    "deviations.features kind unknown": _FEATURE.format(kind="crack", at=0.8, h=0.001),
+    "deviations.features height negative": _FEATURE.format(kind="bead", at=0.8, h=-0.001),
+    "deviations.features beyond the wall": _FEATURE.format(kind="dent", at=9.0, h=0.001),
+    "deviations.features not a table": "[deviations]\nfeatures = [1, 2]\n",
+    "retract.stop_accel_m_s2 zero": "[retract]\nstop_accel_m_s2 = 0\n",
     "coverage.target_smoothing negative": "[coverage]\ntarget_smoothing = -1.0\n",
     "coverage.target_offset_max_mm zero": "[coverage]\ntarget_offset_max_mm = 0.0\n",
     "deputy.bandwidth_Hz huge": "[deputy]\nbandwidth_Hz = 1e9\n",

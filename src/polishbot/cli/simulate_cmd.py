@@ -198,6 +198,8 @@ def simulate(
     scenario, target = load_and_check_target(scenario, config_file, drawing)
     if scenario.workpiece.drawing != "unknown":
         check_drawing_in_reach(scenario, config_file, drawing, drawing_opt)
+    elif actual is None:
+        check_hidden_wall(scenario, config_file)
     what = (
         "full coverage, a spiral"
         if spiral
@@ -402,6 +404,21 @@ def load_scenario(config_file: Path | None, embedded: str | None) -> Any:
         return Scenario.from_mapping(read_toml(config_file), prefix=f"{config_file}: ")
     name = embedded or "default"
     return Scenario.from_toml_text(embedded_scenario_text(name), f"{name} scenario")
+
+
+def check_hidden_wall(scenario: Any, config_file: Path | None) -> None:
+    """Check, before any work, that the ``[deviations] features`` of an unknown drawing's hidden
+    wall (the ``[shell]`` with its deviations) lie on it."""
+    from polishbot.errors import ParameterError
+    from polishbot.planning import shell_inner_wall_path
+
+    sh = scenario.shell
+    try:
+        shell = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
+        scenario.deviations.check(shell.length)
+    except ParameterError as exc:
+        source = f"{config_file}: " if config_file is not None else ""
+        raise ParameterError(f"{source}deviations.{exc.field}", exc.value, exc.rule) from None
 
 
 def check_drawing_in_reach(

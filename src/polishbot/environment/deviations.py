@@ -130,6 +130,15 @@ class Deviations(FrozenModel):
             )
         return self
 
+    def check(self, length: float) -> None:
+        """Raise :class:`ParameterError` for a feature beyond a wall ``length`` [m] long (before
+        any work; :meth:`apply` checks it too)."""
+        for i, f in enumerate(self.features):
+            if f.at_m > length:
+                raise ParameterError(
+                    f"features[{i}].at_m", f.at_m, f"lies beyond the wall ({length:g} m long)"
+                )
+
     def apply(self, surface: Surface) -> Surface:
         """Return the deviated wall (the drawing ``surface`` is unchanged)."""
         rng = np.random.default_rng(self.seed)
@@ -162,12 +171,8 @@ class Deviations(FrozenModel):
 
             parts.append(step)
         if self.features:
-            for i, f in enumerate(self.features):
-                if f.at_m > surface.length:
-                    raise ParameterError(
-                        f"features[{i}].at_m", f.at_m, f"lies beyond the wall ({surface.length:g} m long)"
-                    )
-                parts.append(f.offset)
+            self.check(surface.length)
+            parts.extend(f.offset for f in self.features)
             surface = _refined(surface, self.features)
         out = surface
         if parts:

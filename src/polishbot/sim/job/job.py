@@ -163,6 +163,10 @@ def check_workpiece(scenario: Scenario, drawing: Path | None = None) -> tuple[Pa
     (a nub, a bead, a wall other than drawn) it finds in the run, as a cell would, where the
     supervisor stops it (exit 3) or it polishes over it."""
     plan, path = plan_job(scenario, drawing)
+    try:
+        scenario.deviations.check(path.length)
+    except ParameterError as exc:
+        raise ParameterError(f"deviations.{exc.field}", exc.value, exc.rule) from None
     surface = Surface.from_path(path, name="drawing")
     s = np.linspace(0.0, surface.length, max(2, math.ceil(surface.length / 0.005) + 1))
     drawn = surface.point(s)
