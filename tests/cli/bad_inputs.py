@@ -66,7 +66,6 @@ SCENARIO = {
     "deviations.waviness_amplitude huge": "[deviations]\nwaviness_amplitude = 1.0\n",
     "deviations.bumps huge": "[deviations]\nbumps = 100000000\n",
     "deviations.offset_y far": "[deviations]\noffset_y = 5.0\n",
-    "deviations.offset_y out of reach": "[deviations]\noffset_y = 0.08\n",
     "deviations.step_height huge": "[deviations]\nstep_height = -3.0\n",
     "planning.feed huge": "[planning]\nfeed_curved_m_s = 1e308\n",
     "planning.feed zero": "[planning]\nfeed_curved_m_s = 0.0\n",
@@ -165,10 +164,10 @@ CASES["simulate scenario: not UTF-8"][1]["job.toml"] = b"\xff\xfe\x00\x01garbage
 _add("simulate scenario: missing file", ["simulate", "--config", "nothere.toml", "--out", "run"])
 _add("simulate scenario: a folder", ["simulate", "--config", ".", "--out", "run"])
 _add("compare scenario: bad value", ["compare", "--config", "job.toml"], {"job.toml": "[robot]\nm1 = -1\n"})
-_add(
+_add(  # the drawing; a real wall out of reach is the world (tests/sim/test_wall_features.py)
     "compare scenario: out of reach",
     ["compare", "--config", "job.toml"],
-    {"job.toml": "[deviations]\noffset_y = 0.08\n"},
+    {"job.toml": "[shell]\nradius_m = 0.6\n"},
 )
 _add(
     "tune-force scenario: out of reach",

@@ -141,3 +141,29 @@ def test_a_wall_whose_waviness_stops_abruptly_at_the_pole_is_run(
     assert rc in (0, 3), capsys.readouterr().err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["force_peak_N"] <= 2.0 * BASE.control.desired_force_N
+
+
+def test_a_bead_given_as_a_measured_wall_keeps_its_shape(tmp_path: Path) -> None:
+    """The 1 × 5 mm bead written as --actual-surface every 0.25 mm: the wall read keeps vertices
+    as fine as the file's (not 1 mm, which would cut the bead into five chords), and the job
+    polishes over it as over the same bead of [deviations], within 2·F_d."""
+    from polishbot.io import load_real_wall
+
+    real = BASE.deviations.replace(features=(_bead(),)).apply(DRAWING)
+    csv = write_profile_csv(real, tmp_path / "w.csv", step=2.5e-4)
+    wall, _ = load_real_wall(csv)
+    assert float(np.median(np.diff(wall.s))) == pytest.approx(2.5e-4, rel=0.05)
+    at = DRAWING.point(0.8)
+    assert -float(wall.signed_distance(at)) == pytest.approx(-float(real.signed_distance(at)), abs=2e-5)
+    res = run_job(BASE, actual_surface=wall)
+    assert res.metrics["status"] == "completed" and res.metrics["force_peak_N"] <= 40.0
+
+
+def test_a_mount_error_past_the_arms_reach_is_run_not_refused(tmp_path: Path) -> None:
+    """The part mounted 80 mm off (a real wall the drawing does not describe): exit 0 or 3 with
+    the folder, never exit 2."""
+    cfg = tmp_path / "job.toml"
+    cfg.write_text("[deviations]\noffset_y = 0.08\n")
+    out = tmp_path / "run"
+    assert main(["simulate", "--config", str(cfg), "--out", str(out)]) in (0, 3)
+    assert (out / "summary.json").exists()

@@ -16,6 +16,9 @@ from polishbot.io.profile_csv import ProfileFileError, read_profile_table
 
 __all__ = ["Drawing", "load_drawing", "load_real_wall", "load_workpiece_drawing"]
 
+#: The finest vertex spacing of a real wall read from a file [m].
+REAL_WALL_SPACING_MIN = 1e-4
+
 
 @dataclass(frozen=True)
 class Drawing:
@@ -92,8 +95,13 @@ def load_real_wall(path: str | os.PathLike[str]) -> tuple[Surface, tuple[str, ..
         checked = check_profile(pts)
     except ProfileError as exc:
         raise ProfileFileError(f"{file}: {exc}") from None
+    # The wall's vertices as fine as the file's points (a weld bead measured every 0.25 mm keeps
+    # its shape), within [REAL_WALL_SPACING_MIN, 1 mm].
+    step = float(np.median(np.hypot(*np.diff(checked.points, axis=0).T)))
     try:
-        surface = Surface.from_points(checked.points, name=file.stem)
+        surface = Surface.from_points(
+            checked.points, spacing=min(1e-3, max(REAL_WALL_SPACING_MIN, step)), name=file.stem
+        )
     except ValueError as exc:
         raise ProfileFileError(f"{file}: {exc}") from None
     return surface, tuple(f"{file.name}: {n}" for n in checked.notes)
