@@ -115,3 +115,36 @@ def test_leftovers_of_a_dead_process_are_removed_of_a_live_one_kept_of_another_h
     again = tmp_path / f".run.partial-{host}_{_dead_pid()}-00000001"
     again.mkdir()
     assert any("was killed" in n for n in atomic.leftovers(tmp_path, remove=False)) and again.exists()
+
+
+def test_a_full_disk_met_by_a_writer_that_names_no_file_is_named_by_the_folder(tmp_path: Path) -> None:
+    """pyarrow, or a writer thread, raises ENOSPC without a file name: the folder's path is put
+    on it (the CLI's one line names it, exit 4), and nothing is left."""
+    import errno
+
+    target = tmp_path / "run"
+    with pytest.raises(OSError) as err, atomic.atomic_directory(target) as tmp:
+        (tmp / "a.txt").write_text("x")
+        raise OSError(errno.ENOSPC, "No space left on device")
+    assert err.value.errno == errno.ENOSPC and err.value.filename == str(target)
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_a_full_tmpfs_exits_4_naming_the_folder_and_leaves_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The issue's check on a real 1 MiB tmpfs, where this machine lets a test mount one."""
+    from polishbot.cli.main import main
+
+    tiny = tmp_path / "tiny"
+    tiny.mkdir()
+    mount = ["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(tiny)]
+    if subprocess.run(mount, capture_output=True, check=False).returncode:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        assert main(["simulate", "--out", str(tiny / "run")]) == 4
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert lines[-1] == f"polishbot: error: {tiny / 'run'}: No space left on device"
+        assert list(tiny.iterdir()) == []
+    finally:
+        subprocess.run(["umount", str(tiny)], check=False)

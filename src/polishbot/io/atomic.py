@@ -137,7 +137,8 @@ def atomic_directory(path: str | os.PathLike[str], overwrite: bool = False) -> I
     On any exception (also the CLI's SIGTERM and SIGINT, raised as exceptions) no folder named
     ``path`` is left behind: the temporary one is removed. After a hard kill it stays, hidden as
     ``.name.partial-<host>_<pid>-*``, until :func:`leftovers` finds it. With ``overwrite``, an
-    existing folder at ``path`` is replaced.
+    existing folder at ``path`` is replaced. An :class:`OSError` that names no file (a full disk
+    met by a writer that does not say where) is raised again naming ``path``.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -154,6 +155,11 @@ def atomic_directory(path: str | os.PathLike[str], overwrite: bool = False) -> I
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.replace(tmp, target)
+    except OSError as exc:
+        _remove_tree(tmp)
+        if exc.errno is not None and exc.filename is None:  # a writer that did not say where
+            raise type(exc)(exc.errno, exc.strerror or str(exc), str(target)) from exc
+        raise
     except BaseException:
         _remove_tree(tmp)
         raise
