@@ -15,7 +15,7 @@ covers the surface (RMS and largest, % of the mean), the uncovered area, and, wi
 spiral planned and run to it: its removal against the map's target where the data covers it
 (the issue's acceptance: within 5 % RMS).
 
-Run:  python tools/target_map_cases.py [--run] [--out FOLDER]
+Run:  python tools/target_map_cases.py [--run] [--out FOLDER] [--shapes ...] [--cloud-points N]
 """
 
 from __future__ import annotations
@@ -51,8 +51,9 @@ def form_error_um(s: np.ndarray, phi: np.ndarray, length: float) -> np.ndarray:
     return 0.2 * (1.0 + 0.125 * np.cos(4.0 * math.pi * s / length) + 0.125 * np.sin(2.0 * phi))
 
 
-def write_shape(shape: str, sc: Scenario, file: Path) -> Path:
-    """Write the form error as ``shape`` to ``file`` (see the module) and return it."""
+def write_shape(shape: str, sc: Scenario, file: Path, cloud_points: int = 20000) -> Path:
+    """Write the form error as ``shape`` to ``file`` (see the module; the cloud of
+    ``cloud_points``) and return it."""
     sh = sc.shell
     wall = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
     length = wall.length
@@ -68,7 +69,7 @@ def write_shape(shape: str, sc: Scenario, file: Path) -> Path:
         phi = np.radians(np.arange(0.0, 360.0, 45.0))
         ss, pp = (a.ravel() for a in np.meshgrid(s, phi, indexing="ij"))
     elif shape == "cloud":
-        ss, pp = rng.uniform(0.0, length, 20000), rng.uniform(0.0, 2.0 * math.pi, 20000)
+        ss, pp = rng.uniform(0.0, length, cloud_points), rng.uniform(0.0, 2.0 * math.pi, cloud_points)
         xy = wall.point(ss)
         normal = np.column_stack([-wall.tangent(ss)[:, 1], wall.tangent(ss)[:, 0]])
         off = rng.normal(0.0, 5e-5, len(ss))
@@ -116,13 +117,14 @@ def main() -> None:
     ap.add_argument("--run", action="store_true", help="also plan and run the spiral to each map")
     ap.add_argument("--out", type=Path, help="keep the maps in this folder")
     ap.add_argument("--shapes", nargs="*", default=list(SHAPES), choices=SHAPES)
+    ap.add_argument("--cloud-points", type=int, default=20000, help="the cloud's size (20000)")
     args = ap.parse_args()
     sc = scenario()
     with tempfile.TemporaryDirectory() as tmp:
         folder = args.out or Path(tmp)
         folder.mkdir(parents=True, exist_ok=True)
         for shape in args.shapes:
-            file = write_shape(shape, sc, folder / f"{shape}.csv")
+            file = write_shape(shape, sc, folder / f"{shape}.csv", args.cloud_points)
             e = interpolation_error(sc, file)
             print(
                 f"{shape:<10} read in {e['read_s']:.2f} s; against the form error where covered, outside the pole caps: "

@@ -129,6 +129,13 @@ def _numbers(p: Path, rows: list[tuple[int, list[str]]], width: int) -> np.ndarr
         raise TargetFileError(f"{p}: the file holds no points")
     if len(rows) > MAX_POINTS:
         raise TargetFileError(f"{p}: {len(rows)} points, at most {MAX_POINTS}")
+    if all(len(row) == width for _, row in rows):
+        try:  # the fast path; a bad cell is found, with its line, below
+            out = np.array([row for _, row in rows], dtype=np.float64)
+            if np.all(np.isfinite(out)):
+                return out
+        except ValueError:
+            pass
     out = np.empty((len(rows), width))
     for k, (line, row) in enumerate(rows):
         if len(row) != width:

@@ -57,6 +57,8 @@ GLOBAL_RBF_MAX = 2000
 NEIGHBORS = 64
 #: The resampling's queries evaluated at once (memory).
 CHUNK = 20000
+#: The share of φ's period either side of the seam whose points the triangulation copies across.
+SEAM_BAND = 0.2
 
 
 def _nodes(length: float) -> tuple[Array, Array]:
@@ -176,12 +178,20 @@ def _triangulated(
     s: Array, phi: Array, rho: Array, s_nodes: Array, phi_nodes: Array, rho_nodes: Array
 ) -> npt.NDArray[np.bool_]:
     """Return which nodes (len(s_nodes), len(phi_nodes)) lie in a triangle of the data's Delaunay
-    triangulation in (s, ρ·φ), unrolled with a copy either side of φ's period, that is not a gap
-    (its longest edge at most GAP_FACTOR times the median triangle's)."""
+    triangulation in (s, ρ·φ), unrolled with the points near φ = 0 and 2π copied across the seam,
+    that is not a gap (its longest edge at most GAP_FACTOR times the median triangle's)."""
     from scipy.spatial import Delaunay, QhullError
 
+    # The points within a fifth of the period of φ = 0 and 2π copied across the seam.
     shift = 2.0 * math.pi
-    pts = np.concatenate([np.column_stack([s, rho * (phi + k * shift)]) for k in (-1, 0, 1)])
+    low, high = phi < SEAM_BAND * shift, phi > (1.0 - SEAM_BAND) * shift
+    pts = np.concatenate(
+        [
+            np.column_stack([s[high], rho[high] * (phi[high] - shift)]),
+            np.column_stack([s, rho * phi]),
+            np.column_stack([s[low], rho[low] * (phi[low] + shift)]),
+        ]
+    )
     try:
         tri = Delaunay(pts)
     except (QhullError, ValueError):
