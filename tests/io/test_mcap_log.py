@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from polishbot.io.mcap_log import Ros2Log, nanoseconds, stamp
-from polishbot.io.ros2_msgs import definition
+from polishbot.io.ros2_msgs import definition, schema_name
 
 ros2_writer = pytest.importorskip("mcap_ros2.writer")
 ros2_decoder = pytest.importorskip("mcap_ros2.decoder")
@@ -36,7 +36,7 @@ def _reference(messages: list[tuple[str, str, dict[str, Any], float]]) -> bytes:
     schemas: dict[str, Any] = {}
     for topic, type_name, msg, t in messages:
         if type_name not in schemas:
-            schemas[type_name] = w.register_msgdef(type_name, definition(type_name))
+            schemas[type_name] = w.register_msgdef(schema_name(type_name), definition(type_name))
         ns = round(t * 1e9)
         w.write_message(topic, schemas[type_name], msg, log_time=ns, publish_time=ns)
     w.finish()
@@ -178,7 +178,8 @@ def test_a_runs_log_is_what_mcap_ros2_encodes_of_its_own_decoding(tmp_path: Any)
     again: list[tuple[str, str, dict[str, Any], float]] = []
     raw = []
     for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
-        again.append((channel.topic, schema.name, decoded, message.log_time * 1e-9))
+        own = schema.name.replace("/msg/", "/")  # the file's pkg/msg/Type, this module's pkg/Type
+        again.append((channel.topic, own, decoded, message.log_time * 1e-9))
         raw.append((channel.topic, schema.name, message.log_time, message.data))
     assert len(raw) == sum(counts.values()) > 1000
     ref = list(_raw(_reference(again)))

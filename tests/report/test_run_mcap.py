@@ -30,18 +30,18 @@ feeds_m_s = [0.2, 0.3, 0.2]
 """
 
 SCHEMAS = {
-    "/robot_description": "std_msgs/String",
-    "/tf_static": "tf2_msgs/TFMessage",
-    "/tf": "tf2_msgs/TFMessage",
-    "/joint_states": "sensor_msgs/JointState",
-    "/tool/wrench": "geometry_msgs/WrenchStamped",
-    "/rangefinder_1/range": "sensor_msgs/Range",
-    "/rangefinder_2/range": "sensor_msgs/Range",
-    "/rangefinder_3/range": "sensor_msgs/Range",
-    "/rangefinders/beams": "visualization_msgs/MarkerArray",
-    "/walls": "visualization_msgs/MarkerArray",
-    "/removal": "visualization_msgs/MarkerArray",
-    "/force_control/mode": "std_msgs/String",
+    "/robot_description": "std_msgs/msg/String",
+    "/tf_static": "tf2_msgs/msg/TFMessage",
+    "/tf": "tf2_msgs/msg/TFMessage",
+    "/joint_states": "sensor_msgs/msg/JointState",
+    "/tool/wrench": "geometry_msgs/msg/WrenchStamped",
+    "/rangefinder_1/range": "sensor_msgs/msg/Range",
+    "/rangefinder_2/range": "sensor_msgs/msg/Range",
+    "/rangefinder_3/range": "sensor_msgs/msg/Range",
+    "/rangefinders/beams": "visualization_msgs/msg/MarkerArray",
+    "/walls": "visualization_msgs/msg/MarkerArray",
+    "/removal": "visualization_msgs/msg/MarkerArray",
+    "/force_control/mode": "std_msgs/msg/String",
 }
 
 

@@ -93,13 +93,15 @@ class McapFile:
         self._record_into_chunk(schema)
         return int(schema.id)
 
-    def register_channel(self, topic: str, message_encoding: str, schema_id: int) -> int:
+    def register_channel(
+        self, topic: str, message_encoding: str, schema_id: int, metadata: dict[str, str] | None = None
+    ) -> int:
         """Return the new channel's id."""
         from mcap.records import Channel
 
         channel = Channel(
             id=len(self._channels) + 1, topic=topic, message_encoding=message_encoding, schema_id=schema_id,
-            metadata={},
+            metadata=dict(metadata or {}),
         )  # fmt: skip
         self._channels.append(channel)
         self._record_into_chunk(channel)

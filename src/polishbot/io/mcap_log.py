@@ -22,7 +22,7 @@ import numpy.typing as npt
 from polishbot import __version__
 from polishbot.io.cdr import CdrBuffer
 from polishbot.io.mcap_file import McapFile
-from polishbot.io.ros2_msgs import definition
+from polishbot.io.ros2_msgs import definition, qos_profiles, schema_name
 
 __all__ = ["MARKER", "Ros2Log", "nanoseconds", "stamp"]
 
@@ -74,9 +74,12 @@ class Ros2Log:
         if channel is None:
             schema = self._schemas.get(type_name)
             if schema is None:
-                schema = self._w.register_schema(type_name, "ros2msg", definition(type_name).encode())
+                schema = self._w.register_schema(
+                    schema_name(type_name), "ros2msg", definition(type_name).encode()
+                )
                 self._schemas[type_name] = schema
-            channel = self._w.register_channel(topic, "cdr", schema)
+            qos = {"offered_qos_profiles": qos_profiles(topic)}
+            channel = self._w.register_channel(topic, "cdr", schema, qos)
             self._channels[topic] = channel
         return channel
 
@@ -307,7 +310,9 @@ class Ros2Log:
             for c in range(3):
                 buf.slot(f"p{p}{c}", "d")
                 values[f"p{p}{c}"] = points[:, p, c]
-        buf.put("I", 0).string("").string("").put("B", False)
+        buf.put("I", 0)  # no colors
+        _no_texture(buf)
+        buf.string("").string("").string("").put("I", 0).put("B", False)  # text, mesh, mesh_file
         return buf.fill(n, values)
 
 
@@ -322,7 +327,16 @@ def _marker(buf: CdrBuffer, mk: dict[str, Any]) -> None:
     buf.put("i", mk["lifetime"]["sec"]).put("I", mk["lifetime"]["nanosec"]).put("B", mk["frame_locked"])
     buf.put("I", len(mk["points"])).block("d", mk["points"])
     buf.put("I", len(mk["colors"])).block("f", mk["colors"])
-    buf.string(mk["text"]).string(mk["mesh_resource"]).put("B", mk["mesh_use_embedded_materials"])
+    _no_texture(buf)
+    buf.string(mk["text"]).string(mk["mesh_resource"])
+    buf.string("").put("I", 0)  # mesh_file: no file name, no data
+    buf.put("B", mk["mesh_use_embedded_materials"])
+
+
+def _no_texture(buf: CdrBuffer) -> None:
+    """Lay out a Marker's empty texture (Humble): texture_resource "", a CompressedImage with a
+    zero stamp, no frame, no format and no data, and no uv_coordinates."""
+    buf.string("").put("i", 0).put("I", 0).string("").string("").put("I", 0).put("I", 0)
 
 
 def _xyz(v: Sequence[float]) -> dict[str, float]:

@@ -1,13 +1,26 @@
-"""The ROS 2 message definitions the run's MCAP log uses (those of ROS 2 Humble), each with its
+"""The ROS 2 message definitions the run's MCAP log uses, those of ROS 2 Humble
+(:data:`DISTRIBUTION`; its ``common_interfaces`` :data:`COMMON_INTERFACES`), each with its
 dependencies in the concatenated form ``ros2 bag`` writes into an MCAP schema: the message's
 own text, then for each type it uses a separator line and ``MSG: package/Type`` with its text.
-No ROS installation is needed to write or read them (:mod:`polishbot.io.cdr` encodes the messages;
-mcap-ros2-support, in the tests, decodes them from these).
+The schema's name is ``package/msg/Type`` (:func:`schema_name`), and each channel carries the
+``offered_qos_profiles`` ``ros2 bag record`` would (:func:`qos_profiles`).
+
+No ROS installation is needed to write or read them (:mod:`polishbot.io.cdr` encodes the
+messages). The tests decode every message of a run with rosbags' own typestore for Humble and
+with Foxglove's TypeScript readers, not with these texts.
 """
 
 from __future__ import annotations
 
-__all__ = ["definition"]
+__all__ = ["COMMON_INTERFACES", "DISTRIBUTION", "LATCHED", "definition", "qos_profiles", "schema_name"]
+
+#: The ROS 2 distribution whose message definitions these are, and its common_interfaces: the
+#: layouts of Humble's releases (from 4.2.0), as rosbags 0.11's ROS2_HUMBLE typestore holds them
+#: (tests/io/test_ros2_conformance.py checks every text against it).
+DISTRIBUTION = "humble"
+COMMON_INTERFACES = "4.2.0"
+#: The topics published once and kept for late subscribers (transient local, "latched").
+LATCHED = frozenset({"/tf_static", "/robot_description", "/walls"})
 
 _SEP = "=" * 80
 
@@ -44,8 +57,13 @@ _TEXT = {
         "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\n"
         "geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\n"
         "builtin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\n"
-        "std_msgs/ColorRGBA[] colors\nstring text\nstring mesh_resource\nbool mesh_use_embedded_materials\n"
+        "std_msgs/ColorRGBA[] colors\nstring texture_resource\nsensor_msgs/CompressedImage texture\n"
+        "UVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\nMeshFile mesh_file\n"
+        "bool mesh_use_embedded_materials\n"
     ),
+    "sensor_msgs/CompressedImage": "std_msgs/Header header\nstring format\nuint8[] data\n",
+    "visualization_msgs/UVCoordinate": "float32 u\nfloat32 v\n",
+    "visualization_msgs/MeshFile": "string filename\nuint8[] data\n",
     "visualization_msgs/MarkerArray": "Marker[] markers\n",
 }
 
@@ -67,7 +85,11 @@ _USES = {
         "std_msgs/ColorRGBA",
         "builtin_interfaces/Duration",
         "geometry_msgs/Point",
+        "sensor_msgs/CompressedImage",
+        "visualization_msgs/UVCoordinate",
+        "visualization_msgs/MeshFile",
     ),
+    "sensor_msgs/CompressedImage": ("std_msgs/Header",),
     "visualization_msgs/MarkerArray": ("visualization_msgs/Marker",),
 }
 
@@ -89,3 +111,28 @@ def definition(name: str) -> str:
     parts = [_TEXT[name]]
     parts += [f"{_SEP}\nMSG: {dep}\n{_TEXT[dep]}" for dep in order]
     return "".join(parts)
+
+
+def schema_name(name: str) -> str:
+    """Return the schema's name as ROS 2 writes it, ``package/msg/Type``, for ``package/Type``."""
+    if name not in _TEXT:
+        raise KeyError(f"no definition of {name!r}")
+    package, type_ = name.split("/")
+    return f"{package}/msg/{type_}"
+
+
+#: rmw's "infinite" duration, as rosbag2 writes it.
+_FOREVER = "    sec: 2147483647\n    nsec: 4294967295\n"
+
+
+def qos_profiles(topic: str) -> str:
+    """Return the channel's ``offered_qos_profiles`` as ``ros2 bag record`` writes it: one
+    publisher's profile in rosbag2's YAML (rmw's enums: history 3 unknown with depth 0,
+    reliability 1 reliable, durability 1 transient local for the :data:`LATCHED` topics and 2
+    volatile for the others, liveliness 1 automatic, the durations infinite)."""
+    durability = 1 if topic in LATCHED else 2
+    return (
+        f"- history: 3\n  depth: 0\n  reliability: 1\n  durability: {durability}\n"
+        f"  deadline:\n{_FOREVER}  lifespan:\n{_FOREVER}  liveliness: 1\n"
+        f"  liveliness_lease_duration:\n{_FOREVER}  avoid_ros_namespace_conventions: false"
+    )

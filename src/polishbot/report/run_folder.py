@@ -3,7 +3,8 @@
 Contents: ``scenario.toml`` (the resolved scenario, with the version and the seed; reloadable),
 ``summary.json`` (the metrics, units in the keys), ``timeseries.csv`` and
 ``timeseries.parquet`` (units in the column names), ``run.mcap`` (the run as a ROS 2 log, for
-Foxglove: :mod:`polishbot.report.run_mcap`), the PNG figures and ``report.html`` (self-contained,
+Foxglove: :mod:`polishbot.report.run_mcap`) with ``metadata.yaml`` (so that the folder is a
+rosbag2 bag: :mod:`polishbot.io.rosbag2`), the PNG figures and ``report.html`` (self-contained,
 with an animated view of the job). The folder appears only when complete: it is built beside
 its place and renamed into it, so a run killed midway leaves no half-written folder.
 """
@@ -20,6 +21,7 @@ import numpy as np
 
 from polishbot import __version__, units
 from polishbot.io import atomic_directory
+from polishbot.io.rosbag2 import write_bag_metadata
 from polishbot.io.tables import arrow_table, write_table_csv, write_table_parquet
 from polishbot.layout import spec
 from polishbot.report.animation import animation_data, animation_html
@@ -156,6 +158,7 @@ def write_scan_abort_folder(out: str | os.PathLike[str], scenario: Scenario, sum
         (tmp / "scenario.toml").write_text(toml_text, encoding="utf-8")
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
         write_description_mcap(tmp / "run.mcap", scenario)
+        write_bag_metadata(tmp / "run.mcap")
         (tmp / "report.html").write_text(html_report(title, summary, {}, toml_text, [note]), encoding="utf-8")
     return target
 
@@ -255,6 +258,7 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
         for name, png in pngs.items():
             (tmp / name).write_bytes(png)
         write_run_mcap_file(tmp / "run.mcap", result)
+        write_bag_metadata(tmp / "run.mcap")
         extra = {"Passes": pass_table(result)} if isinstance(result, CoverageResult) else None
         report = html_report(title, metrics, pngs, toml_text, notes, CAPTIONS, extra, animation)
         (tmp / "report.html").write_text(report, encoding="utf-8")
