@@ -1,5 +1,7 @@
-"""The exported URDF against two loaders no one here wrote: Pinocchio's dynamics and yourdfpy's
-kinematics, and the workpiece mesh against the revolved profile's volume.
+"""The exported URDF against three loaders no one here wrote: Pinocchio's dynamics, yourdfpy's
+kinematics and MuJoCo's model of it, and the workpiece mesh against the revolved profile's
+volume. The URDF's physical additions (a small sphere's inertia on each point mass, the sensor
+mount's mass: ``added_mass_matrix``) are added to polishbot's M(q) in the Pinocchio check.
 
 Map (made explicit here, not taken from polishbot.io.urdf): URDF joints are relative, so
 q_urdf = (d1, θ2, θ3 − θ2) = T⁻¹ q, and the URDF's efforts are the motor forces (F1, u2, u3).
@@ -16,7 +18,7 @@ import numpy as np
 import pytest
 
 from polishbot.cli.main import main
-from polishbot.io.urdf import urdf_text
+from polishbot.io.urdf import added_mass_matrix, urdf_text
 from polishbot.robot import RobotParams, forward_kinematics, inverse_dynamics, mass_matrix, motor_forces
 from polishbot.sensing import ArrayGeometry, ArrayPose, sensor_poses
 
@@ -50,8 +52,10 @@ def test_pinocchio_on_the_urdf_gives_polishbots_mass_matrix_and_inverse_dynamics
         data = model.createData()
         iq, iv = _pin_indices(model)
         q, qd, qdd = random_states(rng, 20)
-        ours_tau = motor_forces(inverse_dynamics(p, q, qd, qdd))
-        ours_m = mass_matrix(p, q)
+        # The URDF's small spheres and the sensor mount's mass, added in polishbot's coordinates.
+        added = added_mass_matrix(p)
+        ours_tau = motor_forces(inverse_dynamics(p, q, qd, qdd) + qdd @ added.T)
+        ours_m = mass_matrix(p, q) + added
         for k in range(len(q)):
             qp, vp, ap = pin.neutral(model), np.zeros(model.nv), np.zeros(model.nv)
             qp[iq] = np.linalg.solve(T, q[k])
@@ -175,3 +179,48 @@ def test_export_urdf_bad_input_is_one_line_exit_2_and_writes_nothing(
     assert not (tmp_path / "arm_workpiece.stl").exists()
     assert main(["export", "urdf", str(file), "--force"]) == 0
     assert file.read_text(encoding="utf-8").startswith("<?xml")
+
+
+def test_mujoco_loads_the_export_as_it_is_with_polishbots_joints_masses_and_tool(tmp_path: Path) -> None:
+    """``polishbot export urdf`` then ``MjModel.from_xml_path`` on the file as written (the mesh
+    beside it, no <mujoco> block): the URDF's joints with their ranges, its total mass, the
+    deputy body's inertia about x intact, and the tool centre by MuJoCo's forward kinematics on
+    polishbot's at random joint angles to 1e-9 m (base_link turned +90° about x: (x, y) in the
+    arm's plane is (x, 0, y) in the world)."""
+    mujoco = pytest.importorskip("mujoco")
+    import xml.etree.ElementTree as ET
+
+    file = tmp_path / "cell.urdf"
+    assert main(["export", "urdf", str(file)]) == 0
+    root = ET.parse(file).getroot()
+    model = mujoco.MjModel.from_xml_path(str(file))
+    data = mujoco.MjData(model)
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(model.njnt)]
+    assert names == ["d1", "theta2", "theta3", "mount", "deputy"]
+    for j in root.iter("joint"):
+        limit = j.find("limit")
+        if j.get("type") in ("prismatic", "revolute"):
+            assert limit is not None
+            k = names.index(j.get("name"))
+            np.testing.assert_allclose(
+                model.jnt_range[k], [float(limit.get("lower")), float(limit.get("upper"))]
+            )
+    urdf_mass = sum(float(m.get("value")) for m in root.iter("mass"))
+    assert float(model.body_mass.sum()) == pytest.approx(urdf_mass, rel=1e-12)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_forward(model, data)
+    mujoco.mj_fullM(model, data, full)  # (MuJoCo 4's signature)
+    assert full[names.index("deputy"), names.index("deputy")] == pytest.approx(5.0, rel=1e-12)
+    p = RobotParams()
+    rng = np.random.default_rng(34)
+    wrist = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "wrist")
+    for _ in range(50):
+        q = np.array([rng.uniform(*p.d1_range), rng.uniform(*p.theta2_range), 0.0])
+        q[2] = q[1] + rng.uniform(-1.0, 1.0)
+        data.qpos[:] = 0.0
+        data.qpos[:3] = np.linalg.solve(T, q)
+        mujoco.mj_kinematics(model, data)
+        # The tool's fixed joint is fused into the wrist by MuJoCo: its centre is l3 along x.
+        tool = data.xpos[wrist] + data.xmat[wrist].reshape(3, 3) @ np.array([p.l3, 0.0, 0.0])
+        x, y = forward_kinematics(p, q).tool_centre
+        np.testing.assert_allclose(tool, [x, 0.0, y], atol=1e-9, rtol=0)

@@ -23,8 +23,16 @@ mount's position is its servo angle φ from the x axis (sensors 2 and 3 look alo
 deputy's the shell's angle about x. Each rangefinder's frame has its x axis along the beam, as
 ``sensor_msgs/Range`` wants.
 
-The masses are the model's point masses at the link ends, with no rotational inertia (as
-eqs. (2)–(4) lump them); the deputy carries the rotor's inertia about x. URDF has no gravity:
+The masses are the model's point masses at the link ends (as eqs. (2)–(4) lump them), each
+given the inertia of a small solid sphere of radius :data:`POINT_MASS_RADIUS` about its centre,
+so that every moving link is a body a physics engine accepts (MuJoCo refuses a zero inertia):
+that adds (2/5)·m·ρ² about z to the forearm's and the wrist's rotations (:func:`added_mass_matrix`;
+on the default arm 0.008 % and 0.2 % of M(q)'s diagonal there). The sensor mount, which
+polishbot does not model, is a :data:`MOUNT_MASS_KG` sphere of :data:`MOUNT_RADIUS_M` at its
+joint. The workpiece link carries the deputy body: its rotor and the shell as a thin-walled
+cylinder about x of the shell's radius and length, centred on the shell, its mass such that its
+inertia about x is the deputy's, ``inertia_kg_m2``, exactly (m·R²; about y and z
+m·(R²/2 + L²/12)). URDF has no gravity:
 with world z up, a loader's default (0, 0, −9.81) m/s² is polishbot's g = 9.81 m/s² along −y;
 for another ``g``, set it in the loader. The limits carry ranges, efforts and velocities
 (:class:`~polishbot.robot.RobotParams`); theta3's range is the box that holds the absolute
@@ -50,9 +58,13 @@ from polishbot.sensing import ArrayGeometry
 __all__ = [
     "JOINT_NAMES",
     "MOUNT_EFFORT_N_M",
+    "MOUNT_MASS_KG",
+    "MOUNT_RADIUS_M",
     "MOUNT_VELOCITY_RAD_S",
+    "POINT_MASS_RADIUS",
     "JointFrame",
     "UrdfFiles",
+    "added_mass_matrix",
     "joint_transforms",
     "urdf_joint_positions",
     "urdf_joints",
@@ -66,6 +78,11 @@ JOINT_NAMES = ("d1", "theta2", "theta3", "mount", "deputy")
 #: The mount servo's nominal limits (not modelled by polishbot's loop).
 MOUNT_EFFORT_N_M = 2.0
 MOUNT_VELOCITY_RAD_S = 10.0
+#: The radius [m] of the solid sphere whose inertia each point mass of the arm gets.
+POINT_MASS_RADIUS = 0.005
+#: The sensor mount's head, not in polishbot's model: a solid sphere [kg], [m].
+MOUNT_MASS_KG = 0.05
+MOUNT_RADIUS_M = 0.01
 
 
 def urdf_joint_positions(q: Any, mount_angle: Any = math.pi / 2, shell_angle: Any = 0.0) -> np.ndarray:
@@ -90,11 +107,30 @@ def _origin(parent: ET.Element, xyz: tuple[float, float, float], rpy: tuple[floa
     ET.SubElement(parent, "origin", xyz=_xyz(*xyz), rpy=_xyz(*rpy))
 
 
-def _inertial(link: ET.Element, mass: float, at: tuple[float, float, float], ixx: float = 0.0) -> None:
+def _sphere(mass: float, radius: float) -> tuple[float, float, float]:
+    """Return a solid sphere's principal inertias [kg·m²]."""
+    i = 0.4 * mass * radius * radius
+    return i, i, i
+
+
+def added_mass_matrix(params: RobotParams) -> np.ndarray:
+    """Return what the URDF's spheres add to polishbot's M(q) in its coordinates (d1, θ2, θ3
+    absolute): the forearm's and the wrist's sphere inertias about z on θ2 and θ3, and the sensor
+    mount's mass on d1 (it rides the big arm); constant in q."""
+    return np.diag(
+        [MOUNT_MASS_KG, _sphere(params.m2, POINT_MASS_RADIUS)[2], _sphere(params.m3, POINT_MASS_RADIUS)[2]]
+    )
+
+
+def _inertial(
+    link: ET.Element, mass: float, at: tuple[float, float, float],
+    inertia: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> None:  # fmt: skip
     el = ET.SubElement(link, "inertial")
     _origin(el, at, (0.0, 0.0, 0.0))
     ET.SubElement(el, "mass", value=_f(mass))
-    ET.SubElement(el, "inertia", ixx=_f(ixx), ixy="0", ixz="0", iyy="0", iyz="0", izz="0")
+    ixx, iyy, izz = inertia
+    ET.SubElement(el, "inertia", ixx=_f(ixx), ixy="0", ixz="0", iyy=_f(iyy), iyz="0", izz=_f(izz))
 
 
 def _visual(
@@ -145,8 +181,12 @@ def urdf_text(
     deputy_friction: float = 0.5,
     mesh_filename: str | None = None,
     name: str = "polishbot",
+    shell: tuple[float, float, float] = (0.313, 1.163, 0.5),
 ) -> str:
     """Return the URDF of the arm, its rangefinders and the deputy body (see the module).
+
+    ``shell``: the workpiece's radius, length along x and near pole's x [m], where the deputy
+    body's mass lies (:func:`shell_extent`).
 
     ``mesh_filename``: the workpiece's inner wall (an STL, :func:`workpiece_mesh_stl`), as the
     URDF should reference it (relative to the URDF's folder, or a ``package://`` or ``file://``
@@ -177,7 +217,7 @@ def urdf_text(
     _joint(robot, "world_to_base", "fixed", "world", "base_link", rpy=(math.pi / 2, 0.0, 0.0))
 
     big = ET.SubElement(robot, "link", name="big_arm")
-    _inertial(big, p.m1, (p.l1, 0.0, 0.0))
+    _inertial(big, p.m1, (p.l1, 0.0, 0.0), _sphere(p.m1, POINT_MASS_RADIUS))
     w = 0.04
     _visual(big, "box", {"size": _xyz(p.l1, w, w)}, (0.5 * p.l1, 0.0, 0.0), zero, "steel")
     _joint(
@@ -187,7 +227,7 @@ def urdf_text(
     )  # fmt: skip
 
     fore = ET.SubElement(robot, "link", name="forearm")
-    _inertial(fore, p.m2, (p.l2, 0.0, 0.0))
+    _inertial(fore, p.m2, (p.l2, 0.0, 0.0), _sphere(p.m2, POINT_MASS_RADIUS))
     fore_shape = {"radius": "0.015", "length": _f(p.l2)}
     _visual(fore, "cylinder", fore_shape, (0.5 * p.l2, 0.0, 0.0), along_x, "blue")
     _joint(
@@ -198,7 +238,7 @@ def urdf_text(
     )  # fmt: skip
 
     wrist = ET.SubElement(robot, "link", name="wrist")
-    _inertial(wrist, p.m3, (p.l3, 0.0, 0.0))
+    _inertial(wrist, p.m3, (p.l3, 0.0, 0.0), _sphere(p.m3, POINT_MASS_RADIUS))
     wrist_shape = {"radius": "0.012", "length": _f(p.l3)}
     _visual(wrist, "cylinder", wrist_shape, (0.5 * p.l3, 0.0, 0.0), along_x, "blue")
     lo3 = p.theta3_range[0] - p.theta2_range[1]
@@ -224,7 +264,8 @@ def urdf_text(
         xyz=(p.l1 + g.sensor1_x, g.b, 0.0), rpy=(0.0, 0.0, math.pi / 2),
     )  # fmt: skip
     mount = ET.SubElement(robot, "link", name="sensor_mount")
-    _visual(mount, "sphere", {"radius": "0.01"}, zero, zero, "sensor")
+    _inertial(mount, MOUNT_MASS_KG, zero, _sphere(MOUNT_MASS_KG, MOUNT_RADIUS_M))
+    _visual(mount, "sphere", {"radius": _f(MOUNT_RADIUS_M)}, zero, zero, "sensor")
     _joint(
         robot, "mount", "revolute", "big_arm", "sensor_mount", xyz=(p.l1 + g.l0, g.a, 0.0),
         axis=(0.0, 0.0, 1.0),
@@ -241,8 +282,12 @@ def urdf_text(
         )  # fmt: skip
 
     wp = ET.SubElement(robot, "link", name="workpiece")
-    # The deputy's rotor and shell about x; their mass is carried by the frame (base_link).
-    _inertial(wp, 0.0, zero, ixx=deputy_inertia)
+    # The deputy's rotor and shell: a thin-walled cylinder about x whose inertia about x is the
+    # deputy's (see the module).
+    rad, length, x0 = shell
+    m_wp = deputy_inertia / (rad * rad)
+    i_side = m_wp * (0.5 * rad * rad + length * length / 12.0)
+    _inertial(wp, m_wp, (x0 + 0.5 * length, 0.0, 0.0), (deputy_inertia, i_side, i_side))
     if mesh_filename is not None:
         _visual(wp, "mesh", {"filename": mesh_filename}, zero, zero, "shell")
     _joint(
@@ -359,3 +404,11 @@ def joint_transforms(joint: JointFrame, position: Any) -> tuple[np.ndarray, np.n
     if joint.kind == "prismatic":
         return xyz + pos[:, None] * origin.apply(axis), quat
     return xyz.copy(), quat
+
+
+def shell_extent(points: Any) -> tuple[float, float, float]:
+    """Return (largest radius, length along x, smallest x) [m] of a drawing's profile points
+    (n, 2) [m], for :func:`urdf_text`'s ``shell``."""
+    p = np.asarray(points, dtype=np.float64)
+    x = p[:, 0]
+    return float(np.max(np.abs(p[:, 1]))), float(np.max(x) - np.min(x)), float(np.min(x))

@@ -44,7 +44,15 @@ import numpy as np
 from polishbot import __version__
 from polishbot.geometry.revolve import revolve_profile, thin_polyline
 from polishbot.io.mcap_log import Ros2Log
-from polishbot.io.urdf import JOINT_NAMES, joint_transforms, urdf_joint_positions, urdf_joints, urdf_text
+from polishbot.io.urdf import (
+    JOINT_NAMES,
+    joint_transforms,
+    shell_extent,
+    urdf_joint_positions,
+    urdf_joints,
+    urdf_text,
+)
+from polishbot.planning import shell_inner_wall_path
 from polishbot.sensing.array import READING
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
@@ -84,6 +92,8 @@ def robot_description(result: JobResult | CoverageResult | Scenario) -> str:
     """Return the URDF of the run's robot (no mesh file: the workpiece is drawn by /walls)."""
     sc = result if isinstance(result, Scenario) else result.scenario
     d = sc.deputy
+    sh = sc.shell
+    wall = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
     return urdf_text(
         sc.robot,
         sc.sensing.geometry,
@@ -91,6 +101,7 @@ def robot_description(result: JobResult | CoverageResult | Scenario) -> str:
         deputy_torque_max=d.torque_max_N_m,
         deputy_speed_max=d.speed_max_rad_s,
         deputy_friction=d.friction_N_m_s,
+        shell=shell_extent(wall.point(np.linspace(0.0, wall.length, 256))),
     )
 
 
