@@ -9,6 +9,7 @@ scipy's rotations, the force against the normal force and Coulomb's bound.
 from __future__ import annotations
 
 import io
+import json
 import math
 from collections import defaultdict
 from pathlib import Path
@@ -42,6 +43,9 @@ SCHEMAS = {
     "/walls": "visualization_msgs/msg/MarkerArray",
     "/removal": "visualization_msgs/msg/MarkerArray",
     "/force_control/mode": "std_msgs/msg/String",
+    "/force_control/normal_force": "std_msgs/msg/Float64",
+    "/force_control/set_point": "std_msgs/msg/Float64",
+    "/path_error": "std_msgs/msg/Float64",
 }
 
 
@@ -190,6 +194,41 @@ def test_one_range_message_per_reading_inf_without_an_echo(
         np.testing.assert_allclose(
             [m.log_time_ns * 1e-9 for m in msgs], mine[:, READING.delivered], atol=1e-9
         )
+
+
+def test_the_force_its_set_point_and_the_path_error_are_the_logs(
+    job: JobResult, messages: dict[str, list[Any]]
+) -> None:
+    """At 100 Hz, as /joint_states: the log's F_n, F_ref and path error at the same samples."""
+    log = job.log
+    for topic, column in (
+        ("/force_control/normal_force", log.normal_force),
+        ("/force_control/set_point", log.force_ref),
+        ("/path_error", log.path_error),
+    ):
+        got = messages[topic]
+        assert len(got) == len(messages["/joint_states"])
+        times = np.array([m.log_time_ns for m in got]) * 1e-9
+        k = np.clip(np.searchsorted(log.t, times - 1e-9), 0, len(log.t) - 1)
+        np.testing.assert_array_equal([m.ros_msg.data for m in got], column[k])
+
+
+def test_the_foxglove_layout_shows_topics_the_file_has(mcap_bytes: bytes) -> None:
+    """Every panel the layout's tree names is configured, and every topic its panels read is a
+    channel of run.mcap."""
+    from polishbot.report.run_mcap import foxglove_layout
+
+    layout = json.loads(json.dumps(foxglove_layout()))
+    tree = json.dumps(layout["layout"])
+    for panel in layout["configById"]:
+        assert f'"{panel}"' in tree
+    topics = {m.channel.topic for m in reader.read_ros2_messages(io.BytesIO(mcap_bytes))}
+    used = set()
+    for cfg in layout["configById"].values():
+        used |= {p["value"].split(".")[0] for p in cfg.get("paths", [])}
+        used |= set(cfg.get("topics", {}))
+        used |= {lay["topic"] for lay in cfg.get("layers", {}).values() if "topic" in lay}
+    assert used and used <= topics, used - topics
 
 
 def test_mode_changes_walls_and_removal(job: JobResult, messages: dict[str, list[Any]]) -> None:

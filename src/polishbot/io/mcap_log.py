@@ -239,6 +239,12 @@ class Ros2Log:
         return CdrBuffer().string(text).encoded()
 
     @staticmethod
+    def encode_float64s(values: Any) -> list[bytes]:
+        """Return std_msgs/Float64 of each of ``values``."""
+        v = np.asarray(values, dtype=np.float64)
+        return CdrBuffer().slot("v", "d").fill(len(v), {"v": v})
+
+    @staticmethod
     def encode_joint_states(t: Any, names: Sequence[str], position: Array, velocity: Array,
                             effort: Array) -> list[bytes]:  # fmt: skip
         """Return sensor_msgs/JointState at the times t (n) of the joints ``names`` (k), their

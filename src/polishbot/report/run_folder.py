@@ -4,7 +4,8 @@ Contents: ``scenario.toml`` (the resolved scenario, with the version and the see
 ``summary.json`` (the metrics, units in the keys), ``timeseries.csv`` and
 ``timeseries.parquet`` (units in the column names), ``run.mcap`` (the run as a ROS 2 log, for
 Foxglove: :mod:`polishbot.report.run_mcap`) with ``metadata.yaml`` (so that the folder is a
-rosbag2 bag: :mod:`polishbot.io.rosbag2`), the PNG figures and ``report.html`` (self-contained,
+rosbag2 bag: :mod:`polishbot.io.rosbag2`) and ``foxglove_layout.json`` (a Foxglove layout for
+it), the PNG figures and ``report.html`` (self-contained,
 with an animated view of the job). The folder appears only when complete: it is built beside
 its place and renamed into it, so a run killed midway leaves no half-written folder.
 """
@@ -27,7 +28,7 @@ from polishbot.layout import spec
 from polishbot.report.animation import animation_data, animation_html
 from polishbot.report.figures import png_bytes
 from polishbot.report.html import html_report
-from polishbot.report.run_mcap import write_description_mcap, write_run_mcap_file
+from polishbot.report.run_mcap import foxglove_layout, write_description_mcap, write_run_mcap_file
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
 from polishbot.sim.job.scenario import Scenario
@@ -259,6 +260,7 @@ def write_run_folder(out: str | os.PathLike[str], result: JobResult | CoverageRe
             (tmp / name).write_bytes(png)
         write_run_mcap_file(tmp / "run.mcap", result)
         write_bag_metadata(tmp / "run.mcap")
+        (tmp / "foxglove_layout.json").write_text(json.dumps(foxglove_layout(), indent=2), encoding="utf-8")
         extra = {"Passes": pass_table(result)} if isinstance(result, CoverageResult) else None
         report = html_report(title, metrics, pngs, toml_text, notes, CAPTIONS, extra, animation)
         (tmp / "report.html").write_text(report, encoding="utf-8")

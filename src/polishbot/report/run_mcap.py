@@ -27,9 +27,15 @@ topic                      type                               content
 /removal                   visualization_msgs/MarkerArray     the removal over the surface, coloured by
                                                               its fraction of the largest, at the end
 /force_control/mode        std_msgs/String                    the force controller's mode, at each change
+/force_control/normal_force std_msgs/Float64                  the true contact normal force F_n [N], at
+                                                              ``rate_hz`` (logged time; no header)
+/force_control/set_point   std_msgs/Float64                   the force loop's set point F_ref [N]
+/path_error                std_msgs/Float64                   the path error [m] (the log's)
 =========================  =================================  ===========================================
 
 With full coverage the passes follow on one clock, the deputy turning the workpiece between them.
+Beside it the run folder holds ``foxglove_layout.json`` (:func:`foxglove_layout`), a layout for
+Foxglove that shows these.
 """
 
 from __future__ import annotations
@@ -254,9 +260,13 @@ def _write_pass(
     force = np.column_stack([w[:, WRENCH.fx], w[:, WRENCH.fy], zeros])
     torque = np.column_stack([zeros, zeros, w[:, WRENCH.moment]])
     wrenches = log.encode_wrenches(t, "base_link", force, torque)
+    ref = lg.force_ref if lg.force_ref is not None else np.zeros(n)
     log.add_interleaved(
         [("/joint_states", "sensor_msgs/JointState", joint_states), ("/tf", "tf2_msgs/TFMessage", tf_msgs),
-         ("/tool/wrench", "geometry_msgs/WrenchStamped", wrenches)],
+         ("/tool/wrench", "geometry_msgs/WrenchStamped", wrenches),
+         ("/force_control/normal_force", "std_msgs/Float64", log.encode_float64s(lg.normal_force[idx])),
+         ("/force_control/set_point", "std_msgs/Float64", log.encode_float64s(ref[idx])),
+         ("/path_error", "std_msgs/Float64", log.encode_float64s(lg.path_error[idx]))],
         t,
     )  # fmt: skip
     # The force controller's mode at each change (from the mode the last pass ended in).
@@ -325,3 +335,68 @@ def write_run_mcap_file(path: str | os.PathLike[str], result: JobResult | Covera
     """Write the run's MCAP log to the file ``path``; return the counts per topic."""
     with open(path, "wb") as fh:
         return write_run_mcap(fh, result)
+
+
+def foxglove_layout() -> dict[str, Any]:
+    """Return a Foxglove layout (its JSON, as Foxglove's "Import layout" takes it) for a run's
+    ``run.mcap``: a 3D panel following ``world`` with the robot (from /robot_description), the
+    walls, the beams and the removal; a plot of the contact force against its set point; a plot
+    of the path error [m]; a plot of the three rangefinders' ranges."""
+
+    def plot(title: str, paths: list[tuple[str, str]]) -> dict[str, Any]:
+        return {
+            "title": title,
+            "paths": [
+                {"value": value, "label": label, "enabled": True, "timestampMethod": "receiveTime"}
+                for value, label in paths
+            ],
+            "showLegend": True,
+            "isSynced": True,
+            "xAxisVal": "timestamp",
+        }
+
+    return {
+        "configById": {
+            "3D!robot": {
+                "followTf": "world",
+                "scene": {"enableStats": False},
+                "topics": {
+                    "/walls": {"visible": True},
+                    "/rangefinders/beams": {"visible": True},
+                    "/removal": {"visible": True},
+                },
+                "layers": {
+                    "grid": {"layerId": "foxglove.Grid", "visible": True, "frameId": "world", "size": 4},
+                    "urdf": {
+                        "layerId": "foxglove.Urdf",
+                        "visible": True,
+                        "sourceType": "topic",
+                        "topic": "/robot_description",
+                    },
+                },
+            },
+            "Plot!force": plot(
+                "contact force against its set point [N]",
+                [("/force_control/normal_force.data", "F_n"), ("/force_control/set_point.data", "F_ref")],
+            ),
+            "Plot!path": plot("path error [m]", [("/path_error.data", "path error")]),
+            "Plot!ranges": plot(
+                "rangefinders [m]",
+                [(f"/rangefinder_{k}/range.range", f"rangefinder {k}") for k in (1, 2, 3)],
+            ),
+        },
+        "globalVariables": {},
+        "userNodes": {},
+        "playbackConfig": {"speed": 1},
+        "layout": {
+            "direction": "row",
+            "first": "3D!robot",
+            "second": {
+                "direction": "column",
+                "first": "Plot!force",
+                "second": {"direction": "column", "first": "Plot!path", "second": "Plot!ranges"},
+                "splitPercentage": 40,
+            },
+            "splitPercentage": 60,
+        },
+    }
