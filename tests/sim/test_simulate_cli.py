@@ -190,14 +190,21 @@ def _stopped_while_writing(tmp_path: Path, sig: int) -> tuple[int, list[Path]]:
     """Start ``polishbot simulate --out tmp/run``, send ``sig`` once its partial folder appears
     (waiting for it rather than for a fixed time, so that a fast machine cannot finish first);
     return its exit code and the partial folders seen."""
+    import signal
     import subprocess
     import sys
     import time
+
+    def default_sigint() -> None:
+        # A shell's background job (nohup, &) starts with SIGINT ignored, and a child inherits
+        # that; the run's own handling of SIGINT is what is tested.
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
 
     proc = subprocess.Popen(
         [sys.executable, "-m", "polishbot.cli.main", "simulate", "--out", str(tmp_path / "run")],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        preexec_fn=default_sigint,
     )
     partial: list[Path] = []
     while proc.poll() is None and not partial:
