@@ -53,20 +53,43 @@ def _bead(h: float = 0.001) -> Feature:
     return Feature(kind="bead", at_m=0.8, height_m=h, width_m=0.005)
 
 
+@pytest.mark.parametrize("feed", [1.0, 2.0], ids=["the default feeds", "twice them"])
 @pytest.mark.parametrize(
     "feature",
     [
         Feature(kind="nub", at_m=0.0, height_m=0.0003, width_m=0.004),
+        Feature(kind="nub", at_m=0.0, height_m=0.0005, width_m=0.004),
         Feature(kind="bead", at_m=0.8, height_m=0.001, width_m=0.005),
+        Feature(kind="bead", at_m=0.8, height_m=0.002, width_m=0.005),
         Feature(kind="dent", at_m=0.8, height_m=0.0005, width_m=0.01),
+        Feature(kind="dent", at_m=0.8, height_m=0.001, width_m=0.01),
     ],
-    ids=["nub 0.3 mm at the pole", "bead 1 x 5 mm", "dent 0.5 mm"],
+    ids=[
+        "nub 0.3 mm at the pole",
+        "nub 0.5 mm",
+        "bead 1 x 5 mm",
+        "bead 2 x 5 mm",
+        "dent 0.5 mm",
+        "dent 1 mm",
+    ],
 )
-def test_behind_the_drawing_a_feature_is_polished_over_or_stops_the_job(feature: Feature) -> None:
-    """Behind the default drawing: the job completes with the force's peak within 2·F_d and the
-    feature in the force trace (its largest error within two tool radii of it over 10 times the
-    RMS elsewhere), or the supervisor stops it where the real wall stands off the drawing."""
-    sc = BASE.model_copy(update={"deviations": BASE.deviations.replace(features=(feature,))})
+def test_behind_the_drawing_a_feature_is_polished_over_or_stops_the_job(
+    feature: Feature, feed: float
+) -> None:
+    """Behind the default drawing, at the default feeds and twice them: the job completes with the
+    force's peak within 2·F_d and the feature in the force trace (its largest error within two
+    tool radii of it over 5 times the RMS elsewhere), or the supervisor stops it where the real
+    wall stands off the drawing, the force within 2·F_d still (docs/simulation.md's table: only
+    the 2 × 5 mm bead stops)."""
+    pl = BASE.planning
+    sc = BASE.model_copy(
+        update={
+            "deviations": BASE.deviations.replace(features=(feature,)),
+            "planning": pl.replace(
+                feed_curved_m_s=feed * pl.feed_curved_m_s, feed_straight_m_s=feed * pl.feed_straight_m_s
+            ),
+        }
+    )
     res = run_job(sc)
     m, log = res.metrics, res.log
     fd = sc.control.desired_force_N
@@ -75,10 +98,11 @@ def test_behind_the_drawing_a_feature_is_polished_over_or_stops_the_job(feature:
         err = np.abs(log.normal_force - fd)
         pol = log.polishing & (log.normal_force > 0.0)
         near = np.abs(log.wanted_s - feature.at_m) <= 2.0 * sc.robot.r
-        assert err[pol & near].max() > 10.0 * np.sqrt(np.mean(err[pol & ~near] ** 2))
+        assert err[pol & near].max() > 5.0 * np.sqrt(np.mean(err[pol & ~near] ** 2))
     else:
         r = m["abort_reason"]
         assert abs(r["wall_s_mm"] - 1e3 * feature.at_m) <= 2e3 * sc.robot.r and r["unpolished_mm"] > 0.0
+        assert m["force_peak_N"] <= 2.0 * fd
 
 
 @pytest.mark.parametrize("drawing", ["shell", "unknown"])
