@@ -467,8 +467,8 @@ def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any)
         off = target.off_surface
         if off is not None:
             click.echo(
-                f"polishbot: {file}: {off['points_off_surface']} of {off['points']} points lie more than "
-                f"{off['offset_max_mm']:g} mm off the drawing's surface (the farthest, line "
+                f"polishbot: note: {file}: {off['points_off_surface']} of {off['points']} points lie "
+                f"more than {off['offset_max_mm']:g} mm off the drawing's surface (the farthest, line "
                 f"{off['farthest_line']}, {off['farthest_mm']:.4g} mm); they are left out",
                 err=True,
             )
