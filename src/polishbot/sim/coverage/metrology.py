@@ -144,29 +144,14 @@ def scattered_target(
 def onto_meridian(points: Array, wall: Path) -> tuple[Array, Array, Array]:
     """Return (s [m], φ [rad] in [0, 2π), distance [m]) of points (x, y, z) [m] in the drawing's
     frame on the surface of revolution of ``wall`` about x: φ = atan2(z, y), and s and the
-    distance of the nearest point of the meridian to (x, √(y² + z²)); the meridian is sampled
-    every 0.2 mm and each point projected onto the segments beside its nearest sample."""
-    from scipy.spatial import cKDTree
+    distance of the meridian's nearest point to (x, √(y² + z²)) (the wall's own nearest-point
+    query, :meth:`polishbot.environment.Surface.closest`, on vertices every 0.2 mm)."""
+    from polishbot.environment import Surface
 
-    n = max(2, math.ceil(wall.length / 2e-4) + 1)
-    s_line = np.linspace(0.0, wall.length, n)
-    xy = wall.point(s_line)
-    line = np.column_stack([xy[:, 0], np.abs(xy[:, 1])])
-    q = np.column_stack([points[:, 0], np.hypot(points[:, 1], points[:, 2])])
-    _, k = cKDTree(line).query(q)
-    best_s = s_line[k].copy()
-    best_d = np.hypot(*(q - line[k]).T)
-    for a in (k - 1, k):
-        a = np.clip(a, 0, n - 2)
-        p0, p1 = line[a], line[a + 1]
-        seg = p1 - p0
-        t = np.clip(np.sum((q - p0) * seg, axis=1) / np.maximum(np.sum(seg * seg, axis=1), 1e-300), 0.0, 1.0)
-        d = np.hypot(*(q - p0 - t[:, None] * seg).T)
-        better = d < best_d
-        best_d = np.where(better, d, best_d)
-        best_s = np.where(better, s_line[a] + t * (s_line[a + 1] - s_line[a]), best_s)
+    meridian = Surface.from_path(wall, spacing=2e-4, name="drawing")
+    s, _, dist = meridian.closest(np.column_stack([points[:, 0], np.hypot(points[:, 1], points[:, 2])]))
     phi = np.mod(np.arctan2(points[:, 2], points[:, 1]), 2.0 * math.pi)
-    return best_s, phi, best_d
+    return np.asarray(s), phi, np.asarray(dist)
 
 
 def _embed(s: Array, phi: Array, rho: Array) -> Array:
