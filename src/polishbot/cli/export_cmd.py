@@ -51,10 +51,16 @@ def export_urdf(
     workpiece's inner wall (the drawing revolved about x) as FILE's stem + _workpiece.stl beside
     it. Joints: d1, theta2 (= θ2), theta3 (= θ3 − θ2: URDF joints are relative), mount (the
     sensors' servo angle) and deputy (the shell's angle about x); world is z up."""
-    import numpy as np
 
     from polishbot.errors import ParameterError
-    from polishbot.io.urdf import mesh_name_for, shell_extent, urdf_text, workpiece_mesh_stl, write_urdf
+    from polishbot.io.urdf import (
+        mesh_name_for,
+        shell_config_extent,
+        shell_extent,
+        urdf_text,
+        workpiece_mesh_stl,
+        write_urdf,
+    )
 
     mesh_path = file.with_name(mesh_name_for(file))
     for target, option in ((file, "FILE"), (mesh_path, "FILE's mesh")):
@@ -76,14 +82,12 @@ def export_urdf(
     points = _drawing_points(scenario, config_file)
     mesh = None if points is None else workpiece_mesh_stl(points, segments)
     d = scenario.deputy
-    if points is None:
-        from polishbot.planning import shell_inner_wall_path
-
-        sh = scenario.shell
-        wall = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
-        extent = shell_extent(wall.point(np.linspace(0.0, wall.length, 256)))
-    else:
-        extent = shell_extent(points)
+    sh = scenario.shell
+    extent = (
+        shell_config_extent(sh.radius_m, sh.cylinder_length_m, sh.x0_m)
+        if points is None
+        else shell_extent(points)
+    )
     text = urdf_text(
         params,
         scenario.sensing.geometry,

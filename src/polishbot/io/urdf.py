@@ -66,6 +66,8 @@ __all__ = [
     "UrdfFiles",
     "added_mass_matrix",
     "joint_transforms",
+    "shell_config_extent",
+    "shell_extent",
     "urdf_joint_positions",
     "urdf_joints",
     "urdf_text",
@@ -186,7 +188,7 @@ def urdf_text(
     """Return the URDF of the arm, its rangefinders and the deputy body (see the module).
 
     ``shell``: the workpiece's radius, length along x and near pole's x [m], where the deputy
-    body's mass lies (:func:`shell_extent`).
+    body's mass lies (:func:`shell_extent`, :func:`shell_config_extent`).
 
     ``mesh_filename``: the workpiece's inner wall (an STL, :func:`workpiece_mesh_stl`), as the
     URDF should reference it (relative to the URDF's folder, or a ``package://`` or ``file://``
@@ -412,3 +414,12 @@ def shell_extent(points: Any) -> tuple[float, float, float]:
     p = np.asarray(points, dtype=np.float64)
     x = p[:, 0]
     return float(np.max(np.abs(p[:, 1]))), float(np.max(x) - np.min(x)), float(np.min(x))
+
+
+def shell_config_extent(radius: float, cylinder_length: float, x0: float) -> tuple[float, float, float]:
+    """Return :func:`shell_extent` of the ``[shell]`` drawing (2:1 heads and a cylinder) of these
+    dimensions [m]."""
+    from polishbot.geometry.shell import shell_inner_wall_path
+
+    wall = shell_inner_wall_path(radius, cylinder_length, None, x0)
+    return shell_extent(wall.point(np.linspace(0.0, wall.length, 256)))

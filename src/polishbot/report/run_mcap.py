@@ -53,12 +53,11 @@ from polishbot.io.mcap_log import Ros2Log
 from polishbot.io.urdf import (
     JOINT_NAMES,
     joint_transforms,
-    shell_extent,
+    shell_config_extent,
     urdf_joint_positions,
     urdf_joints,
     urdf_text,
 )
-from polishbot.planning import shell_inner_wall_path
 from polishbot.sensing.array import READING
 from polishbot.sim.coverage import CoverageResult
 from polishbot.sim.job import JobResult
@@ -99,7 +98,6 @@ def robot_description(result: JobResult | CoverageResult | Scenario) -> str:
     sc = result if isinstance(result, Scenario) else result.scenario
     d = sc.deputy
     sh = sc.shell
-    wall = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
     return urdf_text(
         sc.robot,
         sc.sensing.geometry,
@@ -107,7 +105,7 @@ def robot_description(result: JobResult | CoverageResult | Scenario) -> str:
         deputy_torque_max=d.torque_max_N_m,
         deputy_speed_max=d.speed_max_rad_s,
         deputy_friction=d.friction_N_m_s,
-        shell=shell_extent(wall.point(np.linspace(0.0, wall.length, 256))),
+        shell=shell_config_extent(sh.radius_m, sh.cylinder_length_m, sh.x0_m),
     )
 
 
