@@ -153,7 +153,7 @@ _ORIGIN: dict[tuple[type, str], str] = {}
 #: into its registry (then the plugins' entry points of its group).
 BUILTIN: dict[type, tuple[str, ...]] = {
     Controller: ("polishbot.control.pid", "polishbot.control.hsic", "polishbot.control.extended"),
-    Limit: ("polishbot.sim.loop.limits",),
+    Limit: ("polishbot.sim.loop.limits", "polishbot.sim.loop.chatter"),
     ContactLaw: ("polishbot.sim.plant.contact",),
 }
 _GROUP = {Controller: ENTRY_POINT_GROUPS[0], Limit: ENTRY_POINT_GROUPS[1], ContactLaw: ENTRY_POINT_GROUPS[2]}

@@ -13,7 +13,7 @@ from polishbot.environment import Deviations, Surface
 from polishbot.kernels import call
 from polishbot.robot import RobotParams, inverse_kinematics, jacobian
 from polishbot.sim.plant import ArmPlant, ContactParams, WallModeParams
-from polishbot.sim.plant.arm import nearest
+from polishbot.sim.plant.arm import nearest, wall_table
 
 SHELL = Surface.shell(x0=0.5)
 ROBOT = RobotParams()
@@ -120,12 +120,12 @@ def test_local_nearest_search_matches_the_kd_tree(bumpy: bool) -> None:
     from a point has several local minima; from points off the wall and slightly inside it."""
     wall = Deviations(bumps=40, bump_height=0.002, bump_width=0.004, seed=3).apply(SHELL) if bumpy else SHELL
     V = np.ascontiguousarray(wall.vertices)
-    T = np.ascontiguousarray(wall.tangents)
+    T = wall_table(wall, WallModeParams())
     hint = np.array([-1], dtype=np.int64)
     rng = np.random.default_rng(0)
     s = np.concatenate([np.linspace(0.05, 1.55, 1500), rng.uniform(0.05, 1.55, 100)])
     for si in s:
         p = wall.point(si) + wall.normal(si) * rng.uniform(-0.001, 0.03)
-        qx, qy, _, _ = call(nearest, V, T, float(p[0]), float(p[1]), hint, bumpy)
+        qx, qy, _, _, _ = call(nearest, V, T, float(p[0]), float(p[1]), hint, bumpy)
         _, _, d = wall.closest(p)
         assert math.hypot(qx - p[0], qy - p[1]) <= d + 1e-12

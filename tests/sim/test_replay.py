@@ -17,6 +17,7 @@ from polishbot.robot import RobotParams
 from polishbot.sim.loop import LoopLog, run_closed_loop
 from polishbot.sim.plant import ArmPlant, ContactParams, WallModeParams
 from polishbot.sim.plant.arm import ARM
+from polishbot.sim.plant.arm import WALL as TABLE
 from polishbot.sim.plant.contact import LinearParams
 
 ROBOT = RobotParams()
@@ -67,7 +68,7 @@ def test_a_changed_plant_does_not_replay(log: LoopLog, change: str) -> None:
     if change == "friction sign":
         plant.params[ARM.mu] = -plant.params[ARM.mu]
     elif change == "wall-mode coupling":
-        plant.params[ARM.ks] = -plant.params[ARM.ks]  # the wall mode's spring with its sign flipped
+        plant.tangents[:, TABLE.ks] = -plant.tangents[:, TABLE.ks]  # the wall mode's spring, sign flipped
     else:
         plant.law_params[LinearParams.c] *= 2.0
     df, dq = replay(log, 600, 150, plant)

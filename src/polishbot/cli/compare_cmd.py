@@ -10,6 +10,7 @@ import click
 
 from polishbot.cli.simulate_cmd import (
     check_drawing_in_reach,
+    check_shell,
     compile_ahead,
     load_scenario,
     prepare_kernels,
@@ -107,6 +108,7 @@ def compare(
             raise click.UsageError(f"{name}: {', '.join(twice)} given twice; name each once")
     scenario = load_scenario(config_file, embedded, cell)
     check_drawing_in_reach(scenario, config_file)
+    check_shell(scenario, config_file)
     if scenario.coverage.is_full:
         scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
         click.echo("compare runs the single pass of the scenario (coverage.passes = 1)", err=True)

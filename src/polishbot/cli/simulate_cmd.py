@@ -211,6 +211,7 @@ def simulate(
         check_drawing_in_reach(scenario, config_file, drawing, drawing_opt)
     elif actual is None:
         check_hidden_wall(scenario, config_file)
+    check_shell(scenario, config_file, drawing)
     what = (
         "full coverage, a spiral"
         if spiral
@@ -426,15 +427,28 @@ def check_hidden_wall(scenario: Any, config_file: Path | None) -> None:
     """Check, before any work, that the ``[deviations] features`` of an unknown drawing's hidden
     wall (the ``[shell]`` with its deviations) lie on it."""
     from polishbot.errors import ParameterError
-    from polishbot.planning import shell_inner_wall_path
 
     sh = scenario.shell
     try:
-        shell = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
+        shell = sh.path()
         scenario.deviations.check(shell.length)
     except ParameterError as exc:
         source = f"{config_file}: " if config_file is not None else ""
         raise ParameterError(f"{source}deviations.{exc.field}", exc.value, exc.rule) from None
+
+
+def check_shell(scenario: Any, config_file: Path | None, drawing: Any = None) -> None:
+    """Check the ``[shell]``'s thin shell against the part before any work (its thickness per
+    section, its rings on the part: :func:`polishbot.sim.job.wall.shell_spec`, no solve); the
+    error names the scenario's file and the key."""
+    from polishbot.errors import ParameterError
+    from polishbot.sim.job.wall import shell_spec
+
+    try:
+        shell_spec(scenario, drawing)
+    except ParameterError as exc:
+        source = f"{config_file}: " if config_file is not None else ""
+        raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
 
 
 def check_drawing_in_reach(

@@ -10,7 +10,13 @@ from typing import Any
 
 import click
 
-from polishbot.cli.simulate_cmd import check_drawing_in_reach, load_scenario, prepare_kernels, scenario_source
+from polishbot.cli.simulate_cmd import (
+    check_drawing_in_reach,
+    check_shell,
+    load_scenario,
+    prepare_kernels,
+    scenario_source,
+)
 
 
 @click.command("tune-force")
@@ -68,6 +74,7 @@ def tune_force(
         check_output_location(out_file, "--out")
     scenario = load_scenario(config_file, embedded, cell)
     check_drawing_in_reach(scenario, config_file)
+    check_shell(scenario, config_file)
     if scenario.coverage.is_full:
         scenario = scenario.model_copy(update={"coverage": scenario.coverage.single_pass()})
     require_engine(tuning=True)

@@ -21,7 +21,6 @@ from polishbot.planning import (
     PathTrajectory,
     max_curvature,
     plan_path,
-    shell_inner_wall_path,
 )
 from polishbot.robot import UnreachableError, inverse_kinematics
 from polishbot.sensing import RangefinderArray, WallEstimator
@@ -35,6 +34,7 @@ from polishbot.sensing.profile_fit import (
 from polishbot.sim.job.result import JobResult
 from polishbot.sim.job.scan import ScanRecord, scan_wall
 from polishbot.sim.job.scenario import Scenario
+from polishbot.sim.job.wall import shell_solution, wall_modes
 from polishbot.sim.loop.blocks.deputy import DeputyBlock
 from polishbot.sim.loop.blocks.encoders import encoder_arrays
 from polishbot.sim.loop.blocks.force_sensor import build as build_force_sensor
@@ -121,7 +121,7 @@ def drawing_path(scenario: Scenario, drawing: Path | None = None) -> Path:
             "is a file: read it with polishbot.io.load_drawing and pass its path",
         )
     sh = scenario.shell
-    return shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
+    return sh.path()
 
 
 def plan_job(scenario: Scenario, drawing: Path | None = None) -> tuple[PathPlan, Path]:
@@ -198,7 +198,7 @@ def _typical_curvature(section: Any) -> float:
     return float(turn / section.length)
 
 
-def _substeps(scenario: Scenario, traj: PathTrajectory) -> StepChoice:
+def _substeps(scenario: Scenario, traj: PathTrajectory, wall: Any = None) -> StepChoice:
     """Return the RK4 substeps: the scenario's, or from the plant's physics along the plan."""
     sim = scenario.simulation
     if sim.substeps != "auto":
@@ -219,8 +219,9 @@ def _substeps(scenario: Scenario, traj: PathTrajectory) -> StepChoice:
     # (the real arm's physics: the plant integrates it)
     real_arm = scenario.model_error.true_robot(scenario.robot)
     return stable_substeps(
-        real_arm, scenario.contact, scenario.wall_mode, sim.control_period_s, q, normals, force
-    )
+        real_arm, scenario.contact, scenario.wall_mode if wall is None else wall, sim.control_period_s,
+        q, normals, force,
+    )  # fmt: skip
 
 
 def believed_friction(scenario: Scenario) -> tuple[float, float, float]:
@@ -263,6 +264,11 @@ def _limits(scenario: Scenario, threshold: float) -> SupervisorLimits | None:
         approach_timeout_s=sv.approach_timeout_s,
         dt=scenario.simulation.control_period_s,
         contact_threshold=threshold,
+        chatter_rms=(sv.chatter_rms_N if sv.chatter_rms_N is not None else 0.1 * fd)
+        if sv.chatter_observer
+        else math.inf,
+        chatter_band_hz=sv.chatter_band_hz,
+        chatter_backoff=sv.chatter_backoff,
     )
     # A plugin limit takes its own keys ([supervisor.<name>]) besides the built-ins' settings.
     return replace(limits, extra=tuple(sv.settings.items()))
@@ -320,7 +326,9 @@ def run_pass(
     real = actual_surface if actual_surface is not None else scenario.deviations.apply(surface)
     ap, rt = scenario.approach, scenario.retract
     total = len(traj.t) + round((ap.standoff_m / ap.touch_speed_m_s + ap.max_landing_s) / dt)
-    steps = _substeps(scenario, traj)
+    shell = shell_solution(scenario, path)
+    modes = None if shell is None else wall_modes(scenario, shell, real, path)
+    steps = _substeps(scenario, traj, None if modes is None else modes[:, :3])
     fs = scenario.force_sensor
     fs.check(dt, float(traj.t[-1]))
     threshold = contact_threshold(scenario)  # (the loop's and the supervisor's: one value)
@@ -342,6 +350,7 @@ def run_pass(
             scenario.tool.spindle_rpm,
             compiled=scenario.simulation.compiled,
             actuators=scenario.actuators,
+            wall_modes=modes,
         ),
         sensing=_sensing(scenario, real, float(np.arctan2(traj.tangent[0, 1], traj.tangent[0, 0]))),
         progress=None if progress is None else (lambda k: progress(min(k, total), total)),
@@ -385,7 +394,7 @@ def run_pass(
     polish_time = plan.cycle_time if plan is not None else float(traj.t[-1]) - scenario.simulation.settle_s
     return JobResult.measured(
         scenario, traj, log, junction_times, polish_time, real_wall=real, drawing=surface, scan=scan,
-        steps=steps, plan=plan,
+        steps=steps, plan=plan, shell=shell,
     )  # fmt: skip
 
 
@@ -461,7 +470,7 @@ def unknown_real_wall(scenario: Scenario) -> Surface:
     """Return the real wall a simulated job on an unknown part scans when none is given: the
     ``[shell]`` with the deviations (the robot is told neither)."""
     sh = scenario.shell
-    shell = shell_inner_wall_path(sh.radius_m, sh.cylinder_length_m, None, sh.x0_m)
+    shell = sh.path()
     return scenario.deviations.apply(Surface.from_path(shell, name="shell"))
 
 

@@ -39,6 +39,8 @@ class Measured(Protocol):
     def steps(self) -> Any: ...
     @property
     def plan(self) -> PathPlan | None: ...
+    @property
+    def shell(self) -> Any: ...
 
 
 def _rms(x: np.ndarray) -> float | None:
@@ -67,7 +69,8 @@ def job_metrics(res: Measured, polish_time: float) -> tuple[dict[str, Any], tupl
     # Residual vibration: the wall mode's largest dynamic amplitude (its deflection beyond the
     # quasi-static −F_n/k_s under the force of the moment) in the 0.2 s of the feed after each
     # junction and after the stop.
-    dynamic = (log.wall_mode + log.normal_force / sc.wall_mode.stiffness)[pol]
+    compliance = log.wall_compliance if log.wall_compliance is not None else 1.0 / sc.wall_mode.stiffness
+    dynamic = (log.wall_mode + log.normal_force * compliance)[pol]
     t_plan = traj.t[idx]
     residual = []
     for tj in res.junction_times:
@@ -132,6 +135,9 @@ def job_metrics(res: Measured, polish_time: float) -> tuple[dict[str, Any], tupl
         "substeps_used": res.steps.substeps if res.steps is not None else None,
         "feeds_used_m_s": [float(p.vmax) for p in res.plan.profiles] if res.plan is not None else None,
         "removal_uniformity": uniformity,
+        # the thin shell's lowest modes (None: the wall was the one [wall_mode])
+        "shell_modes_hz": None if res.shell is None else [float(f) for f in res.shell.frequencies[:6]],
+        "shell_modes_waves": None if res.shell is None else [int(n) for n in res.shell.harmonic[:6]],
         "faults": _faults(res),
         "seed": sc.seed,
         "version": __version__,

@@ -37,6 +37,9 @@ class JobResult:
     steps: StepChoice | None = None
     #: The feed plan (its sections' feeds as used, after the curvature's caps).
     plan: PathPlan | None = None
+    #: The thin shell's compliance and modes (:class:`polishbot.shell.ShellSolution`; None: the
+    #: wall was the one ``[wall_mode]``).
+    shell: Any = None
 
     @property
     def status(self) -> str:

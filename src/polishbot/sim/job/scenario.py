@@ -16,9 +16,11 @@ from polishbot import plugins
 from polishbot._model import FrozenModel
 from polishbot.environment import Deviations
 from polishbot.errors import ParameterError
+from polishbot.geometry import Path, shell_inner_wall_path
 from polishbot.robot import RobotParams
 from polishbot.robot.model_error import ModelError
 from polishbot.sensing import ArrayGeometry, EstimatorConfig, SensorSpec
+from polishbot.shell.material import Material
 from polishbot.sim.job.cell import PRESETS, CellConfig, under_preset
 from polishbot.sim.job.scan import ScanConfig
 from polishbot.sim.loop.blocks.deputy import DeputyParams
@@ -54,10 +56,91 @@ Metres = Annotated[float, Field(ge=-10.0, le=10.0, allow_inf_nan=False)]
 Feed = Annotated[float, Field(gt=0, le=2.0, allow_inf_nan=False)]
 
 
+#: A shell's wall thickness [m] (a tenth of the radius at most: ShellConfig's rule).
+Thickness = Annotated[float, Field(gt=0, le=0.2, allow_inf_nan=False)]
+
+
+class ClampConfig(FrozenModel):
+    """A ring that holds the shell: at x [m] (the arm's frame), and how."""
+
+    at_x_m: float = Field(ge=-10.0, le=10.0, allow_inf_nan=False)
+    kind: Literal["clamped", "pinned", "diaphragm"] = "clamped"
+
+
 class ShellConfig(FrozenModel):
+    """The shell: the drawing "shell"'s geometry (two ellipsoidal heads and a cylinder), and the
+    real part's wall as a thin shell. With ``thickness_m`` the wall under the tool is the
+    shell's (:mod:`polishbot.shell`: its compliance and modes along the meridian, from the
+    thickness, the material and the rings that hold it); without, the one ``[wall_mode]``."""
+
     radius_m: float = Field(0.313, ge=0.02, le=2.0, allow_inf_nan=False)
     cylinder_length_m: float = Field(0.850, gt=0, le=10.0, allow_inf_nan=False)
     x0_m: float = Field(0.5, ge=-10.0, le=10.0, allow_inf_nan=False)
+    head_depth_m: float | None = Field(None, gt=0, le=2.0, allow_inf_nan=False)
+    thickness_m: Thickness | tuple[Thickness, ...] | None = None
+    material: str = "steel"
+    youngs_modulus_Pa: float | None = Field(None, gt=0, le=1e13, allow_inf_nan=False)
+    poisson_ratio: float | None = Field(None, gt=-1.0, lt=0.5, allow_inf_nan=False)
+    density_kg_m3: float | None = Field(None, gt=0, le=1e5, allow_inf_nan=False)
+    clamps: tuple[ClampConfig, ...] | None = None
+    damping_ratio: float = Field(0.02, ge=0, lt=1, allow_inf_nan=False)
+    modes_max_hz: float = Field(2000.0, gt=0, le=1e5, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _thin(self) -> ShellConfig:
+        from polishbot.shell.material import MATERIALS, check_material
+
+        if self.material not in MATERIALS:
+            raise ParameterError("material", self.material, f"must be one of {', '.join(MATERIALS)}")
+        check_material("", self.solid)
+        if self.thickness_m is not None:
+            values = (self.thickness_m,) if isinstance(self.thickness_m, float) else self.thickness_m
+            if not values:
+                raise ParameterError("thickness_m", [], "must be a thickness, or one per section")
+            for t in values:
+                if not (math.isfinite(t) and t > 0.0):
+                    raise ParameterError("thickness_m", t, "must be finite and > 0")
+                if t > self.radius_m / 10.0:
+                    raise ParameterError(
+                        "thickness_m", t,
+                        f"must be at most a tenth of radius_m ({self.radius_m / 10.0:g} m):"
+                        " thicker is no longer a thin shell",
+                    )  # fmt: skip
+        lo, hi = self.x0_m, self.x0_m + 2.0 * self.head_depth + self.cylinder_length_m
+        for c in self.clamps or ():
+            if not lo <= c.at_x_m <= hi:
+                raise ParameterError(
+                    "clamps.at_x_m", c.at_x_m, f"must be on the shell, in [{lo:g}, {hi:g}] m"
+                )
+        return self
+
+    @property
+    def head_depth(self) -> float:
+        """Return each head's depth [m] (``head_depth_m``; default radius/2, a 2:1 head)."""
+        return self.radius_m / 2.0 if self.head_depth_m is None else self.head_depth_m
+
+    @property
+    def solid(self) -> Material:
+        """Return the material: the preset, with each value given here in its place."""
+        from polishbot.shell.material import MATERIALS
+
+        base = MATERIALS.get(self.material, MATERIALS["steel"])
+        return Material(
+            base.youngs_modulus if self.youngs_modulus_Pa is None else self.youngs_modulus_Pa,
+            base.poisson_ratio if self.poisson_ratio is None else self.poisson_ratio,
+            base.density if self.density_kg_m3 is None else self.density_kg_m3,
+        )
+
+    def path(self) -> Path:
+        """Return the drawing "shell"'s inner-wall meridian, pole to pole."""
+        return shell_inner_wall_path(self.radius_m, self.cylinder_length_m, self.head_depth, self.x0_m)
+
+    @property
+    def thicknesses(self) -> tuple[float, ...] | None:
+        """Return the thickness per section as given (one value: for every section), or None."""
+        if self.thickness_m is None:
+            return None
+        return (self.thickness_m,) if isinstance(self.thickness_m, float) else tuple(self.thickness_m)
 
 
 class WorkpieceConfig(FrozenModel):
@@ -310,6 +393,10 @@ class SupervisorConfig(FrozenModel):
     contact_loss_max_s: float = Field(0.5, gt=0, le=100.0, allow_inf_nan=False)
     joint_margin: tuple[Margin, Margin, Margin] = (0.002, 0.005, 0.005)
     approach_timeout_s: float = Field(30.0, gt=0, le=1000.0, allow_inf_nan=False)
+    chatter_observer: bool = True
+    chatter_rms_N: float | None = Field(None, gt=0, le=1e4, allow_inf_nan=False)
+    chatter_band_hz: float = Field(30.0, gt=0, le=1e4, allow_inf_nan=False)
+    chatter_backoff: float = Field(0.5, gt=0, le=1.0, allow_inf_nan=False)
     #: The plugin limits' keys, by name (their sections in the file).
     settings: dict[str, Any] = Field(default_factory=dict)
 

@@ -480,7 +480,9 @@ def run(
                 touch(tp, ts, held, correct, s, wo, wa, K[CONFIG.sigma_offset], K[CONFIG.sigma_angle], False)
             g_tool = gamma + corr_g
             bite = force_step(
-                ctrl.force, ctrl.params, ctrl.state, update, K[CONFIG.force_gain], dt, fm, plan.profile,
+                # (the gain as the supervisor leaves it: lowered while the chatter observer backs off)
+                ctrl.force, ctrl.params, ctrl.state, update, K[CONFIG.force_gain] * sup.x[INPUTS.gain_scale],
+                dt, fm, plan.profile,
                 K[CONFIG.has_profile] != 0.0, j,
             )  # fmt: skip
             # The tool's centre stands off the corrected wall point along the wall's normal as
@@ -579,6 +581,9 @@ def run(
         )
         row[LOG.phase], row[LOG.plan_index] = phase, j
         row[LOG.qd], row[LOG.qd + 1], row[LOG.qd + 2], row[LOG.wall_rate] = y[3], y[4], y[5], y[7]
+        row[LOG.wall_compliance] = 1.0 / obs[OBS.ks]
+        row[LOG.wall_mode_hz] = obs[OBS.hz]
+        row[LOG.gain_scale] = sup.x[INPUTS.gain_scale]
         W = LOG.contact_wrench
         row[W + WRENCH.fx], row[W + WRENCH.fy], row[W + WRENCH.moment] = (
             obs[OBS.fx],

@@ -99,6 +99,24 @@ LOG = layout(
     ),
     Field("wall_rate", "m/s", "the wall mode's rate ẇ", columns=(("wall_mode_rate_mm_s", "mm/s"),)),
     Field(
+        "wall_compliance",
+        "m/N",
+        "the wall's static normal compliance at the nearest wall point (the shell's, or 1/k_s)",
+        columns=(("wall_compliance_m_N", "m/N"),),
+    ),
+    Field(
+        "gain_scale",
+        "",
+        "the force loop's gain factor (below 1: the chatter observer backed it off)",
+        columns=(("force_gain_scale", ""),),
+    ),
+    Field(
+        "wall_mode_hz",
+        "Hz",
+        "the frequency of the wall's mode there (the shell's dominant mode at the tool)",
+        columns=(("wall_mode_hz", "Hz"),),
+    ),
+    Field(
         "contact_wrench",
         ", ".join(f.unit for f in spec(WRENCH)),
         "the wall's force on the tool (WRENCH)",
@@ -183,6 +201,9 @@ class LoopLog:
     est_taken: npt.NDArray[np.bool_] | None = None
     qd: Array | None = None
     wall_rate: Array | None = None
+    wall_compliance: Array | None = None
+    wall_mode_hz: Array | None = None
+    gain_scale: Array | None = None
     readings: Array | None = None
     mount_angle: Array | None = None
     contact_wrench: Array | None = None

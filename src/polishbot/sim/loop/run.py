@@ -229,7 +229,8 @@ def run_closed_loop(
     enc = encoders if encoders is not None else _NO_ENCODERS
     tab = tables(limits if limits is not None else _NO_LIMITS)
     sup = lk.Supervision(
-        new(INPUTS, dt=limits.dt if limits is not None else dt), new(STATE, limit=-1.0), tab.lp, tab.ls,
+        new(INPUTS, dt=limits.dt if limits is not None else dt, gain_scale=1.0), new(STATE, limit=-1.0),
+        tab.lp, tab.ls,
         new(INPUTS), np.zeros(tab.ls.shape[1]),
     )  # fmt: skip
     functions = (
@@ -447,7 +448,9 @@ def _assemble(
         est_point=est_point, est_gamma=est_gamma, sensor_faults=faults, touch=touch, phase=c["phase"],
         plan_index=plan_index, tool_centre=centres, status="aborted" if why is not None else "completed",
         abort_reason=why, force_peak=float(c["normal_force"].max(initial=0.0)),
-        est_taken=est_taken, qd=c["qd"], wall_rate=c["wall_rate"], readings=readings,
+        est_taken=est_taken, qd=c["qd"], wall_rate=c["wall_rate"],
+        wall_compliance=c["wall_compliance"], wall_mode_hz=c["wall_mode_hz"], gain_scale=c["gain_scale"],
+        readings=readings,
         mount_angle=c["mount_angle"] if readings is not None else None, contact_wrench=c["contact_wrench"],
         slip=c["slip"], deputy=c["deputy"] if deputy is not None else None, force_ref=c["force_ref"],
         touch_s=touch_s, wanted_s=wanted_s, measured_force=c["measured_force"],

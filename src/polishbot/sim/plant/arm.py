@@ -54,6 +54,7 @@ __all__ = [
     "MAX_WALK",
     "OBS",
     "RESYNC_EVERY",
+    "WALL",
     "WORK_ROWS",
     "ArmPlant",
     "IntegrationError",
@@ -63,6 +64,7 @@ __all__ = [
     "non_finite",
     "observe",
     "resync_every",
+    "wall_table",
 ]  # fmt: skip
 
 Array = npt.NDArray[np.float64]
@@ -109,9 +111,6 @@ ARM = layout(
     Field("r", "m", "the tool's radius"),
     Field("mu", "", "the friction coefficient μ"),
     Field("v_eps", "m/s", "the friction's regularizing speed v_ε"),
-    Field("ks", "N/m", "the wall mode's stiffness"),
-    Field("cs", "N·s/m", "the wall mode's damping"),
-    Field("ms", "kg", "the wall mode's modal mass"),
     Field("spindle", "rad/s", "the tool's spin about its axis ω_s"),
     Field("consts", "", "the dynamics constants (m1, m2, m3, l1, l2, l3, c1, c2, c3, g)", length=10),
     Field("actuated", "", "the actuators are not ideal (the fields below apply)", "bool"),
@@ -121,6 +120,17 @@ ARM = layout(
     Field("coulomb", "N, N·m, N·m", "each joint's Coulomb friction", length=3),
     Field("static", "N, N·m, N·m", "each joint's static (breakaway) friction", length=3),
     Field("stribeck_v", "m/s, rad/s, rad/s", "the Stribeck velocity", length=3),
+)
+#: The wall's table, a row per vertex of the wall: the unit tangent, and the wall's mode there
+#: (the shell's at that place, :mod:`polishbot.shell`, or the constant ``[wall_mode]``).
+WALL = layout(
+    "wall table",
+    Field("tx", "", "the wall's unit tangent, x"),
+    Field("ty", "", "the wall's unit tangent, y"),
+    Field("ks", "N/m", "the wall mode's stiffness"),
+    Field("cs", "N·s/m", "the wall mode's damping"),
+    Field("ms", "kg", "the wall mode's modal mass"),
+    Field("hz", "Hz", "the frequency of the shell's mode there (reported; the mode is ks, ms)"),
 )
 INPUTS = layout(
     "plant inputs",
@@ -145,6 +155,10 @@ OBS = layout(
     Field("slip_z", "m/s", "the contact point's sliding out of the plane"),
     Field("force_z", "N", "the friction on the tool out of the plane"),
     Field("shell_torque", "N·m", "the torque its reaction puts on the shell about x"),
+    Field("ks", "N/m", "the wall mode's stiffness at the nearest wall point"),
+    Field("cs", "N·s/m", "the wall mode's damping there"),
+    Field("ms", "kg", "the wall mode's modal mass there"),
+    Field("hz", "Hz", "the frequency of the shell's mode there"),
 )
 
 
@@ -179,8 +193,9 @@ def nearest_vertex(V: np.ndarray, px: float, py: float) -> int:
 @kernel(inline=True)
 def nearest(
     V: np.ndarray, T: np.ndarray, px: float, py: float, hint: np.ndarray, exact: bool
-) -> tuple[float, float, float, float]:
-    """Return (qx, qy, n̂x, n̂y): the wall point nearest to (px, py) and the normal there.
+) -> tuple[float, float, float, float, float]:
+    """Return (qx, qy, n̂x, n̂y, u): the wall point nearest to (px, py), the normal there, and
+    its place u ∈ [0, 1] along the segment ``hint[0]`` (updated) it lies on (T: :data:`WALL`).
 
     Walks from the previous nearest segment (``hint[0]``, updated) toward the one onto which the
     point projects inside, then checks the neighbours on both sides so that a vertex between two
@@ -223,11 +238,11 @@ def nearest(
     hint[0] = bi
     ax, ay = V[bi, 0], V[bi, 1]
     bx, by = V[bi + 1, 0], V[bi + 1, 1]
-    tx = T[bi, 0] + bu * (T[bi + 1, 0] - T[bi, 0])
-    ty = T[bi, 1] + bu * (T[bi + 1, 1] - T[bi, 1])
+    tx = T[bi, WALL.tx] + bu * (T[bi + 1, WALL.tx] - T[bi, WALL.tx])
+    ty = T[bi, WALL.ty] + bu * (T[bi + 1, WALL.ty] - T[bi, WALL.ty])
     norm = math.sqrt(tx * tx + ty * ty)  # not hypot, whose last bit differs between libms
     tx, ty = tx / norm, ty / norm
-    return ax + bu * (bx - ax), ay + bu * (by - ay), ty, -tx
+    return ax + bu * (bx - ax), ay + bu * (by - ay), ty, -tx, bu
 
 
 @kernel(inline=True)
@@ -243,8 +258,11 @@ def tool_contact(
     r = P[ARM.r]
     dy0, vyw = inputs[INPUTS.shift], inputs[INPUTS.shift_rate]
     dy = dy0 + vyw * tau
-    qx, qy, nx, ny = nearest(V, T, px, py - dy, hint, exact)
+    qx, qy, nx, ny, bu = nearest(V, T, px, py - dy, hint, exact)
     qy += dy
+    i = hint[0]
+    for col, field in ((WALL.ks, OBS.ks), (WALL.cs, OBS.cs), (WALL.ms, OBS.ms), (WALL.hz, OBS.hz)):
+        obs[field] = T[i, col] + bu * (T[i + 1, col] - T[i, col])
     dist = (px - qx) * nx + (py - qy) * ny - w
     delta = r - dist
     fx = fy = fn = slip = fz = vz = moment = 0.0
@@ -313,7 +331,7 @@ def rhs(
     out[Y.d1], out[Y.theta2], out[Y.theta3] = y[Y.d1_rate], y[Y.theta2_rate], y[Y.theta3_rate]
     out[Y.d1_rate], out[Y.theta2_rate], out[Y.theta3_rate] = a1, a2, a3
     out[Y.w] = y[Y.w_rate]
-    out[Y.w_rate] = (-P[ARM.ks] * y[Y.w] - P[ARM.cs] * y[Y.w_rate] - fn) / P[ARM.ms]
+    out[Y.w_rate] = (-obs[OBS.ks] * y[Y.w] - obs[OBS.cs] * y[Y.w_rate] - fn) / obs[OBS.ms]
 
 
 @kernel
@@ -491,6 +509,29 @@ def _advance_driven(
     _end_period(P, inputs, u, dt)
 
 
+def wall_table(surface: Surface, wall: WallModeParams | npt.ArrayLike) -> Array:
+    """Return the wall's table (:data:`WALL`, a row per vertex of ``surface``): its tangents, and
+    the wall mode: ``wall`` is one constant mode, or (n, 4) stiffness [N/m], damping [N·s/m],
+    modal mass [kg] and frequency [Hz] per vertex (the shell's,
+    :func:`polishbot.sim.job.wall.wall_modes`)."""
+    n = surface.vertices.shape[0]
+    T = np.zeros((n, spec(WALL).size))
+    T[:, WALL.tx], T[:, WALL.ty] = surface.tangents[:, 0], surface.tangents[:, 1]
+    if isinstance(wall, WallModeParams):
+        T[:, WALL.ks], T[:, WALL.cs], T[:, WALL.ms] = wall.stiffness, wall.damping, wall.modal_mass
+        T[:, WALL.hz] = wall.frequency
+        return T
+    per = np.asarray(wall, dtype=np.float64)
+    ok = per.shape == (n, 4) and np.isfinite(per).all()
+    if not ok or (per[:, [0, 2, 3]] <= 0).any() or (per[:, 1] < 0).any():
+        raise ValueError(
+            f"the wall's modes are (n = {n}, 4) finite rows k, c, m, f with k, m, f > 0 and c >= 0,"
+            f" not {per.shape}"
+        )
+    T[:, WALL.ks], T[:, WALL.cs], T[:, WALL.ms], T[:, WALL.hz] = per.T
+    return T
+
+
 def contact_at(
     surface: Surface,
     centre: tuple[float, float],
@@ -526,7 +567,7 @@ def contact_at(
     inputs = new(INPUTS, shell_rate=shell_rate, shift=wall_shift[0], shift_rate=wall_shift[1])
     cp = np.ascontiguousarray(law.build(c), dtype=np.float64)
     V = np.ascontiguousarray(surface.vertices, dtype=np.float64)
-    T = np.ascontiguousarray(surface.tangents, dtype=np.float64)
+    T = wall_table(surface, WallModeParams())
     angle = 0.0 if tool_angle is None else float(tool_angle)
     obs = new(OBS)
     call(
@@ -554,6 +595,7 @@ class ArmPlant:
         spindle_rpm: float = 0.0,
         compiled: bool = True,
         actuators: ActuatorsConfig | None = None,
+        wall_modes: npt.ArrayLike | None = None,
     ) -> None:
         self.robot = robot
         self.surface = surface
@@ -563,7 +605,6 @@ class ArmPlant:
         self.spindle = float(spindle_rpm) * 2.0 * math.pi / 60.0
         self.compiled = compiled
         self.law = plugins.contact_law(self.contact.law)
-        wm = self.wall_mode
         #: The actuators as built (``[actuators]``; None: ideal torque sources, no joint friction).
         self.actuators = actuators
         drives: dict[str, Any] = {}
@@ -580,13 +621,15 @@ class ArmPlant:
             }
         self.params = new(
             ARM, l1=robot.l1, l2=robot.l2, l3=robot.l3, r=robot.r, mu=self.contact.friction,
-            v_eps=self.contact.slip_velocity, ks=wm.stiffness, cs=wm.damping, ms=wm.modal_mass,
-            spindle=self.spindle, consts=robot.dynamics_constants, **drives,
+            v_eps=self.contact.slip_velocity, spindle=self.spindle, consts=robot.dynamics_constants, **drives,
         )  # fmt: skip
         self.law_params = np.ascontiguousarray(self.law.build(self.contact), dtype=np.float64)
         self.inputs = new(INPUTS)
         self.vertices = np.ascontiguousarray(surface.vertices, dtype=np.float64)
-        self.tangents = np.ascontiguousarray(surface.tangents, dtype=np.float64)
+        #: The wall's table (:data:`WALL`): its tangents and its mode at every vertex, the
+        #: shell's (``wall_modes``: (n, 4) stiffness, damping, modal mass, frequency) or
+        #: ``wall_mode``'s.
+        self.tangents = wall_table(surface, self.wall_mode if wall_modes is None else wall_modes)
         self.hint = np.array([-1], dtype=np.int64)
         self.resync = resync_every(self.vertices, self.tangents, robot.r)
         self.obs = new(OBS)
@@ -675,6 +718,6 @@ class ArmPlant:
         if delta > 0:
             e += 0.5 * self.contact.stiffness * delta * delta
         w, wd = float(yy[6]), float(yy[7])
-        wm = self.wall_mode
-        e += 0.5 * wm.stiffness * w * w + 0.5 * wm.modal_mass * wd * wd
+        out = self.outputs(yy)
+        e += 0.5 * out["ks"] * w * w + 0.5 * out["ms"] * wd * wd
         return e

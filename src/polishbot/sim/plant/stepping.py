@@ -53,7 +53,7 @@ class StepChoice:
 def stable_substeps(
     robot: RobotParams,
     contact: ContactParams,
-    wall: WallModeParams,
+    wall: WallModeParams | Any,
     dt: float,
     poses: Any,
     normals: Any,
@@ -61,7 +61,8 @@ def stable_substeps(
 ) -> StepChoice:
     """Return the RK4 substeps per control period ``dt`` [s] for the plant at ``poses`` ((n, 3)
     joint coordinates along the plan) with the walls' normals there ((n, 2)), the contact force
-    at most ``force_bound`` [N] (see the module)."""
+    at most ``force_bound`` [N] (see the module). ``wall`` is one mode, or the wall's modes
+    from place to place as rows (stiffness [N/m], damping [N·s/m], modal mass [kg])."""
     q = np.atleast_2d(np.asarray(poses, dtype=np.float64))
     n_hat = np.atleast_2d(np.asarray(normals, dtype=np.float64))
     m_inv = np.linalg.inv(mass_matrix(robot, q))
@@ -77,8 +78,15 @@ def stable_substeps(
     m_lo = float(np.min(m_n))
     w_c = math.sqrt(k / m_lo)
     z_c = c / (2.0 * math.sqrt(k * m_lo))
-    w_w = math.sqrt((wall.stiffness + k) / wall.modal_mass)
-    z_w = wall.damping / (2.0 * wall.modal_mass * w_w)
+    if isinstance(wall, WallModeParams):
+        modes = np.array([[wall.stiffness, wall.damping, wall.modal_mass]])
+    else:
+        modes = np.atleast_2d(np.asarray(wall, dtype=np.float64))
+    # (the shell's wall differs from place to place: its stiffest, lightest place bounds it)
+    omegas = np.sqrt((modes[:, 0] + k) / modes[:, 2])
+    i = int(np.argmax(omegas))
+    w_w = float(omegas[i])
+    z_w = float(modes[i, 1] / (2.0 * modes[i, 2] * w_w))
     lam_f = contact.friction * force_bound / (contact.slip_velocity * float(np.min(m_t)))
 
     def oscillation(omega: float, zeta: float) -> int:

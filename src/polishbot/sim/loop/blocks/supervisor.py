@@ -44,6 +44,12 @@ INPUTS = layout(
     Field("s", "m", "the plan's arc length"),
     Field("touched", "", "the polishing has touched the wall", "bool"),
     Field("phase_time", "s", "how long the current phase has run"),
+    Field(
+        "gain_scale",
+        "",
+        "the force loop's gain factor: 1 until a limit lowers it (the chatter observer backing off);"
+        " the loop applies it from the next sample",
+    ),
 )
 #: The supervisor's own state.
 STATE = layout(
@@ -128,6 +134,12 @@ class SupervisorLimits:
     dt: float = 1e-3
     #: A force reading above this is contact [N] (0: any positive reading, the true force's).
     contact_threshold: float = 0.0
+    #: The chatter observer (:mod:`polishbot.sim.loop.chatter`): the force's oscillation RMS
+    #: above the band's edge that backs the force gain off, then stops the job [N] (inf: off);
+    #: the band's lower edge [Hz]; the gain's factor when backing off.
+    chatter_rms: float = math.inf
+    chatter_band_hz: float = 30.0
+    chatter_backoff: float = 0.5
     extra: tuple[tuple[str, Any], ...] = ()
 
 
@@ -182,7 +194,7 @@ class Supervisor:
         self.compiled = compiled
         self.tables = tables(limits)
         self.state = new(STATE, limit=-1.0)
-        self.x = new(INPUTS, dt=limits.dt)
+        self.x = new(INPUTS, dt=limits.dt, gain_scale=1.0)
         self.x_at = new(INPUTS)
         self.s_at = np.zeros(self.tables.ls.shape[1])
         self.reason: AbortReason | None = None

@@ -1,0 +1,105 @@
+"""The wall the job's plant presses on: the thin shell's (``[shell] thickness_m``), or the one
+constant ``[wall_mode]``.
+
+The shell is the real part: its meridian is the drawing file's when the drawing is a file, else
+the ``[shell]``'s (the drawing "shell", and the hidden wall of an unknown one), its thickness,
+material and rings from ``[shell]``. Its solution (:func:`polishbot.shell.solve_shell`) gives the
+wall's mode at every vertex of the real wall: the vertex is carried onto the meridian (its
+nearest point) and the mode found there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from polishbot.environment import Surface
+from polishbot.errors import ParameterError
+from polishbot.geometry import Path
+from polishbot.geometry.curves import Line
+from polishbot.shell import ShellSolution, ShellSpec, solve_shell
+from polishbot.sim.job.scenario import Scenario
+
+__all__ = ["default_clamps", "shell_meridian", "shell_solution", "shell_spec", "wall_modes"]
+
+Array = npt.NDArray[np.float64]
+
+
+def shell_meridian(scenario: Scenario, drawing: Path | None) -> Path:
+    """Return the real part's inner-wall meridian: the drawing file's (``drawing``), else the
+    ``[shell]``'s."""
+    if scenario.workpiece.is_file and drawing is not None:
+        return drawing
+    return scenario.shell.path()
+
+
+def default_clamps(path: Path) -> tuple[tuple[float, str], ...]:
+    """Return the rings that hold a part by default: the two ends of its longest cylinder (a
+    straight section at constant radius), clamped; raise :class:`ParameterError` if it has none."""
+    best: tuple[float, float, float] | None = None
+    for sec in path.sections:
+        if not isinstance(sec, Line):
+            continue
+        (x0, y0), (x1, y1) = sec.point(0.0), sec.point(sec.length)
+        if abs(y1 - y0) <= 1e-9 * max(abs(y0), 1.0) and y0 > 0.0 and (best is None or sec.length > best[0]):
+            best = (sec.length, float(min(x0, x1)), float(max(x0, x1)))
+    if best is None:
+        raise ParameterError(
+            "shell.clamps",
+            None,
+            "must say where the part is held: its drawing has no cylinder whose ends would",
+        )
+    return ((best[1], "clamped"), (best[2], "clamped"))
+
+
+def shell_spec(scenario: Scenario, drawing: Path | None = None) -> ShellSpec | None:
+    """Return what the shell's solve needs for the scenario's real part (see the module), or
+    None without ``[shell] thickness_m``; raise :class:`ParameterError` for a thickness list
+    whose length is not the meridian's number of sections, or values the shell refuses."""
+    sh = scenario.shell
+    given = sh.thicknesses
+    if given is None:
+        return None
+    path = shell_meridian(scenario, drawing)
+    sections = len(path.sections)
+    if len(given) == 1:
+        thickness = given * sections
+    elif len(given) == sections:
+        thickness = given
+    else:
+        raise ParameterError(
+            "shell.thickness_m",
+            list(given),
+            f"must be one value, or one per section of the part ({sections})",
+        )
+    supports = tuple((c.at_x_m, c.kind) for c in sh.clamps) if sh.clamps is not None else default_clamps(path)
+    wall = Surface.from_path(path, name="shell")
+    return ShellSpec(
+        wall.s,
+        wall.vertices,
+        wall.tangents,
+        path.joint_s,
+        tuple(thickness),
+        sh.solid,
+        supports,
+        sh.modes_max_hz,
+    )
+
+
+def shell_solution(scenario: Scenario, drawing: Path | None = None) -> ShellSolution | None:
+    """Return the shell's solution for the scenario's real part (cached per geometry), or None
+    without ``[shell] thickness_m``."""
+    spec = shell_spec(scenario, drawing)
+    return None if spec is None else solve_shell(spec)
+
+
+def wall_modes(scenario: Scenario, solution: ShellSolution, real: Surface, drawing: Path | None) -> Array:
+    """Return the wall's mode at every vertex of the real wall ``real``, rows (stiffness [N/m],
+    damping [N·s/m], modal mass [kg], the shell's dominant frequency [Hz])
+    (:meth:`ShellSolution.wall_at`, the vertex carried onto the meridian; above the loop's
+    Nyquist frequency, quasi-statically)."""
+    meridian = Surface.from_path(shell_meridian(scenario, drawing), name="shell")
+    s, _, _ = meridian.closest(real.vertices)
+    nyquist = 0.5 / scenario.simulation.control_period_s
+    k, c, m, f = solution.wall_at(np.asarray(s), scenario.shell.damping_ratio, nyquist)
+    return np.column_stack([k, c, m, f])
