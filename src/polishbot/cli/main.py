@@ -37,6 +37,7 @@ def _register() -> None:
         reproduce_cmd,
         robot_cmd,
         sense_cmd,
+        shell_cmd,
         simulate_cmd,
         sweep_cmd,
         tune_cmd,
@@ -55,6 +56,7 @@ def _register() -> None:
     cli.add_command(sweep_cmd.sweep)
     cli.add_command(tune_force_cmd.tune_force)
     cli.add_command(warmup_cmd.warmup)
+    cli.add_command(shell_cmd.shell)
 
 
 _register()

@@ -1,0 +1,148 @@
+"""The thin shell in the job: the wall under the tool is the shell's, read back through the time
+series' ``wall_compliance_m_N`` against Reissner; the cache; bad ``[shell]`` values refused."""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from polishbot.cli.main import main
+from polishbot.shell import solve_shell
+from polishbot.sim.job.job import run_job
+from polishbot.sim.job.scenario import Scenario
+from polishbot.sim.job.wall import shell_spec
+
+#: A vessel with hemispherical heads (head depth = radius) and a short cylinder, on the ideal cell.
+VESSEL = """
+[shell]
+radius_m = 0.313
+head_depth_m = 0.313
+cylinder_length_m = 0.2
+thickness_m = {t}
+material = "aluminium"
+"""
+
+
+def scenario(text: str) -> Scenario:
+    return Scenario.model_validate(tomllib.loads(text))
+
+
+def reissner(R: float, t: float, E: float, nu: float) -> float:
+    return math.sqrt(3.0 * (1.0 - nu**2)) / 4.0 * R / (E * t**2)
+
+
+@pytest.mark.slow
+def test_the_wall_under_the_tool_near_the_pole_is_reissners_and_t_doubled_quarters_it() -> None:
+    # Through the job's log (the time series' wall_compliance_m_N): where the tool touches within
+    # 30 mm of the near pole. Reissner's cap on the mid-surface radius R + t/2, within 15 %
+    # (the issue's bound; measured about 1 %).
+    got = {}
+    for t in (0.002, 0.004):
+        res = run_job(scenario(VESSEL.format(t=t)))
+        assert res.status == "completed"
+        log = res.log
+        touching = log.polishing & (log.normal_force > 1.0)
+        near = touching & (np.hypot(*(log.tool_centre - [0.5, 0.0]).T) < 0.313 - 0.0125 + 0.03)
+        assert near.sum() > 50
+        c = float(np.median(log.wall_compliance[near]))
+        assert c == pytest.approx(reissner(0.313 + t / 2, t, 69e9, 0.33), rel=0.15)
+        got[t] = c
+        assert res.metrics["shell_modes_hz"] == pytest.approx(list(res.shell.frequencies[:6]))
+        assert np.all(log.wall_mode_hz[touching] > 0)
+    assert got[0.002] / got[0.004] == pytest.approx(4.0, rel=0.1)
+
+
+def test_a_solved_shell_is_read_from_the_cache_and_a_changed_one_is_not(tmp_path: Path) -> None:
+    spec = shell_spec(scenario(VESSEL.format(t=0.003)))
+    assert spec is not None
+    first = solve_shell(spec)
+    again = solve_shell(spec)
+    assert not first.from_cache and again.from_cache
+    np.testing.assert_array_equal(first.compliance, again.compliance)
+    other = shell_spec(scenario(VESSEL.format(t=0.0031)))
+    assert other is not None and other.key() != spec.key()
+
+
+def test_above_the_loops_nyquist_frequency_the_wall_follows_quasi_statically() -> None:
+    spec = shell_spec(scenario(VESSEL.format(t=0.003)))
+    assert spec is not None
+    sol = solve_shell(spec)
+    s = sol.s
+    cut = float(np.median(sol.frequencies[sol.dominant()]))  # some places above it, some below
+    k, c, m, f = sol.wall_at(s, 0.02, cut)
+    np.testing.assert_allclose(1.0 / k, sol.compliance, rtol=1e-12)  # the static compliance, exact
+    high = f > cut
+    assert high.any() and (~high).any()
+    w = np.sqrt(k / m) / (2 * math.pi)
+    np.testing.assert_allclose(w[high], cut, rtol=1e-12)
+    np.testing.assert_allclose(w[~high], f[~high], rtol=1e-12)
+    np.testing.assert_allclose((c / (2 * m * 2 * math.pi * w))[high], 0.7, rtol=1e-12)
+
+
+def test_without_a_thickness_the_wall_is_the_one_wall_mode() -> None:
+    res_spec = shell_spec(scenario("[shell]\nradius_m = 0.313\n"))
+    assert res_spec is None
+
+
+BAD = [
+    ("thickness_m = 0.0", "shell.thickness_m"),
+    ("thickness_m = -0.003", "shell.thickness_m"),
+    ("thickness_m = 0.05", "no longer a thin shell"),
+    ("thickness_m = [0.003, 0.003]", "one per section"),
+    ("thickness_m = 0.003\nyoungs_modulus_Pa = 0.0", "shell.youngs_modulus_Pa"),
+    ("thickness_m = 0.003\npoisson_ratio = 0.5", "shell.poisson_ratio"),
+    ("thickness_m = 0.003\npoisson_ratio = -1.0", "shell.poisson_ratio"),
+    ("thickness_m = 0.003\ndensity_kg_m3 = 0.0", "shell.density_kg_m3"),
+    ("thickness_m = 0.003\nmaterial = 'unobtanium'", "shell.material"),
+    ("thickness_m = 0.003\nclamps = [{at_x_m = 5.0}]", "shell.clamps"),
+    ("thickness_m = 0.003\nclamps = [{at_x_m = 0.7, kind = 'glued'}]", "shell.clamps"),
+]
+
+
+@pytest.mark.parametrize(("line", "needle"), BAD, ids=[b[0] for b in BAD])
+def test_a_bad_shell_value_exits_2_with_one_line_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], line: str, needle: str
+) -> None:
+    cfg = tmp_path / "job.toml"
+    cfg.write_text(f"[shell]\n{line}\n")
+    out = tmp_path / "run"
+    code = main(["simulate", "--config", str(cfg), "--out", str(out)])
+    err = capsys.readouterr().err
+    errors = [ln for ln in err.splitlines() if ln.startswith("polishbot: error:")]
+    assert code == 2, err
+    assert "Traceback" not in err and len(errors) == 1, err
+    assert needle in errors[0] and str(cfg) in errors[0], errors[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == [cfg]
+
+
+def test_polishbot_shell_prints_the_modes_and_writes_the_figure(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    cfg = tmp_path / "vessel.toml"
+    cfg.write_text(VESSEL.format(t=0.003))
+    fig = tmp_path / "shell.png"
+    assert main(["shell", str(cfg), "--out", str(fig), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    hz = [m["hz"] for m in info["modes"]]
+    assert hz == sorted(hz) and len(hz) >= 6
+    assert info["compliance_m_N"]["max"] > info["compliance_m_N"]["min"] > 0
+    # the same numbers as the solve the job uses
+    spec = shell_spec(scenario(VESSEL.format(t=0.003)))
+    assert spec is not None
+    assert hz[0] == pytest.approx(float(solve_shell(spec).frequencies[0]), rel=1e-12)
+
+
+def test_polishbot_shell_without_a_thickness_says_what_is_missing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    fig = tmp_path / "shell.png"
+    assert main(["shell", "--scenario", "default", "--out", str(fig)]) == 2
+    err = capsys.readouterr().err
+    assert "shell.thickness_m" in err and "Traceback" not in err
+    assert not fig.exists()
