@@ -145,6 +145,11 @@ class ContactLaw:
     depth: Callable[..., float]
     tangent: Callable[[np.ndarray, float], tuple[float, float]]
     doc: str = ""
+    #: The first of two slots of its parameters where the plant writes, before each evaluation,
+    #: the relative curvatures of the tool's sphere against the wall at the contact [1/m]:
+    #: 1/r − κ_meridian and 1/r − κ_hoop, each κ positive where the wall is concave toward the
+    #: tool (the Hertz law's). −1: the law does not take them.
+    curvature_slot: int = -1
 
 
 _REGISTRY: dict[type, dict[str, Any]] = {Controller: {}, Limit: {}, ContactLaw: {}}

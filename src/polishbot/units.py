@@ -20,6 +20,7 @@ __all__ = [
     "m_to_um",
     "mm_to_m",
     "ms_to_s",
+    "pa_to_mpa",
     "rad_to_deg",
     "s_to_ms",
     "um_to_m",
@@ -30,6 +31,7 @@ Num = TypeVar("Num", float, npt.NDArray[np.float64])
 _MM_PER_M = 1000.0
 _UM_PER_M = 1.0e6
 _MS_PER_S = 1000.0
+_PA_PER_MPA = 1e6
 _DEG_PER_RAD = 180.0 / math.pi
 
 
@@ -73,6 +75,11 @@ def rad_to_deg(value: Num) -> Num:
     return value * _DEG_PER_RAD
 
 
+def pa_to_mpa(value: Num) -> Num:
+    """Return ``value`` [Pa] in megapascals."""
+    return value / _PA_PER_MPA
+
+
 #: The conversions from an SI unit to an edge's, by (SI unit, edge unit).
 _EDGE = {
     ("m", "mm"): m_to_mm,
@@ -81,6 +88,7 @@ _EDGE = {
     ("rad", "deg"): rad_to_deg,
     ("rad/s", "deg/s"): rad_to_deg,
     ("s", "ms"): s_to_ms,
+    ("Pa", "MPa"): pa_to_mpa,
 }
 
 

@@ -209,7 +209,8 @@ KEYS = {
     "path_error_max_mm", "force_error_rms_N", "force_error_max_N", "contact_fraction",
     "gamma_estimation_rms_deg", "tool_angle_error_rms_deg", "jerk_rms_m_s3", "jerk_peak_m_s3",
     "residual_vibration_mm", "peak_actuator_ratio", "saturation_time_s", "substeps_used", "feeds_used_m_s",
-    "removal_uniformity", "shell_modes_hz", "shell_modes_waves", "faults", "seed", "version",
+    "removal_uniformity", "contact_radius_mm", "peak_pressure_MPa", "shell_modes_hz", "shell_modes_waves",
+    "faults", "seed", "version",
 }  # fmt: skip
 
 

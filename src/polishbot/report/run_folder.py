@@ -117,7 +117,18 @@ def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: f
         "path_error_mm": units.m_to_mm(log.path_error),
         "force_mode": np.array(log.force_mode if log.force_mode else [""] * n, dtype=object),
         **spiral,
+        **_footprint_columns(result),
     }
+
+
+def _footprint_columns(result: JobResult) -> dict[str, Any]:
+    """Return the Hertz contact's radius and peak pressure per row (none for another law)."""
+    from polishbot.sim.job.metrics import footprint
+
+    fp = footprint(result)
+    if fp is None:
+        return {}
+    return {"contact_radius_mm": units.m_to_mm(fp[0]), "peak_pressure_MPa": units.pa_to_mpa(fp[1])}
 
 
 def pass_table(result: CoverageResult) -> dict[str, Any]:

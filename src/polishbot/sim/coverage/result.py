@@ -115,9 +115,19 @@ def pass_removal(job: JobResult, phi: Array | float, grid: RemovalGrid) -> Array
         cov = sc.coverage
         angle = material_angle(angle, log.touch[:, 1], cov.runout_m, cov.runout_phase_rad)
     ends_s, ends_phi, seg_work = footprint_segments(s, angle, work, SEGMENT_M, radius(job, s))
-    return swept_depth(
-        grid, ends_s, ends_phi, seg_work, 0.5 * sc.coverage.footprint_width_m, sc.tool.preston_m2_N
-    )
+    return swept_depth(grid, ends_s, ends_phi, seg_work, removal_half_width(job), sc.tool.preston_m2_N)
+
+
+def removal_half_width(job: Any) -> float:
+    """Return the radius of the pressure's disc the removal sweeps [m]: with the ``hertz``
+    contact law its contact radius (the median while in contact), so that the removal follows
+    the same contact; else half ``[coverage] footprint_width_m``."""
+    from polishbot.sim.job.metrics import footprint
+
+    fp = footprint(job)
+    if fp is not None and np.any(fp[0] > 0.0):
+        return float(np.median(fp[0][fp[0] > 0.0]))
+    return 0.5 * float(job.scenario.coverage.footprint_width_m)
 
 
 def material_angle(phi: Array, y: Array, runout: float, phase: float) -> Array:

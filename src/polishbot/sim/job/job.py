@@ -34,7 +34,7 @@ from polishbot.sensing.profile_fit import (
 from polishbot.sim.job.result import JobResult
 from polishbot.sim.job.scan import ScanRecord, scan_wall
 from polishbot.sim.job.scenario import Scenario
-from polishbot.sim.job.wall import shell_solution, wall_modes
+from polishbot.sim.job.wall import contact_on_wall, shell_solution, wall_modes
 from polishbot.sim.loop.blocks.deputy import DeputyBlock
 from polishbot.sim.loop.blocks.encoders import encoder_arrays
 from polishbot.sim.loop.blocks.force_sensor import build as build_force_sensor
@@ -219,8 +219,8 @@ def _substeps(scenario: Scenario, traj: PathTrajectory, wall: Any = None) -> Ste
     # (the real arm's physics: the plant integrates it)
     real_arm = scenario.model_error.true_robot(scenario.robot)
     return stable_substeps(
-        real_arm, scenario.contact, scenario.wall_mode if wall is None else wall, sim.control_period_s,
-        q, normals, force,
+        real_arm, contact_on_wall(scenario), scenario.wall_mode if wall is None else wall,
+        sim.control_period_s, q, normals, force,
     )  # fmt: skip
 
 
@@ -345,7 +345,7 @@ def run_pass(
         plant=ArmPlant(
             scenario.model_error.true_robot(scenario.robot),
             real,
-            scenario.contact,
+            contact_on_wall(scenario),
             scenario.wall_mode,
             scenario.tool.spindle_rpm,
             compiled=scenario.simulation.compiled,

@@ -51,6 +51,36 @@ def _max(x: np.ndarray) -> float | None:
     return float(np.max(x)) if x.size else None
 
 
+def footprint(res: Measured) -> tuple[np.ndarray, np.ndarray] | None:
+    """Return the Hertz contact's radius [m] and peak pressure [Pa] at every row of the log
+    (0 off the wall), at the real wall's curvatures where the tool touches; None unless the
+    contact law is ``hertz``."""
+    from polishbot.sim.job.wall import contact_on_wall
+    from polishbot.sim.plant.arm import wall_curvatures
+    from polishbot.sim.plant.contact import hertz_footprints
+
+    sc, log, real = res.scenario, res.log, res.real_wall
+    if sc.contact.law != "hertz" or real is None or log.touch is None:
+        return None
+    s = log.touch_s if log.touch_s is not None else real.closest(log.touch)[0]
+    km, kh = wall_curvatures(real)
+    inv_r = 1.0 / sc.robot.r
+    a_rel, b_rel = inv_r - np.interp(s, real.s, km), inv_r - np.interp(s, real.s, kh)
+    return hertz_footprints(contact_on_wall(sc), np.maximum(log.normal_force, 0.0), a_rel, b_rel)
+
+
+def _footprint(res: Measured, pol: np.ndarray) -> dict[str, Any]:
+    fp = footprint(res)
+    if fp is None:
+        return {"contact_radius_mm": None, "peak_pressure_MPa": None}
+    radius, peak = fp[0][pol], fp[1][pol]
+    touching = radius > 0.0
+    return {
+        "contact_radius_mm": units.m_to_mm(float(np.median(radius[touching]))) if touching.any() else None,
+        "peak_pressure_MPa": units.pa_to_mpa(float(peak.max())) if touching.any() else None,
+    }
+
+
 def job_metrics(res: Measured, polish_time: float) -> tuple[dict[str, Any], tuple[Any, Any]]:
     """Return the summary: the job's outcome, then what the polishing did (the rows of the
     feed; the approach, the landing and the retract are counted in the cycle time and the
@@ -135,6 +165,8 @@ def job_metrics(res: Measured, polish_time: float) -> tuple[dict[str, Any], tupl
         "substeps_used": res.steps.substeps if res.steps is not None else None,
         "feeds_used_m_s": [float(p.vmax) for p in res.plan.profiles] if res.plan is not None else None,
         "removal_uniformity": uniformity,
+        # the Hertz contact's footprint while polishing (None: another contact law)
+        **_footprint(res, pol),
         # the thin shell's lowest modes (None: the wall was the one [wall_mode])
         "shell_modes_hz": None if res.shell is None else [float(f) for f in res.shell.frequencies[:6]],
         "shell_modes_waves": None if res.shell is None else [int(n) for n in res.shell.harmonic[:6]],

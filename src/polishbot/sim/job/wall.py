@@ -19,8 +19,16 @@ from polishbot.geometry import Path
 from polishbot.geometry.curves import Line
 from polishbot.shell import ShellSolution, ShellSpec, solve_shell
 from polishbot.sim.job.scenario import Scenario
+from polishbot.sim.plant.contact import ContactParams
 
-__all__ = ["default_clamps", "shell_meridian", "shell_solution", "shell_spec", "wall_modes"]
+__all__ = [
+    "contact_on_wall",
+    "default_clamps",
+    "shell_meridian",
+    "shell_solution",
+    "shell_spec",
+    "wall_modes",
+]
 
 Array = npt.NDArray[np.float64]
 
@@ -103,3 +111,19 @@ def wall_modes(scenario: Scenario, solution: ShellSolution, real: Surface, drawi
     nyquist = 0.5 / scenario.simulation.control_period_s
     k, c, m, f = solution.wall_at(np.asarray(s), scenario.shell.damping_ratio, nyquist)
     return np.column_stack([k, c, m, f])
+
+
+def contact_on_wall(scenario: Scenario) -> ContactParams:
+    """Return ``[contact]`` with the wall's material for the Hertz contact: the shell's
+    (``[shell]`` material and its E, ν) where ``[contact]`` names none of its own and the wall is
+    a shell (``thickness_m``); else ``[contact]`` as it is."""
+    c = scenario.contact
+    if scenario.shell.thicknesses is None:
+        return c
+    solid = scenario.shell.solid
+    update: dict[str, float] = {}
+    if "wall_modulus_Pa" not in c.model_fields_set:
+        update["wall_modulus_Pa"] = solid.youngs_modulus
+    if "wall_poisson_ratio" not in c.model_fields_set:
+        update["wall_poisson_ratio"] = solid.poisson_ratio
+    return c.model_copy(update=update) if update else c

@@ -120,6 +120,9 @@ ARM = layout(
     Field("coulomb", "N, N·m, N·m", "each joint's Coulomb friction", length=3),
     Field("static", "N, N·m, N·m", "each joint's static (breakaway) friction", length=3),
     Field("stribeck_v", "m/s, rad/s, rad/s", "the Stribeck velocity", length=3),
+    Field(
+        "curvature_slot", "", "where the contact law takes the relative curvatures (−1: it does not)", "i8"
+    ),
 )
 #: The wall's table, a row per vertex of the wall: the unit tangent, and the wall's mode there
 #: (the shell's at that place, :mod:`polishbot.shell`, or the constant ``[wall_mode]``).
@@ -131,6 +134,8 @@ WALL = layout(
     Field("cs", "N·s/m", "the wall mode's damping"),
     Field("ms", "kg", "the wall mode's modal mass"),
     Field("hz", "Hz", "the frequency of the shell's mode there (reported; the mode is ks, ms)"),
+    Field("km", "1/m", "the wall's meridian curvature, positive where it is concave toward the tool"),
+    Field("kh", "1/m", "the wall's hoop curvature about the x axis, positive where concave toward the tool"),
 )
 INPUTS = layout(
     "plant inputs",
@@ -269,6 +274,11 @@ def tool_contact(
     pcy = 0.0
     if delta > 0.0:
         vn = vx * nx + (vy - vyw) * ny - wd
+        slot = int(P[ARM.curvature_slot])
+        if slot >= 0:  # the law reads the tool's sphere against the wall's curvatures here
+            inv_r = 1.0 / r
+            cp[slot] = inv_r - (T[i, WALL.km] + bu * (T[i + 1, WALL.km] - T[i, WALL.km]))
+            cp[slot + 1] = inv_r - (T[i, WALL.kh] + bu * (T[i + 1, WALL.kh] - T[i, WALL.kh]))
         fn = law(cp, delta, -vn)
         tx, ty = -ny, nx
         # The contact point's sliding: the centre's less the tool's rotation (r θ̇3 along t̂);
@@ -509,6 +519,22 @@ def _advance_driven(
     _end_period(P, inputs, u, dt)
 
 
+def wall_curvatures(surface: Surface) -> tuple[Array, Array]:
+    """Return the wall's principal curvatures at each vertex [1/m], positive where the wall is
+    concave toward the tool (on the tangent's right): along the meridian, −dγ/ds (central
+    differences of the tangent's angle); about the x axis (the surface of revolution's hoop),
+    t_x / y, the normal's part toward the axis over the radius (the meridian's on the axis)."""
+    t = surface.tangents
+    gamma = np.unwrap(np.arctan2(t[:, 1], t[:, 0]))
+    s = surface.s
+    km = -np.gradient(gamma, s) if s.size > 2 else np.zeros(s.size)
+    y = surface.vertices[:, 1]
+    scale = max(float(np.max(np.abs(y))), 1e-9)
+    on_axis = np.abs(y) <= 1e-6 * scale
+    kh = np.where(on_axis, km, t[:, 0] / np.where(on_axis, 1.0, y))
+    return km, kh
+
+
 def wall_table(surface: Surface, wall: WallModeParams | npt.ArrayLike) -> Array:
     """Return the wall's table (:data:`WALL`, a row per vertex of ``surface``): its tangents, and
     the wall mode: ``wall`` is one constant mode, or (n, 4) stiffness [N/m], damping [N·s/m],
@@ -517,6 +543,7 @@ def wall_table(surface: Surface, wall: WallModeParams | npt.ArrayLike) -> Array:
     n = surface.vertices.shape[0]
     T = np.zeros((n, spec(WALL).size))
     T[:, WALL.tx], T[:, WALL.ty] = surface.tangents[:, 0], surface.tangents[:, 1]
+    T[:, WALL.km], T[:, WALL.kh] = wall_curvatures(surface)
     if isinstance(wall, WallModeParams):
         T[:, WALL.ks], T[:, WALL.cs], T[:, WALL.ms] = wall.stiffness, wall.damping, wall.modal_mass
         T[:, WALL.hz] = wall.frequency
@@ -563,6 +590,7 @@ def contact_at(
         mu=c.friction,
         v_eps=c.slip_velocity,
         spindle=spindle if tool_angle is not None else 0.0,
+        curvature_slot=float(law.curvature_slot),
     )
     inputs = new(INPUTS, shell_rate=shell_rate, shift=wall_shift[0], shift_rate=wall_shift[1])
     cp = np.ascontiguousarray(law.build(c), dtype=np.float64)
@@ -624,12 +652,17 @@ class ArmPlant:
             v_eps=self.contact.slip_velocity, spindle=self.spindle, consts=robot.dynamics_constants, **drives,
         )  # fmt: skip
         self.law_params = np.ascontiguousarray(self.law.build(self.contact), dtype=np.float64)
+        self.params[ARM.curvature_slot] = float(self.law.curvature_slot)
         self.inputs = new(INPUTS)
         self.vertices = np.ascontiguousarray(surface.vertices, dtype=np.float64)
         #: The wall's table (:data:`WALL`): its tangents and its mode at every vertex, the
         #: shell's (``wall_modes``: (n, 4) stiffness, damping, modal mass, frequency) or
         #: ``wall_mode``'s.
         self.tangents = wall_table(surface, self.wall_mode if wall_modes is None else wall_modes)
+        slot = self.law.curvature_slot
+        if slot >= 0:  # before the first contact (the depth of the first bite): the first vertex's
+            self.law_params[slot] = 1.0 / robot.r - self.tangents[0, WALL.km]
+            self.law_params[slot + 1] = 1.0 / robot.r - self.tangents[0, WALL.kh]
         self.hint = np.array([-1], dtype=np.int64)
         self.resync = resync_every(self.vertices, self.tangents, robot.r)
         self.obs = new(OBS)

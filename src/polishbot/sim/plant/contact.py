@@ -30,9 +30,11 @@ Defaults (documented assumptions): k = 5e4 N/m (a compliant polishing pad), c_n 
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 from pydantic import Field as Key
 
 from polishbot import plugins
@@ -40,7 +42,19 @@ from polishbot._model import FrozenModel
 from polishbot.kernels import kernel
 from polishbot.layout import Field, layout, new
 
-__all__ = ["LINEAR", "ContactParams", "LinearParams", "depth", "force"]
+__all__ = [
+    "HERTZ",
+    "LINEAR",
+    "ContactParams",
+    "HertzParams",
+    "LinearParams",
+    "depth",
+    "force",
+    "hertz_depth",
+    "hertz_footprint",
+    "hertz_footprints",
+    "hertz_force",
+]
 
 
 class ContactParams(FrozenModel):
@@ -51,6 +65,19 @@ class ContactParams(FrozenModel):
     damping: float = Key(50.0, ge=0, le=1e4, allow_inf_nan=False, description="c_n [N·s/m]")
     friction: float = Key(0.3, ge=0, le=1.5, allow_inf_nan=False, description="μ")
     slip_velocity: float = Key(1e-3, ge=1e-5, le=0.1, allow_inf_nan=False, description="v_ε [m/s]")
+    # The hertz law: the tool's sphere (its surface's material) on the wall (the shell's).
+    tool_modulus_Pa: float = Key(210e9, gt=0, le=1e13, allow_inf_nan=False, description="E_t [Pa]")
+    tool_poisson_ratio: float = Key(0.3, gt=-1.0, lt=0.5, allow_inf_nan=False, description="ν_t")
+    wall_modulus_Pa: float = Key(210e9, gt=0, le=1e13, allow_inf_nan=False, description="E_w [Pa]")
+    wall_poisson_ratio: float = Key(0.3, gt=-1.0, lt=0.5, allow_inf_nan=False, description="ν_w")
+
+    @property
+    def contact_modulus(self) -> float:
+        """Return Hertz's E* [Pa]: 1/E* = (1 − ν_t²)/E_t + (1 − ν_w²)/E_w."""
+        return 1.0 / (
+            (1.0 - self.tool_poisson_ratio**2) / self.tool_modulus_Pa
+            + (1.0 - self.wall_poisson_ratio**2) / self.wall_modulus_Pa
+        )
 
 
 LinearParams = layout(
@@ -91,6 +118,110 @@ LINEAR = plugins.ContactLaw(
     doc="Kelvin-Voigt: F = max(0, k·δ + c·δ̇)",
 )
 plugins.register(LINEAR)
+
+# ---- Hertz: the tool's sphere on the wall's curvatures, the pad in series -----------------------
+HertzParams = layout(
+    "hertz contact parameters",
+    Field("k", "N/m", "the pad's stiffness, in series with the Hertz contact"),
+    Field("c", "N·s/m", "the pad's damping"),
+    Field("e_star", "Pa", "Hertz's contact modulus E*"),
+    Field("a", "1/m", "the relative curvature along the meridian, 1/r − κ_m (the plant's, here)"),
+    Field("b", "1/m", "the relative curvature about the axis, 1/r − κ_h (the plant's, here)"),
+)
+#: A relative curvature below this fraction of the larger is taken as it (a nearly conforming
+#: contact, beyond Hertz's small-contact assumption, is not let grow without bound).
+CONFORMING = 0.05
+
+
+@kernel(inline=True)
+def hertz_constant(p: np.ndarray) -> float:
+    """Return K [N/m^1.5] of the rigid part's F = K δ^1.5: (4/3) E* √R_e, with R_e = 1/√(A B) the
+    equivalent radius of the relative curvatures A, B (Johnson, Contact Mechanics (1985) §4.2):
+    exact for a circular contact (A = B), an approximation for an elliptical one (the 25 mm tool
+    in the default cylinder: A/B = 1.09)."""
+    a, b = p[HertzParams.a], p[HertzParams.b]
+    top = max(a, b, 1e-9)
+    a, b = max(a, CONFORMING * top), max(b, CONFORMING * top)
+    return float(4.0 / 3.0 * p[HertzParams.e_star] / math.sqrt(math.sqrt(a * b)))
+
+
+@kernel
+def hertz_force(p: np.ndarray, delta: float, rate: float) -> float:
+    """Return F_n [N] at the penetration δ [m] (> 0) and its rate δ̇ [m/s]: the F that the pad
+    (F/k) and the Hertz contact ((F/K)^(2/3)) together take up δ, solved by Newton in z = F^(1/3)
+    (monotone from above: δ(z) = z³/k + z²/K^(2/3) is convex), plus the pad's c·δ̇, never
+    pulling."""
+    k, K = p[HertzParams.k], hertz_constant(p)
+    c2 = K ** (2.0 / 3.0)
+    z = min(k * delta, K * delta**1.5) ** (1.0 / 3.0)
+    for _ in range(30):
+        g = z * z * z / k + z * z / c2 - delta
+        step = g / (3.0 * z * z / k + 2.0 * z / c2)
+        z -= step
+        if abs(step) <= 1e-13 * z:
+            break
+    fn = z * z * z + p[HertzParams.c] * rate
+    return 0.0 if fn < 0.0 else fn
+
+
+@kernel
+def hertz_depth(p: np.ndarray, fn: float) -> float:
+    """Return the penetration δ = F/k + (F/K)^(2/3) [m] that holds F [N] at rest."""
+    return float(fn / p[HertzParams.k] + (fn / hertz_constant(p)) ** (2.0 / 3.0))
+
+
+def hertz_footprint(p: np.ndarray, fn: float) -> tuple[float, float]:
+    """Return the Hertz contact's radius a = √(R_e δ_H) [m] (the ellipse's mean) and its peak
+    pressure p0 = 3F/(2π a²) [Pa] under the force F [N], at the curvatures in ``p``."""
+    if fn <= 0.0:
+        return 0.0, 0.0
+    K = float(hertz_constant(p))
+    r_e = (K / (4.0 / 3.0 * float(p[HertzParams.e_star]))) ** 2
+    a = math.sqrt(r_e * (fn / K) ** (2.0 / 3.0))
+    return a, 3.0 * fn / (2.0 * math.pi * a * a)
+
+
+def hertz_footprints(
+    contact: ContactParams, fn: npt.ArrayLike, a_rel: npt.ArrayLike, b_rel: npt.ArrayLike
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """Return the contact radius [m] and peak pressure [Pa] (:func:`hertz_footprint`) under each
+    force ``fn`` [N] at the relative curvatures ``a_rel``, ``b_rel`` [1/m] (1/r − κ)."""
+    p = _hertz_build(contact)
+    f, a, b = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (fn, a_rel, b_rel)))
+    radius, peak = np.zeros(f.shape), np.zeros(f.shape)
+    for i in np.ndindex(f.shape):
+        p[HertzParams.a], p[HertzParams.b] = a[i], b[i]
+        radius[i], peak[i] = hertz_footprint(p, float(f[i]))
+    return radius, peak
+
+
+def _hertz_build(contact: ContactParams) -> np.ndarray:
+    # (the curvatures of a 25 mm tool on a flat wall until the plant writes the contact's own)
+    return new(
+        HertzParams, k=contact.stiffness, c=contact.damping, e_star=contact.contact_modulus, a=40.0, b=40.0
+    )
+
+
+def _hertz_tangent(p: np.ndarray, fn: float) -> tuple[float, float]:
+    K = float(hertz_constant(p))
+    f = max(fn, 1e-9)
+    # dδ/dF = 1/k + (2/3) F^(−1/3) K^(−2/3)
+    return 1.0 / (1.0 / float(p[HertzParams.k]) + 2.0 / 3.0 * f ** (-1.0 / 3.0) * K ** (-2.0 / 3.0)), float(
+        p[HertzParams.c]
+    )
+
+
+HERTZ = plugins.ContactLaw(
+    name="hertz",
+    params=HertzParams,
+    build=_hertz_build,
+    force=hertz_force,
+    depth=hertz_depth,
+    tangent=_hertz_tangent,
+    doc="the tool's sphere on the wall's curvatures (Hertz, F ∝ δ^1.5), the pad in series",
+    curvature_slot=HertzParams.a,
+)
+plugins.register(HERTZ)
 
 #: The names a scenario's ``[contact] law`` may take are the registry's; this is the default.
 DEFAULT_LAW: Literal["linear"] = "linear"
