@@ -53,8 +53,10 @@ def main() -> None:
 
 def show(name: str, r: Any) -> None:
     m = r.metrics
+    reason = m["abort_reason"]
+    status = m["status"] if reason is None else f"{m['status']} ({reason['what']})"
     print(
-        f"{name:46s} {m['status']:10s} {m['path_error_rms_mm']:7.3f} mm {m['force_error_rms_N']:8.3f} N"
+        f"{name:46s} {status:10s} {m['path_error_rms_mm']:7.3f} mm {m['force_error_rms_N']:8.3f} N"
         f" {r.steps.substeps if r.steps is not None else 0:9d}"
     )
 

@@ -7,6 +7,7 @@ Run:  python tools/encoder_cases.py
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from polishbot.sim.job import run_job
 from polishbot.sim.job.scenario import Scenario, default_scenario_text
@@ -26,9 +27,13 @@ def main() -> None:
     for name, res, fc in CASES:
         a = base.actuators.replace(encoder_resolution=res, velocity_filter_Hz=fc)
         m = run_job(base.model_copy(update={"actuators": a})).metrics
-        print(
-            f"{name:36s} {m['status']:10s} {m['path_error_rms_mm']:7.3f} mm {m['force_error_rms_N']:8.3f} N"
-        )
+        print(f"{name:36s} {status(m):10s} {m['path_error_rms_mm']:7.3f} mm {m['force_error_rms_N']:8.3f} N")
+
+
+def status(m: dict[str, Any]) -> str:
+    """Return "completed", or "aborted (" the limit that stopped it ")"."""
+    reason = m["abort_reason"]
+    return m["status"] if reason is None else f"{m['status']} ({reason['what']})"
 
 
 if __name__ == "__main__":

@@ -137,5 +137,5 @@ def test_the_modes_are_mass_normalized() -> None:
 def test_a_shell_held_nowhere_is_refused() -> None:
     x = np.linspace(0.0, 0.5, 30)
     m = Meridian(x, np.full(30, 0.3), np.full(29, 0.003), E, NU, RHO, ())
-    with pytest.raises(ShellNotHeldError, match="free to slide along or turn about its axis"):
+    with pytest.raises(ShellNotHeldError, match="free to slide along its axis"):
         point_compliance(m)

@@ -101,6 +101,7 @@ BAD = [
     ("thickness_m = 0.003\nmaterial = 'unobtanium'", "shell.material"),
     ("thickness_m = 0.003\nclamps = [{at_x_m = 5.0}]", "shell.clamps"),
     ("thickness_m = 0.003\nclamps = [{at_x_m = 0.7, kind = 'glued'}]", "shell.clamps"),
+    ("thickness_m = 0.003\nclamps = [{at_x_m = 0.7, kind = 'diaphragm'}]", "free to slide along its axis"),
 ]
 
 

@@ -442,13 +442,19 @@ def check_shell(scenario: Any, config_file: Path | None, drawing: Any = None) ->
     section, its rings on the part: :func:`polishbot.sim.job.wall.shell_spec`, no solve); the
     error names the scenario's file and the key."""
     from polishbot.errors import ParameterError
+    from polishbot.shell import ShellNotHeldError
+    from polishbot.shell.model import check_spec_held
     from polishbot.sim.job.wall import shell_spec
 
+    source = f"{config_file}: " if config_file is not None else ""
     try:
-        shell_spec(scenario, drawing)
+        spec = shell_spec(scenario, drawing)
+        if spec is not None:
+            check_spec_held(spec)
     except ParameterError as exc:
-        source = f"{config_file}: " if config_file is not None else ""
         raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
+    except ShellNotHeldError as exc:
+        raise ShellNotHeldError(f"{source}{exc}") from None
 
 
 def check_drawing_in_reach(

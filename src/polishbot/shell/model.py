@@ -33,9 +33,9 @@ import numpy.typing as npt
 from polishbot.errors import ParameterError
 from polishbot.shell import cache
 from polishbot.shell.material import Material, check_material
-from polishbot.shell.revolution import Harmonics, Meridian, harmonic_modes, point_compliance
+from polishbot.shell.revolution import Harmonics, Meridian, check_held, harmonic_modes, point_compliance
 
-__all__ = ["SUPPORT_KINDS", "ShellSolution", "ShellSpec", "solve_shell"]
+__all__ = ["SUPPORT_KINDS", "ShellSolution", "ShellSpec", "check_spec_held", "solve_shell"]
 
 Array = npt.NDArray[np.float64]
 _log = logging.getLogger(__name__)
@@ -249,6 +249,12 @@ def meridian(spec: ShellSpec) -> tuple[Meridian, Array]:
     return m, s_nodes
 
 
+def check_spec_held(spec: ShellSpec) -> None:
+    """Raise :class:`~polishbot.shell.revolution.ShellNotHeldError` if the spec's rings leave the
+    shell free to move as a rigid body (before any solve: a few milliseconds)."""
+    check_held(meridian(spec)[0])
+
+
 def solve_shell(spec: ShellSpec, use_cache: bool = True) -> ShellSolution:
     """Return the shell's compliance and modes along its meridian, from the cache if this
     geometry was solved before (a new one is logged at INFO as it starts, with its size)."""
@@ -264,13 +270,14 @@ def solve_shell(spec: ShellSpec, use_cache: bool = True) -> ShellSolution:
         "the result is cached for the next run",
         m.nodes,
     )
+    harm = Harmonics(m)
+    check_held(m, harm)
     stations = np.arange(0, m.nodes, 2)
     if stations[-1] != m.nodes - 1:
         stations = np.append(stations, m.nodes - 1)
     held = {i for i, _ in m.supports}
     stations = np.array([int(i) for i in stations if int(i) not in held] or [0], dtype=np.intp)
     c, used = point_compliance(m, stations)
-    harm = Harmonics(m)
     freqs: list[float] = []
     orders: list[int] = []
     shapes: list[Array] = []

@@ -43,6 +43,7 @@ __all__ = [
     "Harmonics",
     "Meridian",
     "ShellNotHeldError",
+    "check_held",
     "harmonic_modes",
     "point_compliance",
 ]
@@ -335,9 +336,29 @@ def _upper_band(K: scipy.sparse.csc_matrix, pattern: scipy.sparse.csc_matrix) ->
     return ab
 
 
+def check_held(m: Meridian, harmonics: Harmonics | None = None) -> None:
+    """Raise :class:`ShellNotHeldError` if the supports leave a rigid motion free: a mode of
+    harmonic 0 or 1 (the only ones with rigid motions) below 0.1 Hz."""
+    h = harmonics or Harmonics(m)
+    for n in (0, 1):
+        K, M, _ = h.matrices(n)
+        if K.shape[0] == 0:
+            continue
+        sigma = -((2.0 * math.pi * 0.1) ** 2)
+        k = min(2, K.shape[0] - 1)
+        if k < 1:
+            continue
+        w2 = scipy.sparse.linalg.eigsh(K, k=k, M=M, sigma=sigma, which="LM", return_eigenvectors=False)
+        if float(np.min(w2)) < (2.0 * math.pi * 0.1) ** 2:
+            raise ShellNotHeldError(_free_motion(n))
+
+
 def _free_motion(n: int) -> str:
-    what = {0: "slide along or turn about its axis", 1: "translate across or tilt about its axis"}
-    return f"the supports leave the shell free to {what.get(n, 'move')} (harmonic n = {n} is singular)"
+    what = {0: "slide along its axis", 1: "translate across or tilt about its axis"}
+    return (
+        f"shell.clamps: the rings leave the shell free to {what.get(n, 'move')} (its harmonic n = {n} has"
+        " a rigid motion): hold it by a clamped or pinned ring (a diaphragm leaves it free along the axis)"
+    )
 
 
 def harmonic_modes(
