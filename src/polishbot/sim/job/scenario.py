@@ -56,7 +56,7 @@ Metres = Annotated[float, Field(ge=-10.0, le=10.0, allow_inf_nan=False)]
 Feed = Annotated[float, Field(gt=0, le=2.0, allow_inf_nan=False)]
 
 
-#: A shell's wall thickness [m] (a tenth of the radius at most: ShellConfig's rule).
+#: A shell's wall thickness [m] (a tenth of the part's radius at most: ShellSpec's rule).
 Thickness = Annotated[float, Field(gt=0, le=0.2, allow_inf_nan=False)]
 
 
@@ -87,31 +87,14 @@ class ShellConfig(FrozenModel):
     modes_max_hz: float = Field(2000.0, gt=0, le=1e5, allow_inf_nan=False)
 
     @model_validator(mode="after")
-    def _thin(self) -> ShellConfig:
+    def _material(self) -> ShellConfig:
         from polishbot.shell.material import MATERIALS, check_material
 
         if self.material not in MATERIALS:
             raise ParameterError("material", self.material, f"must be one of {', '.join(MATERIALS)}")
         check_material("", self.solid)
-        if self.thickness_m is not None:
-            values = (self.thickness_m,) if isinstance(self.thickness_m, float) else self.thickness_m
-            if not values:
-                raise ParameterError("thickness_m", [], "must be a thickness, or one per section")
-            for t in values:
-                if not (math.isfinite(t) and t > 0.0):
-                    raise ParameterError("thickness_m", t, "must be finite and > 0")
-                if t > self.radius_m / 10.0:
-                    raise ParameterError(
-                        "thickness_m", t,
-                        f"must be at most a tenth of radius_m ({self.radius_m / 10.0:g} m):"
-                        " thicker is no longer a thin shell",
-                    )  # fmt: skip
-        lo, hi = self.x0_m, self.x0_m + 2.0 * self.head_depth + self.cylinder_length_m
-        for c in self.clamps or ():
-            if not lo <= c.at_x_m <= hi:
-                raise ParameterError(
-                    "clamps.at_x_m", c.at_x_m, f"must be on the shell, in [{lo:g}, {hi:g}] m"
-                )
+        # (the thin-shell rule and the rings' places are checked against the real part, the
+        # drawing file's or this section's: polishbot.shell.ShellSpec, before any work)
         return self
 
     @property
