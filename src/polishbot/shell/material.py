@@ -33,6 +33,9 @@ MATERIALS: dict[str, Material] = {
     "titanium": Material(114e9, 0.34, 4430.0),  # Ti-6Al-4V
     "copper": Material(117e9, 0.34, 8940.0),  # C11000
 }
+# the other spellings a user may write
+MATERIALS["aluminum"] = MATERIALS["aluminium"]
+MATERIALS["stainless-steel"] = MATERIALS["stainless_steel"] = MATERIALS["stainless"]
 
 
 def check_material(prefix: str, m: Material) -> Material:
