@@ -147,3 +147,12 @@ def test_polishbot_shell_without_a_thickness_says_what_is_missing(
     err = capsys.readouterr().err
     assert "shell.thickness_m" in err and "Traceback" not in err
     assert not fig.exists()
+
+
+def test_a_shell_stiffer_than_modes_max_hz_keeps_its_lowest_modes() -> None:
+    # a small vessel (R 50 mm, 0.5 mm): its lowest mode is above 2 kHz, and it is not refused
+    spec = shell_spec(scenario("[shell]\nradius_m = 0.05\ncylinder_length_m = 0.1\nthickness_m = 0.0005\n"))
+    assert spec is not None
+    sol = solve_shell(spec)
+    assert sol.frequencies.size == 6 and sol.frequencies[0] > spec.modes_max_hz
+    assert np.all(np.diff(sol.frequencies) >= 0.0)

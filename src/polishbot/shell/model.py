@@ -41,8 +41,9 @@ Array = npt.NDArray[np.float64]
 _log = logging.getLogger(__name__)
 #: The kinds of ring a shell can be held by (see :class:`~polishbot.shell.revolution.Meridian`).
 SUPPORT_KINDS = ("clamped", "pinned", "diaphragm")
-#: The most modes kept.
+#: The most modes kept, and the fewest (a shell with none below ``modes_max_hz`` keeps these).
 MAX_MODES = 40
+MIN_MODES = 6
 #: The damping ratio of a wall integrated quasi-statically (:meth:`ShellSolution.wall_at`).
 QUASI_STATIC_DAMPING = 0.7
 #: A version of the method, in every cache key: a change of the mechanics solves afresh.
@@ -278,27 +279,21 @@ def solve_shell(spec: ShellSpec, use_cache: bool = True) -> ShellSolution:
     held = {i for i, _ in m.supports}
     stations = np.array([int(i) for i in stations if int(i) not in held] or [0], dtype=np.intp)
     c, used = point_compliance(m, stations)
-    freqs: list[float] = []
-    orders: list[int] = []
-    shapes: list[Array] = []
     normals = m.normals()[stations]
-    lowest = math.inf
+    found: list[tuple[float, int, Array]] = []
     for n in range(0, 200):
         w, vec = harmonic_modes(m, n, 4, harm)
         f = w / (2.0 * math.pi)
-        if f.size:
-            lowest = min(lowest, float(f[0]))
         for fj, vj in zip(f, vec, strict=True):
-            if fj <= spec.modes_max_hz:
-                freqs.append(float(fj))
-                orders.append(n)
-                shapes.append(vj[stations, 0] * normals[:, 0] + vj[stations, 1] * normals[:, 1])
+            found.append((float(fj), n, vj[stations, 0] * normals[:, 0] + vj[stations, 1] * normals[:, 1]))
         if n >= 4 and (not f.size or f[0] > spec.modes_max_hz):
             break
-    if not freqs:
-        raise ParameterError(
-            "shell.modes_max_hz", spec.modes_max_hz, f"is below the shell's lowest mode ({lowest:.0f} Hz)"
-        )
+    found.sort(key=lambda mode: mode[0])
+    # the modes up to modes_max_hz; a shell stiffer than that keeps its lowest few all the same
+    kept = [mode for mode in found if mode[0] <= spec.modes_max_hz] or found[:MIN_MODES]
+    freqs = [mode[0] for mode in kept]
+    orders = [mode[1] for mode in kept]
+    shapes = [mode[2] for mode in kept]
     order = np.argsort(freqs)[:MAX_MODES]
     sol = ShellSolution(
         s_nodes[stations], c, np.array(freqs)[order], np.array(orders, dtype=np.int64)[order],
