@@ -84,7 +84,7 @@ def export_urdf(
     d = scenario.deputy
     sh = scenario.shell
     extent = (
-        shell_config_extent(sh.radius_m, sh.cylinder_length_m, sh.x0_m)
+        shell_config_extent(sh.radius_m, sh.cylinder_length_m, sh.x0_m, sh.head_depth_m)
         if points is None
         else shell_extent(points)
     )

@@ -416,10 +416,12 @@ def shell_extent(points: Any) -> tuple[float, float, float]:
     return float(np.max(np.abs(p[:, 1]))), float(np.max(x) - np.min(x)), float(np.min(x))
 
 
-def shell_config_extent(radius: float, cylinder_length: float, x0: float) -> tuple[float, float, float]:
-    """Return :func:`shell_extent` of the ``[shell]`` drawing (2:1 heads and a cylinder) of these
-    dimensions [m]."""
+def shell_config_extent(
+    radius: float, cylinder_length: float, x0: float, head_depth: float | None = None
+) -> tuple[float, float, float]:
+    """Return :func:`shell_extent` of the ``[shell]`` drawing (ellipsoidal heads, 2:1 unless
+    ``head_depth`` says otherwise, and a cylinder) of these dimensions [m]."""
     from polishbot.geometry.shell import shell_inner_wall_path
 
-    wall = shell_inner_wall_path(radius, cylinder_length, None, x0)
+    wall = shell_inner_wall_path(radius, cylinder_length, head_depth, x0)
     return shell_extent(wall.point(np.linspace(0.0, wall.length, 256)))

@@ -105,7 +105,7 @@ def robot_description(result: JobResult | CoverageResult | Scenario) -> str:
         deputy_torque_max=d.torque_max_N_m,
         deputy_speed_max=d.speed_max_rad_s,
         deputy_friction=d.friction_N_m_s,
-        shell=shell_config_extent(sh.radius_m, sh.cylinder_length_m, sh.x0_m),
+        shell=shell_config_extent(sh.radius_m, sh.cylinder_length_m, sh.x0_m, sh.head_depth_m),
     )
 
 
