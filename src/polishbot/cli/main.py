@@ -7,6 +7,7 @@ gone meanwhile) in one line naming the path and exit code 4; never a traceback.
 
 from __future__ import annotations
 
+import logging
 import signal
 import sys
 import threading
@@ -84,9 +85,27 @@ def _terminate_cleanly() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
+class _ToStderr(logging.Handler):
+    """The library's log at INFO and above, one line each on the stderr of the moment."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        click.echo(f"polishbot: {record.getMessage()}", err=True)
+
+
+def _show_library_log() -> None:
+    """Show polishbot's log (a new shell's solve, a cache that cannot be written) on stderr: the
+    CLI's, as the library only logs."""
+    log = logging.getLogger("polishbot")
+    if not any(isinstance(h, _ToStderr) for h in log.handlers):
+        log.addHandler(_ToStderr(logging.INFO))
+        log.setLevel(logging.INFO)
+        log.propagate = False
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; return the exit code (0 success, 2 bad input or usage, 3 a job the supervisor
     stopped, 4 the machine's trouble, 130 SIGINT, 143 SIGTERM)."""
+    _show_library_log()
     try:
         with _terminate_cleanly():
             rc = cli.main(args=argv, prog_name="polishbot", standalone_mode=False)

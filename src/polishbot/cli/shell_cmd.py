@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import logging
 from pathlib import Path
 
 import click
@@ -49,7 +48,6 @@ def shell(
     from polishbot.report.shell_plots import plot_shell
     from polishbot.sim.job.wall import shell_meridian, shell_solution
 
-    logging.basicConfig(level=logging.INFO, format="polishbot: %(message)s")
     solution = shell_solution(scenario)
     assert solution is not None
     meridian = Surface.from_path(shell_meridian(scenario, None), name="shell")

@@ -267,8 +267,8 @@ def solve_shell(spec: ShellSpec, use_cache: bool = True) -> ShellSolution:
     t0 = time.perf_counter()
     m, s_nodes = meridian(spec)
     _log.info(
-        "solving the shell's compliance and modes: a new geometry (%d nodes along the meridian); "
-        "the result is cached for the next run",
+        "solving the shell's compliance and modes, once for this geometry (%d nodes along the"
+        " meridian; cached for the next run) …",
         m.nodes,
     )
     harm = Harmonics(m)
@@ -299,6 +299,7 @@ def solve_shell(spec: ShellSpec, use_cache: bool = True) -> ShellSolution:
         s_nodes[stations], c, np.array(freqs)[order], np.array(orders, dtype=np.int64)[order],
         np.array(shapes)[order], used, time.perf_counter() - t0,
     )  # fmt: skip
+    _log.info("solved the shell in %.1f s (%d harmonics, %d modes)", sol.seconds, used, sol.frequencies.size)
     if use_cache:
         cache.store(key, sol.arrays())
     return sol
