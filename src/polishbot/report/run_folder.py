@@ -123,9 +123,7 @@ def timeseries(result: JobResult, t0: float = 0.0, pass_index: int = 0, angle: f
 
 def _footprint_columns(result: JobResult) -> dict[str, Any]:
     """Return the Hertz contact's radius and peak pressure per row (none for another law)."""
-    from polishbot.sim.job.metrics import footprint
-
-    fp = footprint(result)
+    fp = result.footprint
     if fp is None:
         return {}
     return {"contact_radius_mm": units.m_to_mm(fp[0]), "peak_pressure_MPa": units.pa_to_mpa(fp[1])}

@@ -122,9 +122,7 @@ def removal_half_width(job: Any) -> float:
     """Return the radius of the pressure's disc the removal sweeps [m]: with the ``hertz``
     contact law its contact radius (the median while in contact), so that the removal follows
     the same contact; else half ``[coverage] footprint_width_m``."""
-    from polishbot.sim.job.metrics import footprint
-
-    fp = footprint(job)
+    fp = job.footprint
     if fp is not None and np.any(fp[0] > 0.0):
         return float(np.median(fp[0][fp[0] > 0.0]))
     return 0.5 * float(job.scenario.coverage.footprint_width_m)

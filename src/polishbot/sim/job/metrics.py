@@ -41,6 +41,8 @@ class Measured(Protocol):
     def plan(self) -> PathPlan | None: ...
     @property
     def shell(self) -> Any: ...
+    @property
+    def footprint(self) -> Any: ...
 
 
 def _rms(x: np.ndarray) -> float | None:
@@ -51,7 +53,7 @@ def _max(x: np.ndarray) -> float | None:
     return float(np.max(x)) if x.size else None
 
 
-def footprint(res: Measured) -> tuple[np.ndarray, np.ndarray] | None:
+def contact_footprint(res: Measured) -> tuple[np.ndarray, np.ndarray] | None:
     """Return the Hertz contact's radius [m] and peak pressure [Pa] at every row of the log
     (0 off the wall), at the real wall's curvatures where the tool touches; None unless the
     contact law is ``hertz``."""
@@ -70,7 +72,7 @@ def footprint(res: Measured) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def _footprint(res: Measured, pol: np.ndarray) -> dict[str, Any]:
-    fp = footprint(res)
+    fp = res.footprint
     if fp is None:
         return {"contact_radius_mm": None, "peak_pressure_MPa": None}
     radius, peak = fp[0][pol], fp[1][pol]

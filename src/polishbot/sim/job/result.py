@@ -7,7 +7,7 @@ from typing import Any
 
 from polishbot.environment import Surface
 from polishbot.planning import PathPlan, PathTrajectory
-from polishbot.sim.job.metrics import job_metrics
+from polishbot.sim.job.metrics import contact_footprint, job_metrics
 from polishbot.sim.job.scenario import Scenario
 from polishbot.sim.loop.log import LoopLog
 from polishbot.sim.plant.stepping import StepChoice
@@ -40,6 +40,9 @@ class JobResult:
     #: The thin shell's compliance and modes (:class:`polishbot.shell.ShellSolution`; None: the
     #: wall was the one ``[wall_mode]``).
     shell: Any = None
+    #: The Hertz contact's radius [m] and peak pressure [Pa] at every row of the log
+    #: (:func:`polishbot.sim.job.metrics.contact_footprint`; None: another contact law).
+    footprint: Any = None
 
     @property
     def status(self) -> str:
@@ -54,5 +57,6 @@ class JobResult:
         """Return the result of a pass with its metrics and removal (``polish_time`` [s]: the
         feed's time; ``parts``: the other fields)."""
         bare = cls(scenario, trajectory, log, junction_times, **parts)
+        bare = replace(bare, footprint=contact_footprint(bare))
         metrics, removal = job_metrics(bare, polish_time)
         return replace(bare, metrics=metrics, removal=removal)
