@@ -39,6 +39,7 @@ SCENARIOS = [
     ("[workpiece]\nenvelope_x_m = [2.0, 1.0]\n", "envelope_x_m"),
     ("[scan]\nspeed_m_s = 0\n", "scan.speed_m_s"),
     ("[approach]\nstandoff_m = inf\n", "approach.standoff_m"),
+    ("[supervisor]\nchatter_band_hz = 600.0\n", "supervisor.chatter_band_hz"),
 ]
 
 

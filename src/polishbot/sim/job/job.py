@@ -151,6 +151,7 @@ def plan_job(scenario: Scenario, drawing: Path | None = None) -> tuple[PathPlan,
         )
     scenario.force_sensor.check(scenario.simulation.control_period_s, duration)
     scenario.actuators.check(scenario.simulation.control_period_s)
+    scenario.supervisor.check(scenario.simulation.control_period_s)
     return plan, path
 
 

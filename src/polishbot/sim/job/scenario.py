@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, field_validator, model_serializer, model_validator
 
 from polishbot import plugins
-from polishbot._model import FrozenModel
+from polishbot._model import FrozenModel, below_nyquist
 from polishbot.environment import Deviations
 from polishbot.errors import ParameterError
 from polishbot.geometry import Path, shell_inner_wall_path
@@ -382,6 +382,13 @@ class SupervisorConfig(FrozenModel):
     chatter_backoff: float = Field(0.5, gt=0, le=1.0, allow_inf_nan=False)
     #: The plugin limits' keys, by name (their sections in the file).
     settings: dict[str, Any] = Field(default_factory=dict)
+
+    def check(self, control_period: float) -> None:
+        """Raise where the chatter observer's band is not below the control rate's Nyquist rate."""
+        if self.chatter_observer:
+            below_nyquist(
+                "supervisor.chatter_band_hz", self.chatter_band_hz, 1.0 / control_period, "the control rate"
+            )
 
     @model_validator(mode="before")
     @classmethod

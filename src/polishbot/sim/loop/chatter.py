@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from polishbot import plugins
+from polishbot._model import below_nyquist
 from polishbot.kernels import kernel
 from polishbot.layout import Field, layout, new
 from polishbot.sim.loop.blocks.supervisor import INPUTS, SupervisorLimits
@@ -121,13 +122,9 @@ def chatter_check(p: np.ndarray, s: np.ndarray, x: np.ndarray) -> int:
 def _build(lim: SupervisorLimits, keys: Any = None) -> np.ndarray:
     if not math.isfinite(lim.chatter_rms):
         return new(PARAMS)
-    nyquist = 0.5 / lim.dt
-    band = min(lim.chatter_band_hz, 0.45 / lim.dt)
-    if band >= nyquist:
-        raise ValueError(
-            f"the chatter band's edge {lim.chatter_band_hz:g} Hz is not below the Nyquist {nyquist:g} Hz"
-        )
-    b, a = highpass(band, lim.dt)
+    # (a scenario's band is checked before any work: SupervisorConfig.check; this guards the API)
+    below_nyquist("chatter_band_hz", lim.chatter_band_hz, 1.0 / lim.dt, "the control rate")
+    b, a = highpass(lim.chatter_band_hz, lim.dt)
     return new(
         PARAMS, enabled=1.0, rms=lim.chatter_rms, backoff=lim.chatter_backoff, hold=0.05, settle=0.3,
         tau=0.05, b=b, a=a,
