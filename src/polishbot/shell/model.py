@@ -33,14 +33,21 @@ import numpy.typing as npt
 from polishbot.errors import ParameterError
 from polishbot.shell import cache
 from polishbot.shell.material import Material, check_material
-from polishbot.shell.revolution import Harmonics, Meridian, check_held, harmonic_modes, point_compliance
+from polishbot.shell.revolution import (
+    SUPPORT_DOFS,
+    Harmonics,
+    Meridian,
+    check_held,
+    harmonic_modes,
+    point_compliance,
+)
 
 __all__ = ["SUPPORT_KINDS", "ShellSolution", "ShellSpec", "check_spec_held", "solve_shell"]
 
 Array = npt.NDArray[np.float64]
 _log = logging.getLogger(__name__)
 #: The kinds of ring a shell can be held by (see :class:`~polishbot.shell.revolution.Meridian`).
-SUPPORT_KINDS = ("clamped", "pinned", "diaphragm")
+SUPPORT_KINDS = tuple(SUPPORT_DOFS)
 #: The most modes kept, and the fewest (a shell with none below ``modes_max_hz`` keeps these).
 MAX_MODES = 40
 MIN_MODES = 6

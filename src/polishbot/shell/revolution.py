@@ -40,6 +40,7 @@ import scipy.sparse.linalg
 from polishbot.errors import PolishbotError
 
 __all__ = [
+    "SUPPORT_DOFS",
     "Harmonics",
     "Meridian",
     "ShellNotHeldError",
@@ -51,6 +52,8 @@ __all__ = [
 Array = npt.NDArray[np.float64]
 #: The nodal dofs, in order: radial and axial displacement, circumferential, w' (the rotation).
 DOF = ("u_r", "u_x", "v", "w_s")
+#: The nodal dofs (indices into :data:`DOF`) each kind of supporting ring holds.
+SUPPORT_DOFS = {"clamped": (0, 1, 2, 3), "pinned": (0, 1, 2), "diaphragm": (0, 2)}
 #: Gauss–Legendre points per element (exact for the polynomial parts; the 1/r terms are smooth
 #: inside an element).
 GAUSS = 4
@@ -196,9 +199,8 @@ def _constraints(m: Meridian, n: int) -> scipy.sparse.csr_matrix:
     nd = 4 * m.nodes
     held: set[int] = set()
     tied: dict[int, int] = {}  # dof → dof it equals minus (v = −U_r at a pole, n = 1)
-    kinds = {"clamped": (0, 1, 2, 3), "pinned": (0, 1, 2), "diaphragm": (0, 2)}
     for node, kind in m.supports:
-        held.update(4 * node + d for d in kinds[kind])
+        held.update(4 * node + d for d in SUPPORT_DOFS[kind])
     for node in range(m.nodes):
         if n == 0:
             held.add(4 * node + 2)

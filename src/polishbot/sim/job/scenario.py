@@ -20,6 +20,7 @@ from polishbot.geometry import Path, shell_inner_wall_path
 from polishbot.robot import RobotParams
 from polishbot.robot.model_error import ModelError
 from polishbot.sensing import ArrayGeometry, EstimatorConfig, SensorSpec
+from polishbot.shell import SUPPORT_KINDS
 from polishbot.shell.material import Material
 from polishbot.sim.job.cell import PRESETS, CellConfig, under_preset
 from polishbot.sim.job.scan import ScanConfig
@@ -64,7 +65,15 @@ class ClampConfig(FrozenModel):
     """A ring that holds the shell: at x [m] (the arm's frame), and how."""
 
     at_x_m: float = Field(ge=-10.0, le=10.0, allow_inf_nan=False)
-    kind: Literal["clamped", "pinned", "diaphragm"] = "clamped"
+    kind: str = "clamped"
+
+    @field_validator("kind")
+    @classmethod
+    def _kind(cls, value: str) -> str:
+        if value not in SUPPORT_KINDS:
+            # (no key of its own: the error's place names it, shell.clamps.N.kind)
+            raise ParameterError("", value, f"must be one of {', '.join(SUPPORT_KINDS)}")
+        return value
 
 
 class ShellConfig(FrozenModel):
@@ -88,11 +97,11 @@ class ShellConfig(FrozenModel):
 
     @model_validator(mode="after")
     def _material(self) -> ShellConfig:
-        from polishbot.shell.material import MATERIALS, check_material
+        from polishbot.shell.material import MATERIALS
 
         if self.material not in MATERIALS:
             raise ParameterError("material", self.material, f"must be one of {', '.join(MATERIALS)}")
-        check_material("", self.solid)
+        # (E, ν and ρ given here are bounded by their fields; a preset's are valid)
         # (the thin-shell rule and the rings' places are checked against the real part, the
         # drawing file's or this section's: polishbot.shell.ShellSpec, before any work)
         return self
@@ -107,7 +116,7 @@ class ShellConfig(FrozenModel):
         """Return the material: the preset, with each value given here in its place."""
         from polishbot.shell.material import MATERIALS
 
-        base = MATERIALS.get(self.material, MATERIALS["steel"])
+        base = MATERIALS[self.material]
         return Material(
             base.youngs_modulus if self.youngs_modulus_Pa is None else self.youngs_modulus_Pa,
             base.poisson_ratio if self.poisson_ratio is None else self.poisson_ratio,

@@ -62,24 +62,15 @@ def default_clamps(path: Path) -> tuple[tuple[float, str], ...]:
 
 def shell_spec(scenario: Scenario, drawing: Path | None = None) -> ShellSpec | None:
     """Return what the shell's solve needs for the scenario's real part (see the module), or
-    None without ``[shell] thickness_m``; raise :class:`ParameterError` for a thickness list
-    whose length is not the meridian's number of sections, or values the shell refuses."""
+    None without ``[shell] thickness_m``; raise :class:`ParameterError` for values the shell
+    refuses (:class:`~polishbot.shell.ShellSpec`: a thickness list not one per section, ...)."""
     sh = scenario.shell
     given = sh.thicknesses
     if given is None:
         return None
     path = shell_meridian(scenario, drawing)
-    sections = len(path.sections)
-    if len(given) == 1:
-        thickness = given * sections
-    elif len(given) == sections:
-        thickness = given
-    else:
-        raise ParameterError(
-            "shell.thickness_m",
-            list(given),
-            f"must be one value, or one per section of the part ({sections})",
-        )
+    # one value for every section; a list whose length is not the sections' ShellSpec refuses
+    thickness = given * len(path.sections) if len(given) == 1 else given
     supports = tuple((c.at_x_m, c.kind) for c in sh.clamps) if sh.clamps is not None else default_clamps(path)
     wall = Surface.from_path(path, name="shell")
     return ShellSpec(
