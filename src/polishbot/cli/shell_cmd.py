@@ -43,14 +43,15 @@ def shell(
         )  # fmt: skip
     check_shell(scenario, config)
     check_output_location(out, "--out")
-    from polishbot.environment import Surface
     from polishbot.report.figures import save_png
     from polishbot.report.shell_plots import plot_shell
-    from polishbot.sim.job.wall import shell_meridian, shell_solution
+    from polishbot.shell import solve_shell
+    from polishbot.sim.job.wall import meridian_surface, shell_spec
 
-    solution = shell_solution(scenario)
-    assert solution is not None
-    meridian = Surface.from_path(shell_meridian(scenario, None), name="shell")
+    spec = shell_spec(scenario)
+    assert spec is not None
+    solution = solve_shell(spec)
+    meridian = meridian_surface(spec)
     c = solution.compliance
     dom = solution.dominant()
     softest = int(c.argmax())

@@ -31,10 +31,11 @@ from polishbot.sensing.profile_fit import (
     fit_profile,
     poor_caps,
 )
+from polishbot.shell import solve_shell
 from polishbot.sim.job.result import JobResult
 from polishbot.sim.job.scan import ScanRecord, scan_wall
 from polishbot.sim.job.scenario import Scenario
-from polishbot.sim.job.wall import contact_on_wall, shell_solution, wall_modes
+from polishbot.sim.job.wall import contact_on_wall, shell_spec, wall_modes
 from polishbot.sim.loop.blocks.deputy import DeputyBlock
 from polishbot.sim.loop.blocks.encoders import encoder_arrays
 from polishbot.sim.loop.blocks.force_sensor import build as build_force_sensor
@@ -327,8 +328,9 @@ def run_pass(
     real = actual_surface if actual_surface is not None else scenario.deviations.apply(surface)
     ap, rt = scenario.approach, scenario.retract
     total = len(traj.t) + round((ap.standoff_m / ap.touch_speed_m_s + ap.max_landing_s) / dt)
-    shell = shell_solution(scenario, path)
-    modes = None if shell is None else wall_modes(scenario, shell, real, path)
+    spec = shell_spec(scenario, path)
+    shell = None if spec is None else solve_shell(spec)
+    modes = None if spec is None or shell is None else wall_modes(scenario, spec, shell, real)
     steps = _substeps(scenario, traj, None if modes is None else modes[:, :3])
     fs = scenario.force_sensor
     fs.check(dt, float(traj.t[-1]))

@@ -92,13 +92,17 @@ def shell_solution(scenario: Scenario, drawing: Path | None = None) -> ShellSolu
     return None if spec is None else solve_shell(spec)
 
 
-def wall_modes(scenario: Scenario, solution: ShellSolution, real: Surface, drawing: Path | None) -> Array:
+def meridian_surface(spec: ShellSpec) -> Surface:
+    """Return the inner wall's meridian the shell was solved on, as a :class:`Surface`."""
+    return Surface(spec.points, spec.s, spec.tangents, name="shell")
+
+
+def wall_modes(scenario: Scenario, spec: ShellSpec, solution: ShellSolution, real: Surface) -> Array:
     """Return the wall's mode at every vertex of the real wall ``real``, rows (stiffness [N/m],
     damping [N·s/m], modal mass [kg], the shell's dominant frequency [Hz])
-    (:meth:`ShellSolution.wall_at`, the vertex carried onto the meridian; above the loop's
-    Nyquist frequency, quasi-statically)."""
-    meridian = Surface.from_path(shell_meridian(scenario, drawing), name="shell")
-    s, _, _ = meridian.closest(real.vertices)
+    (:meth:`ShellSolution.wall_at`, the vertex carried onto the meridian of ``spec``; above
+    the loop's Nyquist frequency, quasi-statically)."""
+    s, _, _ = meridian_surface(spec).closest(real.vertices)
     nyquist = 0.5 / scenario.simulation.control_period_s
     k, c, m, f = solution.wall_at(np.asarray(s), scenario.shell.damping_ratio, nyquist)
     return np.column_stack([k, c, m, f])
