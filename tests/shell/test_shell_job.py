@@ -156,3 +156,19 @@ def test_a_shell_stiffer_than_modes_max_hz_keeps_its_lowest_modes() -> None:
     sol = solve_shell(spec)
     assert sol.frequencies.size == 6 and sol.frequencies[0] > spec.modes_max_hz
     assert np.all(np.diff(sol.frequencies) >= 0.0)
+
+
+def test_the_hertz_walls_material_is_the_shells_also_on_a_copied_scenario() -> None:
+    # A copy (replace, or a run's resolved scenario read again) states every key: the wall's
+    # material, not given, must stay the shell's, and one given must stay the given one.
+    from polishbot.sim.job.wall import contact_on_wall
+
+    sc = scenario(VESSEL.format(t=0.003) + '[contact]\nlaw = "hertz"\n')
+    for s in (sc, sc.replace(seed=1)):
+        c = contact_on_wall(s)
+        assert (c.wall_modulus_Pa, c.wall_poisson_ratio) == (69e9, 0.33)
+    given = scenario(VESSEL.format(t=0.003) + '[contact]\nlaw = "hertz"\nwall_modulus_Pa = 1e11\n')
+    assert contact_on_wall(given.replace(seed=1)).wall_modulus_Pa == 1e11
+    assert contact_on_wall(scenario('[contact]\nlaw = "hertz"\n')).contact_modulus == pytest.approx(
+        1 / (2 * (1 - 0.3**2) / 210e9)
+    )

@@ -110,15 +110,15 @@ def wall_modes(scenario: Scenario, spec: ShellSpec, solution: ShellSolution, rea
 
 def contact_on_wall(scenario: Scenario) -> ContactParams:
     """Return ``[contact]`` with the wall's material for the Hertz contact: the shell's
-    (``[shell]`` material and its E, ν) where ``[contact]`` names none of its own and the wall is
-    a shell (``thickness_m``); else ``[contact]`` as it is."""
+    (``[shell]`` material and its E, ν) where ``[contact]`` gives none of its own and the wall
+    is a shell (``thickness_m``); else ``[contact]`` as it is (a wall not given is steel)."""
     c = scenario.contact
     if scenario.shell.thicknesses is None:
         return c
     solid = scenario.shell.solid
     update: dict[str, float] = {}
-    if "wall_modulus_Pa" not in c.model_fields_set:
+    if c.wall_modulus_Pa is None:
         update["wall_modulus_Pa"] = solid.youngs_modulus
-    if "wall_poisson_ratio" not in c.model_fields_set:
+    if c.wall_poisson_ratio is None:
         update["wall_poisson_ratio"] = solid.poisson_ratio
-    return c.model_copy(update=update) if update else c
+    return c.replace(**update) if update else c

@@ -41,6 +41,7 @@ from polishbot import plugins
 from polishbot._model import FrozenModel
 from polishbot.kernels import kernel
 from polishbot.layout import Field, layout, new
+from polishbot.shell.material import MATERIALS
 
 __all__ = [
     "HERTZ",
@@ -68,16 +69,19 @@ class ContactParams(FrozenModel):
     # The hertz law: the tool's sphere (its surface's material) on the wall (the shell's).
     tool_modulus_Pa: float = Key(210e9, gt=0, le=1e13, allow_inf_nan=False, description="E_t [Pa]")
     tool_poisson_ratio: float = Key(0.3, gt=-1.0, lt=0.5, allow_inf_nan=False, description="ν_t")
-    wall_modulus_Pa: float = Key(210e9, gt=0, le=1e13, allow_inf_nan=False, description="E_w [Pa]")
-    wall_poisson_ratio: float = Key(0.3, gt=-1.0, lt=0.5, allow_inf_nan=False, description="ν_w")
+    # None: the wall's own (the [shell] material's, polishbot.sim.job.wall.contact_on_wall),
+    # steel's without a shell
+    wall_modulus_Pa: float | None = Key(None, gt=0, le=1e13, allow_inf_nan=False, description="E_w [Pa]")
+    wall_poisson_ratio: float | None = Key(None, gt=-1.0, lt=0.5, allow_inf_nan=False, description="ν_w")
 
     @property
     def contact_modulus(self) -> float:
-        """Return Hertz's E* [Pa]: 1/E* = (1 − ν_t²)/E_t + (1 − ν_w²)/E_w."""
-        return 1.0 / (
-            (1.0 - self.tool_poisson_ratio**2) / self.tool_modulus_Pa
-            + (1.0 - self.wall_poisson_ratio**2) / self.wall_modulus_Pa
-        )
+        """Return Hertz's E* [Pa]: 1/E* = (1 − ν_t²)/E_t + (1 − ν_w²)/E_w (the wall steel where
+        its E or ν is not given)."""
+        steel = MATERIALS["steel"]
+        e_w = steel.youngs_modulus if self.wall_modulus_Pa is None else self.wall_modulus_Pa
+        nu_w = steel.poisson_ratio if self.wall_poisson_ratio is None else self.wall_poisson_ratio
+        return 1.0 / ((1.0 - self.tool_poisson_ratio**2) / self.tool_modulus_Pa + (1.0 - nu_w**2) / e_w)
 
 
 LinearParams = layout(
