@@ -21,11 +21,9 @@ from polishbot.sim.job.wall import shell_spec
 
 def main() -> None:
     os.environ.setdefault("POLISHBOT_SHELL_CACHE", tempfile.mkdtemp(prefix="polishbot-shell-"))
-    base = default_scenario_text()
-    shell = base.replace("x0_m = 0.5 ", "thickness_m = 0.003\nx0_m = 0.5 ", 1)
-    cases = {
-        name: Scenario.model_validate(tomllib.loads(t)) for name, t in (("wall_mode", base), ("shell", shell))
-    }
+    base = tomllib.loads(default_scenario_text())
+    shell = {**base, "shell": {**base["shell"], "thickness_m": 0.003}}
+    cases = {name: Scenario.model_validate(doc) for name, doc in (("wall_mode", base), ("shell", shell))}
     spec = shell_spec(cases["shell"])
     assert spec is not None
     t0 = time.perf_counter()

@@ -21,6 +21,13 @@ from polishbot.sim.job.wall import shell_spec
 E, NU, RHO = 210e9, 0.3, 7850.0
 
 
+def default_on_shell(**keys: object) -> Scenario:
+    """Return the default job with these ``[shell]`` keys (none: on its one ``[wall_mode]``)."""
+    doc = tomllib.loads(default_scenario_text())
+    doc["shell"].update(keys)
+    return Scenario.model_validate(doc)
+
+
 def reissner_table() -> None:
     print("Clamped hemisphere, R = 0.3 m, steel: the pole's compliance against Reissner's")
     print("| t [mm] | FE [m/N] | Reissner [m/N] | FE / Reissner | harmonics | time [s] |")
@@ -63,7 +70,6 @@ def cylinder_table() -> None:
 
 
 def vessel() -> None:
-    base = default_scenario_text()
     print("\nThe default vessel (2:1 heads, R 313 mm, cylinder 850 mm), clamped at the cylinder's ends")
     print(
         "| material | t [mm] | lowest modes [Hz] (waves) | compliance: pole, knuckle, mid-cylinder [m/N] | solve [s] |"
@@ -71,8 +77,7 @@ def vessel() -> None:
     print("|---|---|---|---|---|")
     for material in ("steel", "aluminium"):
         for t in (0.0015, 0.003, 0.006):
-            text = base.replace("x0_m = 0.5 ", f'thickness_m = {t}\nmaterial = "{material}"\nx0_m = 0.5 ', 1)
-            sc = Scenario.model_validate(tomllib.loads(text))
+            sc = default_on_shell(thickness_m=t, material=material)
             spec = shell_spec(sc)
             assert spec is not None
             sol = solve_shell(spec, use_cache=False)
@@ -92,13 +97,12 @@ def job() -> None:
     print("\nThe default job (lab cell, HSIC) on the constant [wall_mode] and on the steel shell")
     print("| wall | force error RMS [N] | force peak [N] | RK4 steps | status |")
     print("|---|---|---|---|---|")
-    base = default_scenario_text()
-    for label, text in (
-        ("[wall_mode] 3 kg at 120 Hz", base),
-        ("shell, steel 3 mm", base.replace("x0_m = 0.5 ", "thickness_m = 0.003\nx0_m = 0.5 ", 1)),
-        ("shell, steel 1.5 mm", base.replace("x0_m = 0.5 ", "thickness_m = 0.0015\nx0_m = 0.5 ", 1)),
+    for label, sc in (
+        ("[wall_mode] 3 kg at 120 Hz", default_on_shell()),
+        ("shell, steel 3 mm", default_on_shell(thickness_m=0.003)),
+        ("shell, steel 1.5 mm", default_on_shell(thickness_m=0.0015)),
     ):
-        r = run_job(Scenario.model_validate(tomllib.loads(text)))
+        r = run_job(sc)
         m = r.metrics
         print(
             f"| {label} | {m['force_error_rms_N']:.3f} | {m['force_peak_N']:.2f} | {m['substeps_used']} | {m['status']} |"

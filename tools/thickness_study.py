@@ -30,9 +30,8 @@ FEEDS = (1.0, 1.5, 2.0, 3.0, 4.0)
 def _scenario(t_mm: float, controller: str, pad: float, feed: float) -> Any:
     from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
-    text = default_scenario_text()
-    text = text.replace("x0_m = 0.5 ", f"thickness_m = {t_mm / 1000.0}\nx0_m = 0.5 ", 1)
-    doc = tomllib.loads(text)
+    doc = tomllib.loads(default_scenario_text())
+    doc["shell"]["thickness_m"] = t_mm / 1000.0
     doc["control"]["controller"] = controller
     doc["contact"]["stiffness"] = pad
     doc["planning"]["feed_curved_m_s"] = 0.05 * feed

@@ -172,3 +172,13 @@ def test_the_hertz_walls_material_is_the_shells_also_on_a_copied_scenario() -> N
     assert contact_on_wall(scenario('[contact]\nlaw = "hertz"\n')).contact_modulus == pytest.approx(
         1 / (2 * (1 - 0.3**2) / 210e9)
     )
+
+
+def test_a_shell_solves_to_the_same_bits_twice() -> None:
+    # ARPACK starts from a seeded vector: left random, a mode's shape, and with it the dominant
+    # mode where two give nearly the same share, changed from run to run
+    spec = shell_spec(scenario(VESSEL.format(t=0.003)))
+    assert spec is not None
+    a, b = solve_shell(spec, use_cache=False), solve_shell(spec, use_cache=False)
+    for name in ("compliance", "frequencies", "shapes"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))

@@ -54,7 +54,7 @@ MIN_MODES = 6
 #: The damping ratio of a wall integrated quasi-statically (:meth:`ShellSolution.wall_at`).
 QUASI_STATIC_DAMPING = 0.7
 #: A version of the method, in every cache key: a change of the mechanics solves afresh.
-METHOD = "revolution-harmonics-1"
+METHOD = "revolution-harmonics-2"
 
 
 @dataclass(frozen=True)

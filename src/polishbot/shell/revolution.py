@@ -338,6 +338,12 @@ def _upper_band(K: scipy.sparse.csc_matrix, pattern: scipy.sparse.csc_matrix) ->
     return ab
 
 
+def _start(size: int) -> Array:
+    """Return ARPACK's starting vector, seeded: left to ARPACK it is random, and a mode's shape
+    (and so the dominant mode where two give nearly the same share) would differ run to run."""
+    return np.random.default_rng(0).standard_normal(size)
+
+
 def check_held(m: Meridian, harmonics: Harmonics | None = None) -> None:
     """Raise :class:`ShellNotHeldError` if the supports leave a rigid motion free: a mode of
     harmonic 0 or 1 (the only ones with rigid motions) below 0.1 Hz."""
@@ -350,7 +356,9 @@ def check_held(m: Meridian, harmonics: Harmonics | None = None) -> None:
         k = min(2, K.shape[0] - 1)
         if k < 1:
             continue
-        w2 = scipy.sparse.linalg.eigsh(K, k=k, M=M, sigma=sigma, which="LM", return_eigenvectors=False)
+        w2 = scipy.sparse.linalg.eigsh(
+            K, k=k, M=M, sigma=sigma, which="LM", v0=_start(K.shape[0]), return_eigenvectors=False
+        )
         if float(np.min(w2)) < (2.0 * math.pi * 0.1) ** 2:
             raise ShellNotHeldError(_free_motion(n))
 
@@ -377,7 +385,7 @@ def harmonic_modes(
         w2, vec = w2[:k], vec[:, :k]
     else:
         sigma = -((2.0 * math.pi * 0.1) ** 2)  # below zero: a free rigid motion is no pole
-        w2, vec = scipy.sparse.linalg.eigsh(K, k=k, M=M, sigma=sigma, which="LM")
+        w2, vec = scipy.sparse.linalg.eigsh(K, k=k, M=M, sigma=sigma, which="LM", v0=_start(size))
     order = np.argsort(w2)
     w2, vec = w2[order], vec[:, order]
     keep = w2 > (2.0 * math.pi * 0.1) ** 2
