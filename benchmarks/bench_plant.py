@@ -22,7 +22,7 @@ from polishbot.environment import Surface
 from polishbot.kernels import Fn, call, kernel
 from polishbot.layout import new
 from polishbot.robot import RobotParams
-from polishbot.sim.plant.arm import OBS, WORK_ROWS, ArmPlant, advance, observe
+from polishbot.sim.plant.arm import N_Y, OBS, WORK_ROWS, ArmPlant, advance, observe, plant_state
 
 
 @kernel
@@ -57,11 +57,11 @@ def best_ns(run: Callable[[int], None], n: int) -> float:
 
 def main() -> None:
     plant = ArmPlant(RobotParams(), Surface.shell())
-    y0 = np.array([0.0, 0.3, -0.5, 0.0, 0.0, 0.0, 0.0, 0.0])
+    y0 = plant_state([0.0, 0.3, -0.5])
     y, u = y0.copy(), np.array([1.0, 0.5, -0.2])
     law = Fn(plugins.CONTACT_FORCE, plant.law.force)
     common = (plant.params, plant.inputs, plant.law_params, law, plant.vertices, plant.tangents, plant.hint)
-    work, obs = np.empty((WORK_ROWS, 8)), new(OBS)
+    work, obs = np.empty((WORK_ROWS, N_Y)), new(OBS)
 
     def step(compiled: bool) -> Callable[[int], None]:
         return lambda n: call(periods, n, y, y0, u, 1e-3, 4, *common, work, obs, compiled=compiled)

@@ -1,5 +1,6 @@
 """The thin shell's mechanics against the closed forms, and the default vessel as a shell: its
-compliance and modes along the meridian, and the default job on it. docs/shell.md quotes it.
+compliance and modes along the meridian, the default job on it, and a thin shell that chatters.
+docs/shell.md and docs/simulation.md quote it.
 
 Run:  python tools/shell_cases.py
 """
@@ -109,8 +110,31 @@ def job() -> None:
         )
 
 
+#: tests/sim/test_chatter.py's thin shell: aluminium 1.5 mm behind a hard pad, the ideal cell.
+THIN = {"shell": {"thickness_m": 0.0015, "material": "aluminium"}}
+
+
+def chatter() -> None:
+    print("\nA thin aluminium shell (1.5 mm) behind a hard pad, the model's ideal cell and gains")
+    print("| pad [kN/m] | observer | status | force error RMS [N] | gain at the end | reason |")
+    print("|---|---|---|---|---|---|")
+    for k, observer in ((2e5, False), (2e5, True), (3e5, True)):
+        sc = Scenario.model_validate(
+            {**THIN, "contact": {"stiffness": k}, "supervisor": {"chatter_observer": observer}}
+        )
+        r = run_job(sc)
+        m = r.metrics
+        gain = r.log.gain_scale[-1] if r.log.gain_scale is not None else 1.0
+        reason = m["abort_reason"]["message"] if m["abort_reason"] else ""
+        print(
+            f"| {k / 1e3:g} | {'on' if observer else 'off'} | {m['status']} | {m['force_error_rms_N']:.2f} |"
+            f" {gain:g} | {reason} |"
+        )
+
+
 if __name__ == "__main__":
     reissner_table()
     cylinder_table()
     vessel()
     job()
+    chatter()

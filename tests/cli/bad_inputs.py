@@ -117,6 +117,9 @@ SCENARIO = {
     "retract.jerk_m_s3 zero": "[retract]\njerk_m_s3 = 0.0\n",
     "coverage.strategy unknown": "[coverage]\nstrategy = 'zigzag'\n",
     "coverage.pitch_m without the spiral": "[coverage]\npitch_m = 0.01\n",
+    "coverage.pitch_m wider than the Hertz track": (
+        "[contact]\nlaw = 'hertz'\n[coverage]\nstrategy = 'spiral'\npitch_m = 0.01\n"
+    ),
     "coverage.target missing": "[coverage]\nstrategy = 'spiral'\ntarget = 'nothere.csv'\n",
     "coverage.runout_phase_rad huge": "[coverage]\nrunout_phase_rad = 1e9\n",
     "coverage.target_interpolation unknown": "[coverage]\ntarget_interpolation = 'kriging'\n",

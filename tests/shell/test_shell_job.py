@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from polishbot.cli.main import main
-from polishbot.shell import solve_shell
+from polishbot.shell import ShellSolution, solve_shell
+from polishbot.shell.model import MODE_SHARE
 from polishbot.sim.job.job import run_job
 from polishbot.sim.job.scenario import Scenario
 from polishbot.sim.job.wall import shell_spec
@@ -68,20 +69,52 @@ def test_a_solved_shell_is_read_from_the_cache_and_a_changed_one_is_not(tmp_path
     assert other is not None and other.key() != spec.key()
 
 
-def test_above_the_loops_nyquist_frequency_the_wall_follows_quasi_statically() -> None:
+def _wall(cut: float) -> tuple[ShellSolution, tuple[np.ndarray, ...]]:
     spec = shell_spec(scenario(VESSEL.format(t=0.003)))
     assert spec is not None
     sol = solve_shell(spec)
-    s = sol.s
-    cut = float(np.median(sol.frequencies[sol.dominant()]))  # some places above it, some below
-    k, c, m, f = sol.wall_at(s, 0.02, cut)
-    np.testing.assert_allclose(1.0 / k, sol.compliance, rtol=1e-12)  # the static compliance, exact
-    high = f > cut
-    assert high.any() and (~high).any()
-    w = np.sqrt(k / m) / (2 * math.pi)
-    np.testing.assert_allclose(w[high], cut, rtol=1e-12)
-    np.testing.assert_allclose(w[~high], f[~high], rtol=1e-12)
-    np.testing.assert_allclose((c / (2 * m * 2 * math.pi * w))[high], 0.7, rtol=1e-12)
+    return sol, sol.wall_at(sol.s, 0.02, cut, 2)
+
+
+def test_the_walls_oscillators_are_the_modes_that_matter_with_their_own_modal_mass() -> None:
+    """At each station: the slots are the modes below the cut giving the largest shares
+    φ²/ω² of the static compliance (at least MODE_SHARE), largest first, each at its own
+    frequency with a·ω² = φ² (its driving-point modal mass 1/φ²); the compliances sum to the
+    static compliance the FE's static solve gave (not the modes'), exactly."""
+    sol, _ = _wall(1e9)
+    cut = float(np.median(sol.frequencies[sol.dominant()])) + 1.0  # some places' modes above it
+    a, w, zeta, f = sol.wall_at(sol.s, 0.02, cut, 2)
+    np.testing.assert_allclose(a.sum(axis=1), sol.compliance, rtol=1e-12)
+    omega = 2 * math.pi * sol.frequencies
+    share = sol.shapes**2 / omega[:, None] ** 2
+    two = 0
+    for i in range(sol.s.size):
+        matters = share[:, i] >= MODE_SHARE * sol.compliance[i]
+        kept = [
+            j for j in np.argsort(-share[:, i], kind="stable") if sol.frequencies[j] <= cut and matters[j]
+        ][:2]
+        for slot in range(2):
+            if slot < len(kept):
+                j = kept[slot]
+                assert w[i, slot] == pytest.approx(omega[j], rel=1e-12)
+                assert a[i, slot] * w[i, slot] ** 2 == pytest.approx(sol.shapes[j, i] ** 2, rel=1e-9)
+                assert zeta[i, slot] == 0.02
+            else:
+                assert a[i, slot] == 0.0
+        two += len(kept) == 2
+        assert a[i, 2] >= 0.0 and w[i, 2] == pytest.approx(2 * math.pi * cut) and zeta[i, 2] == 0.7
+    assert two > 0  # somewhere two modes matter
+    assert (a[:, 0] == 0.0).any() and (a[:, 0] > 0.0).any()  # and somewhere none below the cut does
+    np.testing.assert_allclose(f, sol.frequencies[sol.dominant()], rtol=1e-12)  # the shell's, reported
+
+
+def test_a_mode_fades_in_between_stations_and_the_static_compliance_stays_exact() -> None:
+    sol, _ = _wall(1e9)
+    mid = 0.5 * (sol.s[:-1] + sol.s[1:])
+    a, _, _, _ = sol.wall_at(mid, 0.02, 500.0, 2)
+    want = np.exp(0.5 * (np.log(sol.compliance[:-1]) + np.log(sol.compliance[1:])))
+    np.testing.assert_allclose(a.sum(axis=1), want, rtol=1e-12)
+    assert (a >= 0.0).all()
 
 
 def test_without_a_thickness_the_wall_is_the_one_wall_mode() -> None:

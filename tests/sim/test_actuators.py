@@ -18,7 +18,7 @@ from polishbot.kernels import call
 from polishbot.layout import new, unpack
 from polishbot.robot import RobotParams, inverse_dynamics, motor_forces
 from polishbot.sim.plant.actuators import ActuatorsConfig
-from polishbot.sim.plant.arm import ARM, INPUTS, ArmPlant, delivered, friction_bound
+from polishbot.sim.plant.arm import ARM, INPUTS, N_Y, ArmPlant, delivered, friction_bound, plant_state
 
 
 @pytest.fixture(params=[True, False], ids=["compiled", "interpreted"])
@@ -56,7 +56,7 @@ def _slide(
     q = np.array([0.2, 0.0, 0.0])
     hold = motor_forces(inverse_dynamics(robot, q, np.zeros(3), np.zeros(3)))
     u = np.array([force, hold[1], hold[2]])
-    y = np.array([*q, rate, 0.0, 0.0, 0.0, 0.0])
+    y = plant_state(q, (rate, 0.0, 0.0))
     for _ in range(periods):
         y = plant.step(y, u, 1e-3, substeps=3)
     return float(y[3]), float(y[0] - q[0]), robot.m1 + robot.m2 + robot.m3
@@ -105,7 +105,7 @@ def test_the_wrist_sticks_to_the_forearm_through_the_mass_matrix(compiled: bool)
     def run(static: float) -> np.ndarray:
         plant = _plant(compiled, (0.0, 0.0, 0.5 * static), (0.0, 0.0, static))
         u = np.array([hold[0], hold[1] + 3.0, 0.0])
-        y = np.array([*q, 0.0, 0.0, 0.0, 0.0, 0.0])
+        y = plant_state(q)
         for _ in range(100):
             y = plant.step(y, u, 1e-3, substeps=3)
         return y
@@ -125,7 +125,7 @@ def test_the_current_loop_lags_by_one_minus_e_to_the_minus_omega_t(compiled: boo
     plant = ArmPlant(robot, Surface.shell(), compiled=compiled, actuators=acts)
     plant.inputs[INPUTS.torque_set] = 1.0  # (from rest: the delivered forces start at 0)
     u = np.array([10.0, 4.0, 1.0])
-    y = np.array([0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    y = plant_state([0.2, 0.0, 0.0])
     w = 2 * math.pi * bw
     for k in range(1, 6):
         y = plant.step(y, u, 1e-3, substeps=4)
@@ -138,7 +138,7 @@ def test_the_ripple_scales_the_force_by_one_plus_r_sin_kq(compiled: bool) -> Non
             stribeck_v=(0.01, 0.01, 0.01))  # fmt: skip
     inputs = new(INPUTS)
     u = np.array([100.0, 5.0, 2.0])
-    y = np.array([0.0013, 0.4, 1.1, 0.0, 0.0, 0.0, 0.0, 0.0])
+    y = plant_state([0.0013, 0.4, 1.1])
     got = np.zeros(3)
     call(delivered, P, inputs, u, y, 0.0, np.zeros(3), got, compiled=compiled)
     q = (0.0013, 0.4, 1.1 - 0.4)
@@ -150,7 +150,7 @@ def test_the_ripple_scales_the_force_by_one_plus_r_sin_kq(compiled: bool) -> Non
 def test_ideal_drives_deliver_the_command_itself(compiled: bool) -> None:
     P, inputs, u = new(ARM), new(INPUTS), np.array([1.0, 2.0, 3.0])
     got = np.zeros(3)
-    call(delivered, P, inputs, u, np.zeros(8), 0.0, np.zeros(3), got, compiled=compiled)
+    call(delivered, P, inputs, u, np.zeros(N_Y), 0.0, np.zeros(3), got, compiled=compiled)
     assert np.array_equal(got, u)
 
 

@@ -105,7 +105,8 @@ stiffness = {k}
 
 @pytest.mark.slow
 def test_a_thin_shell_that_chatters_at_the_default_gains_is_backed_off_or_stopped() -> None:
-    # 200 kN/m: the force loop rings at ~165 Hz (5.3 N RMS without the observer); backed off to
+    # 200 kN/m: the force loop rings (4.0 N RMS of force error without the observer,
+    # `python tools/shell_cases.py`); backed off to
     # half the gain, it is quiet and the pass completes. 300 kN/m: still ringing at half the
     # gain, the job stops naming the frequency.
     calm = run_job(Scenario.model_validate(tomllib.loads(THIN.format(k=2e5))))

@@ -17,7 +17,7 @@ from polishbot.errors import ParameterError
 from polishbot.geometry import CircularArc, Line, Path
 from polishbot.robot import RobotParams, forward_kinematics, inverse_kinematics, jacobian
 from polishbot.sim.plant import ArmPlant
-from polishbot.sim.plant.arm import contact_at
+from polishbot.sim.plant.arm import contact_at, plant_state
 from polishbot.sim.plant.contact import ContactParams
 
 ROBOT = RobotParams()
@@ -119,7 +119,7 @@ def test_the_plant_sees_at_its_tool_centre_the_contact_of_a_tool_there(compiled:
     )
     q = inverse_kinematics(ROBOT, 0.9, 0.313 + 4e-4, 0.2)
     qd = np.array([0.04, 0.3, -0.8])
-    y = np.concatenate([q, qd, [wm_w, wm_rate]])
+    y = plant_state(q, qd, wm_w, wm_rate)
     seen = plant.outputs(y)
     centre = forward_kinematics(ROBOT, q).tool_centre
     velocity = jacobian(ROBOT, q)[:2] @ qd
@@ -140,7 +140,7 @@ def test_the_runout_shifts_the_wall_the_plant_steps_into() -> None:
 
     plant = ArmPlant(ROBOT, WALL, ContactParams())
     q = inverse_kinematics(ROBOT, 0.9, 0.313 + 4e-4, 0.0)
-    y = np.concatenate([q, [0.04, 0.0, 0.0], [0.0, 0.0]])
+    y = plant_state(q, [0.04, 0.0, 0.0])
     still = plant.outputs(y)["delta"]
     plant.inputs[INPUTS.shift] = -2e-4
     assert plant.outputs(y)["delta"] == pytest.approx(still + 2e-4, rel=1e-9)

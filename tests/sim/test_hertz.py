@@ -14,7 +14,7 @@ from polishbot.environment import Surface
 from polishbot.layout import new
 from polishbot.robot import RobotParams
 from polishbot.sim.plant import ArmPlant, ContactParams
-from polishbot.sim.plant.arm import WALL, wall_curvatures
+from polishbot.sim.plant.arm import WALL, plant_state, wall_curvatures
 from polishbot.sim.plant.contact import HERTZ, HertzParams, hertz_depth, hertz_footprint, hertz_force
 
 R_TOOL = 0.025
@@ -88,10 +88,38 @@ def test_the_plant_hands_the_law_the_curvatures_where_it_touches() -> None:
 
     x = 0.5 + R / 2 + 0.425
     q = inverse_kinematics(robot, x, R + 2e-4, 0.0)  # the contact point, 0.2 mm past the wall
-    y = np.array([q[0], q[1], q[2], 0.0, 0.0, 0.0, 0.0, 0.0])
+    y = plant_state(q)
     out = plant.outputs(y)
     assert out["fn"] > 0.0
     cp = plant.law_params
     assert cp[HertzParams.a] == pytest.approx(1 / robot.r, rel=1e-6)
     assert cp[HertzParams.b] == pytest.approx(1 / robot.r - 1 / R, rel=1e-6)
     assert plant.tangents[0, WALL.km] == pytest.approx(1 / (2 * R), rel=1e-2)
+
+
+def test_the_spiral_is_planned_on_hertzs_track_and_refuses_a_pitch_wider_than_it() -> None:
+    """With the hertz law the track's half width is Hertz's a = (3 F R / (4 E*))^(1/3) of the tool's
+    sphere on a flat wall, whatever the pad in series; a pitch wider than 2a is refused, naming
+    the Hertz track; the linear law keeps half ``footprint_width_m``."""
+    from polishbot.errors import ParameterError
+    from polishbot.sim.coverage.dwell import track_half_width
+    from polishbot.sim.coverage.spiral import spiral_pitch
+    from polishbot.sim.job.scenario import Scenario
+
+    sc = Scenario.model_validate(
+        {"contact": {"law": "hertz", "tool_modulus_Pa": 2e7, "tool_poisson_ratio": 0.45, "stiffness": 1e6}}
+    )
+    c = sc.contact
+    e_star = 1.0 / ((1 - 0.45**2) / 2e7 + (1 - 0.3**2) / 210e9)  # the tool's cover on steel
+    assert c.contact_modulus == pytest.approx(e_star, rel=1e-12)
+    for force in (5.0, 20.0):
+        want = (3 * force * sc.robot.r / (4 * e_star)) ** (1 / 3)
+        assert track_half_width(sc, force) == pytest.approx(want, rel=1e-9)
+    a = track_half_width(sc, sc.control.desired_force_N)
+    ok = sc.replace(coverage=sc.coverage.replace(strategy="spiral", pitch_m=1.9 * a))
+    assert spiral_pitch(ok, None) == 1.9 * a
+    wide = sc.replace(coverage=sc.coverage.replace(strategy="spiral", pitch_m=2.1 * a))
+    with pytest.raises(ParameterError, match=r"coverage\.pitch_m.*Hertz"):
+        spiral_pitch(wide, None)
+    linear = Scenario.model_validate({})
+    assert track_half_width(linear, 20.0) == 0.5 * linear.coverage.footprint_width_m

@@ -13,7 +13,7 @@ from polishbot.environment import Surface
 from polishbot.planning import shell_inner_wall_path
 from polishbot.robot import RobotParams, inverse_kinematics
 from polishbot.sim.plant import ArmPlant, ContactParams, IntegrationError, WallModeParams
-from polishbot.sim.plant.arm import INPUTS
+from polishbot.sim.plant.arm import INPUTS, N_Y, plant_state
 
 ROBOT = RobotParams()
 WALL = Surface.from_path(shell_inner_wall_path(0.313, 0.85, None, 0.5))
@@ -35,7 +35,7 @@ def _states(n: int, seed: int) -> list[np.ndarray]:
         tip = p - rng.uniform(-5e-4, 1e-3) * nrm  # the tool's tip (the IK's point), into the wall
         q = inverse_kinematics(ROBOT, float(tip[0]), float(tip[1]), gamma)
         rates = rng.normal(0.0, [0.05, 0.3, 0.5])
-        out.append(np.array([*q, *rates, rng.normal(0, 1e-5), rng.normal(0, 1e-3)]))
+        out.append(plant_state(q, rates, rng.normal(0, 1e-5), rng.normal(0, 1e-3)))
     return out
 
 
@@ -67,12 +67,12 @@ def test_the_compiled_plant_is_the_interpreted_one_to_1e_12(spindle_rpm: float) 
     ("y", "u", "dt", "substeps"),
     [
         ([0.0] * 7, (0.0, 0.0, 0.0), 1e-3, 3),
-        ([0.0] * 9, (0.0, 0.0, 0.0), 1e-3, 3),
-        ([0.0] * 8, (0.0, 0.0), 1e-3, 3),
-        ([0.0] * 8, (0.0, 0.0, 0.0), float("nan"), 3),
-        ([0.0] * 8, (0.0, 0.0, 0.0), 0.0, 3),
-        ([0.0] * 8, (0.0, 0.0, 0.0), -1e-3, 3),
-        ([0.0] * 8, (0.0, 0.0, 0.0), 1e-3, 0),
+        ([0.0] * (N_Y + 1), (0.0, 0.0, 0.0), 1e-3, 3),
+        ([0.0] * N_Y, (0.0, 0.0), 1e-3, 3),
+        ([0.0] * N_Y, (0.0, 0.0, 0.0), float("nan"), 3),
+        ([0.0] * N_Y, (0.0, 0.0, 0.0), 0.0, 3),
+        ([0.0] * N_Y, (0.0, 0.0, 0.0), -1e-3, 3),
+        ([0.0] * N_Y, (0.0, 0.0, 0.0), 1e-3, 0),
     ],
 )
 def test_wrong_shapes_are_refused_before_the_kernel(
@@ -80,12 +80,14 @@ def test_wrong_shapes_are_refused_before_the_kernel(
 ) -> None:
     _, plant = _pair()
     words = (
-        "state has 8" if len(y) != 8 else ("motor forces are 3" if len(u) != 3 else "must be finite and > 0")
+        f"state has {N_Y}"
+        if len(y) != N_Y
+        else ("motor forces are 3" if len(u) != 3 else "must be finite and > 0")
     )
     with pytest.raises(ValueError, match=words):
         plant.step(y, u, dt, substeps)
-    if len(y) != 8:
-        with pytest.raises(ValueError, match="state has 8"):
+    if len(y) != N_Y:
+        with pytest.raises(ValueError, match=f"state has {N_Y}"):
             plant.observe(y)
 
 

@@ -13,7 +13,8 @@ from polishbot.environment import Deviations, Surface
 from polishbot.kernels import call
 from polishbot.robot import RobotParams, inverse_kinematics, jacobian
 from polishbot.sim.plant import ArmPlant, ContactParams, WallModeParams
-from polishbot.sim.plant.arm import nearest, wall_table
+from polishbot.sim.plant.arm import N_Y, Y, nearest, wall_table
+from polishbot.sim.plant.wall import WallModes
 
 SHELL = Surface.shell(x0=0.5)
 ROBOT = RobotParams()
@@ -23,7 +24,7 @@ def start_below_wall(gap: float, up_speed: float) -> np.ndarray:
     """Return a state with the tool `gap` below the cylinder wall, moving up at `up_speed`."""
     q = inverse_kinematics(ROBOT, 0.9, 0.313 - gap, 0.0)
     qd = np.linalg.solve(jacobian(ROBOT, q), np.array([0.0, up_speed, 0.0]))
-    return np.concatenate([q, qd, [0.0, 0.0]])
+    return np.concatenate([q, qd, np.zeros(N_Y - 6)])
 
 
 def test_rk4_matches_dop853_in_free_motion() -> None:
@@ -70,6 +71,32 @@ def test_contact_conserves_energy_without_losses_and_never_adds_energy() -> None
             assert np.max(np.abs(e - e0)) / scale < 1e-4
         else:
             assert np.all(np.diff(e) <= 1e-6 * scale)
+
+
+def test_the_walls_oscillators_exchange_energy_with_the_arm_and_lose_none_undamped() -> None:
+    """Three wall oscillators of their own compliances and frequencies (as the shell's wall has),
+    undamped, under a lossless bounce: the total energy, the oscillators' ½w²/a + ½ẇ²/(aω²)
+    included, drifts < 1e-4 relative, and each oscillator moved (each is driven by the force)."""
+    n = SHELL.vertices.shape[0]
+    modes = WallModes(
+        np.tile([2e-6, 1e-6, 5e-7], (n, 1)), np.tile(2 * math.pi * np.array([90.0, 170.0, 400.0]), (n, 1)),
+        np.zeros((n, 3)), np.full(n, 90.0),
+    )  # fmt: skip
+    plant = ArmPlant(
+        ROBOT.replace(c1=0.0, c2=0.0, c3=0.0),
+        SHELL,
+        ContactParams(damping=0.0, friction=0.0),
+        wall_modes=modes,
+    )
+    y = start_below_wall(0.0002, 0.2)
+    e0 = plant.energy(y)
+    e, moved = [e0], np.zeros(3)
+    for _ in range(60):
+        y = plant.step(y, np.zeros(3), 1e-3, 8)
+        e.append(plant.energy(y))
+        moved = np.maximum(moved, np.abs(y[Y.w : Y.w + 3]))
+    assert np.max(np.abs(np.array(e) - e0)) / (abs(e0) + 1.0) < 1e-4
+    assert (moved > 1e-9).all()
 
 
 def test_the_interpreter_steps_the_same_plant_through_contact() -> None:

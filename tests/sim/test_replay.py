@@ -16,7 +16,7 @@ from polishbot.planning import Line, Path, PathLimits, plan_path
 from polishbot.robot import RobotParams
 from polishbot.sim.loop import LoopLog, run_closed_loop
 from polishbot.sim.plant import ArmPlant, ContactParams, WallModeParams
-from polishbot.sim.plant.arm import ARM
+from polishbot.sim.plant.arm import ARM, plant_state
 from polishbot.sim.plant.arm import WALL as TABLE
 from polishbot.sim.plant.contact import LinearParams
 
@@ -41,7 +41,7 @@ def log() -> LoopLog:
 def replay(log: LoopLog, k0: int, n: int, plant: ArmPlant) -> tuple[float, float]:
     """Return the largest |ΔF_n| [N] and |Δq| over n samples from row k0."""
     assert log.qd is not None and log.wall_rate is not None
-    y = np.concatenate([log.q[k0], log.qd[k0], [log.wall_mode[k0], log.wall_rate[k0]]])
+    y = plant_state(log.q[k0], log.qd[k0], log.wall_mode[k0], log.wall_rate[k0])
     worst_f = worst_q = 0.0
     for k in range(k0, k0 + n):
         u = log.u[k]
@@ -68,7 +68,7 @@ def test_a_changed_plant_does_not_replay(log: LoopLog, change: str) -> None:
     if change == "friction sign":
         plant.params[ARM.mu] = -plant.params[ARM.mu]
     elif change == "wall-mode coupling":
-        plant.tangents[:, TABLE.ks] = -plant.tangents[:, TABLE.ks]  # the wall mode's spring, sign flipped
+        plant.tangents[:, TABLE.compliance] *= -1.0  # the force on the wall mode, sign flipped
     else:
         plant.law_params[LinearParams.c] *= 2.0
     df, dq = replay(log, 600, 150, plant)

@@ -14,7 +14,7 @@ from polishbot.environment import Surface
 from polishbot.geometry import Line, Path
 from polishbot.robot import RobotParams, inverse_kinematics
 from polishbot.sim.plant import ArmPlant, WallModeParams
-from polishbot.sim.plant.arm import contact_at
+from polishbot.sim.plant.arm import Y, contact_at, plant_state
 from polishbot.sim.plant.contact import ContactParams
 
 
@@ -34,11 +34,11 @@ def test_the_free_wall_mode_rings_at_its_frequency_and_decays_at_its_rate() -> N
     wm = WallModeParams(modal_mass=3.0, frequency=120.0, damping_ratio=0.02)
     plant = ArmPlant(robot, wall, ContactParams(), wm)
     q = inverse_kinematics(robot, 0.9, 0.30, 0.0)  # 13 mm clear of the wall
-    y = np.concatenate([q, np.zeros(3), [1e-5, 0.0]])
+    y = plant_state(q, w=1e-5)
     ws = []
     for _ in range(400):
         y = plant.step(y, np.array([0.0, (6.0 + 4.0) * 9.81 * 0.28, 4.0 * 9.81 * 0.07]), 1e-3, 10)
-        ws.append(y[6])
+        ws.append(y[Y.w])
     w = np.asarray(ws)
     zero = np.flatnonzero(np.sign(w[1:]) != np.sign(w[:-1]))
     # Linear interpolation of the crossings.

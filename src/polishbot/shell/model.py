@@ -12,10 +12,11 @@ section, the material, the rings that hold it) and returns a :class:`ShellSoluti
 The shell is axisymmetric and so are its supports, so neither depends on the angle about the
 axis: the spiral's wall at any angle is the meridian's.
 
-The wall in the loop (:meth:`ShellSolution.wall_at`) is, at each place, one mode: the static
-compliance c(s) there, exactly, at the frequency of the mode that gives the largest part of it
-(the dominant mode, max φ_j(s)²/ω_j²). Its stiffness is 1/c(s), its modal mass 1/(c(s) ω_d²),
-its damping the stated ratio.
+The wall in the loop (:meth:`ShellSolution.wall_at`) is, at each place, the modes that give the
+largest parts φ_j(s)²/ω_j² of the static compliance c(s) there, each with its own driving-point
+modal mass 1/φ_j(s)² and frequency and the stated damping, and the rest of c(s) following the
+force quasi-statically: the compliances sum to c(s) exactly. The dominant mode is the one with
+the largest part.
 
 Solutions are cached per geometry (:mod:`polishbot.shell.cache`).
 """
@@ -53,6 +54,9 @@ MAX_MODES = 40
 MIN_MODES = 6
 #: The damping ratio of a wall integrated quasi-statically (:meth:`ShellSolution.wall_at`).
 QUASI_STATIC_DAMPING = 0.7
+#: The least share of the static compliance a mode gives where the wall in the loop takes it as
+#: a mode of its own (:meth:`ShellSolution.wall_at`; less is integrated with the rest).
+MODE_SHARE = 0.05
 #: A version of the method, in every cache key: a change of the mechanics solves afresh.
 METHOD = "revolution-harmonics-2"
 
@@ -164,26 +168,51 @@ class ShellSolution:
         return np.argmax(self.shapes**2 / w2[:, None], axis=0)  # type: ignore[no-any-return]
 
     def wall_at(
-        self, s: npt.ArrayLike, damping_ratio: float, quasi_static_above_hz: float = math.inf
+        self, s: npt.ArrayLike, damping_ratio: float, quasi_static_above_hz: float, modes: int = 2
     ) -> tuple[Array, Array, Array, Array]:
-        """Return the wall's (stiffness [N/m], damping [N·s/m], modal mass [kg], the dominant
-        mode's frequency [Hz]) at arc lengths s along the inner wall: 1/c(s) at the dominant
-        mode's frequency, with ``damping_ratio``.
+        """Return the wall at arc lengths s along the inner wall as ``modes + 1`` oscillators
+        driven by the same force: each one's compliance [m/N], angular frequency [rad/s] and
+        damping ratio, shape (len(s), modes + 1) each, and the dominant mode's frequency [Hz],
+        shape (len(s),).
 
-        Where the dominant mode lies above ``quasi_static_above_hz`` (the loop's Nyquist
-        frequency: a force loop sampled there cannot ring it), the wall is integrated as a mode
-        at that frequency damped at ζ = 0.7: its static compliance stays exact and it follows the
-        force quasi-statically (within 3 % in amplitude up to half that frequency), without the
-        integration steps its own frequency would take. The frequency returned is the shell's."""
+        The first ``modes`` oscillators are the shell's modes that give the largest shares
+        φ_j(s)²/ω_j² of the static compliance c(s) there, largest first, each at its own frequency
+        and ``damping_ratio``: those below ``quasi_static_above_hz`` (the loop's Nyquist
+        frequency; a force loop sampled there cannot ring a mode above it) that give at least
+        :data:`MODE_SHARE` of c(s). A slot no such mode fills has zero compliance. The last
+        oscillator is the rest of c(s) (the other modes, and the harmonics beyond the modes
+        found), integrated as a mode at ``quasi_static_above_hz`` damped at ζ = 0.7: it follows
+        the force quasi-statically (within 3 % in amplitude up to half that frequency), without
+        the integration steps a stiffer mode would take. The compliances sum to c(s) exactly.
+
+        Each station's shares and frequencies are interpolated linearly onto s, so a mode fades
+        in where it begins to matter. The frequency returned is the shell's dominant mode's
+        (the largest share, :meth:`dominant`), whatever the loop's rate."""
         ss = np.asarray(s, dtype=np.float64)
-        c = np.exp(np.interp(ss, self.s, np.log(self.compliance)))
+        total = np.exp(np.interp(ss, self.s, np.log(self.compliance)))
+        omega = 2.0 * math.pi * self.frequencies
+        share = self.shapes**2 / (omega**2)[:, None] / self.compliance[None, :]  # (k, stations)
+        kept = (self.frequencies <= quasi_static_above_hz)[:, None] & (share >= MODE_SHARE)
+        ranked = np.where(kept, share, -1.0)
+        order = np.argsort(-ranked, axis=0, kind="stable")[:modes]  # (modes, stations)
+        cols = np.arange(self.s.size)
+        w_quasi = 2.0 * math.pi * quasi_static_above_hz
+        z_quasi = max(damping_ratio, QUASI_STATIC_DAMPING)
+        frac = np.zeros((ss.size, modes + 1))
+        w = np.full((ss.size, modes + 1), w_quasi)
+        zeta = np.full((ss.size, modes + 1), z_quasi)
+        for slot in range(modes):
+            j = order[slot]
+            here = kept[j, cols]
+            frac[:, slot] = np.interp(ss, self.s, np.where(here, share[j, cols], 0.0))
+            w[:, slot] = np.interp(ss, self.s, np.where(here, omega[j], w_quasi))
+            zeta[:, slot] = np.interp(ss, self.s, np.where(here, damping_ratio, z_quasi))
+        moving = frac[:, :modes].sum(axis=1)
+        over = moving > 1.0  # (the modes' shares can exceed the summed compliance by its tolerance)
+        frac[over, :modes] /= moving[over, None]
+        frac[:, modes] = np.maximum(1.0 - frac[:, :modes].sum(axis=1), 0.0)
         f = np.interp(ss, self.s, self.frequencies[self.dominant()])
-        quasi = f > quasi_static_above_hz
-        w = 2.0 * math.pi * np.where(quasi, quasi_static_above_hz, f)
-        zeta = np.where(quasi, max(damping_ratio, QUASI_STATIC_DAMPING), damping_ratio)
-        k = 1.0 / c
-        m = k / w**2
-        return k, 2.0 * zeta * m * w, m, f
+        return total[:, None] * frac, w, zeta, f
 
     def arrays(self) -> dict[str, Array]:
         """Return the solution as named arrays (the cache's file)."""

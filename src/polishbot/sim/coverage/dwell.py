@@ -40,8 +40,10 @@ from polishbot.planning.spiral import SpiralPlan, Table
 from polishbot.sim.coverage.removal import RemovalGrid, footprint_segments, swept_depth
 from polishbot.sim.coverage.target import TargetMap
 from polishbot.sim.job.scenario import Scenario
+from polishbot.sim.job.wall import contact_on_wall
+from polishbot.sim.plant.contact import hertz_footprints
 
-__all__ = ["DwellPlan", "plan_dwell"]
+__all__ = ["DwellPlan", "plan_dwell", "track_half_width"]
 
 Array = npt.NDArray[np.float64]
 #: The smallest pitch the planner uses, as a fraction of the track's half width.
@@ -109,6 +111,19 @@ def _predict(
     return swept_depth(grid, *footprint_segments(plan.s, plan.phi, work, seg, rho), a, kp)
 
 
+def track_half_width(scenario: Scenario, force: float) -> float:
+    """Return the track's half width a the spiral is planned on [m] under the contact force
+    ``force`` [N]: with the ``hertz`` contact law, the Hertz contact's radius of the tool's sphere
+    on a flat wall (the narrowest contact a concave inner wall gives: its curvatures widen it),
+    so that the plan and the removal follow the same contact; else half
+    ``[coverage] footprint_width_m``."""
+    if scenario.contact.law == "hertz":
+        curv = 1.0 / scenario.robot.r
+        radius, _ = hertz_footprints(contact_on_wall(scenario), max(force, 0.0), curv, curv)
+        return float(radius)
+    return 0.5 * scenario.coverage.footprint_width_m
+
+
 def plan_dwell(
     scenario: Scenario,
     path: Path,
@@ -126,8 +141,8 @@ def plan_dwell(
     :class:`ParameterError` if the force's range reaches the supervisor's force limit.
     """
     cov, fd = scenario.coverage, scenario.control.desired_force_N
-    kp, a = scenario.tool.preston_m2_N, 0.5 * cov.footprint_width_m
     f_lo, f_hi = fd * (1.0 - cov.force_modulation), fd * (1.0 + cov.force_modulation)
+    kp, a = scenario.tool.preston_m2_N, track_half_width(scenario, f_lo)
     sv = scenario.supervisor
     f_max = sv.force_max_N if sv.force_max_N is not None else 2.0 * fd
     if sv.enabled and f_hi >= f_max:

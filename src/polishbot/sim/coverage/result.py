@@ -12,7 +12,7 @@ import numpy.typing as npt
 
 from polishbot import __version__, units
 from polishbot.planning.spiral import SpiralPlan
-from polishbot.sim.coverage.dwell import DwellPlan
+from polishbot.sim.coverage.dwell import DwellPlan, track_half_width
 from polishbot.sim.coverage.indexing import IndexMove
 from polishbot.sim.coverage.removal import RemovalGrid, footprint_segments, swept_depth
 from polishbot.sim.coverage.target import MAP_DPHI, MAP_DS, TargetMap
@@ -63,7 +63,7 @@ class CoverageResult:
     def outside_pole_caps(self) -> npt.NDArray[np.bool_]:
         """Return which rows (arc-length bins) of the removal map lie outside the pole caps,
         ρ ≥ a, a half the track's width."""
-        return self.map_radius >= 0.5 * self.scenario.coverage.footprint_width_m
+        return self.map_radius >= track_half_width(self.scenario, self.scenario.control.desired_force_N)
 
 
 def radius(job: JobResult, s: Array) -> Array:

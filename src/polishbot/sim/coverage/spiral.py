@@ -34,7 +34,7 @@ from polishbot.environment import Surface
 from polishbot.errors import ParameterError
 from polishbot.planning import Path
 from polishbot.planning.spiral import SpiralLimits, SpiralPlan, Table, plan_spiral
-from polishbot.sim.coverage.dwell import DwellPlan, plan_dwell
+from polishbot.sim.coverage.dwell import DwellPlan, plan_dwell, track_half_width
 from polishbot.sim.coverage.removal import RemovalGrid
 from polishbot.sim.coverage.result import CoverageResult, coverage_result
 from polishbot.sim.coverage.target import MAP_DPHI, MAP_DS, TargetMap
@@ -55,25 +55,36 @@ def _rho_of(path: Path) -> Table:
 def spiral_pitch(scenario: Scenario, target: TargetMap | None) -> float:
     """Return the helix's pitch [m]: ``[coverage] pitch_m``, or the pitch k_p·F_d/D that removes
     the uniform target's depth D (for a map: at its mean depth, the least force of the dwell
-    plan's range). Raises :class:`ParameterError` if a target asks for less than one turn per
-    track width removes."""
+    plan's range). Raises :class:`ParameterError` if the pitch is wider than the track
+    (:func:`~polishbot.sim.coverage.dwell.track_half_width`'s twice): a given ``pitch_m``, or a
+    target that asks for less than one turn per track width removes."""
     cov = scenario.coverage
+    fd, kp = scenario.control.desired_force_N, scenario.tool.preston_m2_N
+    if target is not None and target.source != "uniform":
+        fd *= 1.0 - cov.force_modulation
+    width = 2.0 * track_half_width(scenario, fd)
+    track = (
+        f"the Hertz contact's, {width:.4g} m"
+        if scenario.contact.law == "hertz"
+        else f"footprint_width_m, {cov.footprint_width_m:g} m"
+    )
     if cov.pitch_m is not None:
+        if cov.pitch_m > width:
+            raise ParameterError(
+                "coverage.pitch_m", cov.pitch_m, f"must be at most the track's width ({track} at {fd:g} N)"
+            )
         return cov.pitch_m
     assert target is not None
     depth = target.mean_depth
-    fd, kp = scenario.control.desired_force_N, scenario.tool.preston_m2_N
-    if target.source != "uniform":
-        fd *= 1.0 - cov.force_modulation
     pitch = kp * fd / depth
-    if pitch > cov.footprint_width_m:
+    if pitch > width:
         key = "coverage.target_depth_um" if cov.target == "uniform" else "coverage.target"
-        shallowest = units.m_to_um(kp * fd / cov.footprint_width_m)
+        shallowest = units.m_to_um(kp * fd / width)
         raise ParameterError(
             key,
             f"{units.m_to_um(depth):.4g} µm",
             f"is shallower than the spiral can remove evenly: one turn per track width "
-            f"({cov.footprint_width_m:g} m) at {fd:g} N removes {shallowest:.4g} µm "
+            f"({track}) at {fd:g} N removes {shallowest:.4g} µm "
             f"(k_p = {kp:g} m²/N); lower the force or ask for more",
         )
     return pitch

@@ -47,6 +47,7 @@ from polishbot.sim.loop.phases import ApproachParams, RetractParams
 from polishbot.sim.loop.run import run_closed_loop
 from polishbot.sim.plant.arm import ArmPlant
 from polishbot.sim.plant.stepping import StepChoice, stable_substeps
+from polishbot.sim.plant.wall import WallModes
 
 __all__ = [
     "JobResult",
@@ -200,7 +201,7 @@ def _typical_curvature(section: Any) -> float:
     return float(turn / section.length)
 
 
-def _substeps(scenario: Scenario, traj: PathTrajectory, wall: Any = None) -> StepChoice:
+def _substeps(scenario: Scenario, traj: PathTrajectory, wall: WallModes | None = None) -> StepChoice:
     """Return the RK4 substeps: the scenario's, or from the plant's physics along the plan."""
     sim = scenario.simulation
     if sim.substeps != "auto":
@@ -331,7 +332,7 @@ def run_pass(
     spec = shell_spec(scenario, path)
     shell = None if spec is None else solve_shell(spec)
     modes = None if spec is None or shell is None else wall_modes(scenario, spec, shell, real)
-    steps = _substeps(scenario, traj, None if modes is None else modes[:, :3])
+    steps = _substeps(scenario, traj, modes)
     fs = scenario.force_sensor
     fs.check(dt, float(traj.t[-1]))
     threshold = contact_threshold(scenario)  # (the loop's and the supervisor's: one value)

@@ -4,14 +4,13 @@ constant ``[wall_mode]``.
 The shell is the real part: its meridian is the drawing file's when the drawing is a file, else
 the ``[shell]``'s (the drawing "shell", and the hidden wall of an unknown one), its thickness,
 material and rings from ``[shell]``. Its solution (:func:`polishbot.shell.solve_shell`) gives the
-wall's mode at every vertex of the real wall: the vertex is carried onto the meridian (its
-nearest point) and the mode found there.
+wall's oscillators at every vertex of the real wall: the vertex is carried onto the meridian (its
+nearest point) and the modes found there.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import numpy.typing as npt
 
 from polishbot.environment import Surface
 from polishbot.errors import ParameterError
@@ -20,6 +19,7 @@ from polishbot.geometry.curves import Line
 from polishbot.shell import ShellSolution, ShellSpec, solve_shell
 from polishbot.sim.job.scenario import Scenario
 from polishbot.sim.plant.contact import ContactParams
+from polishbot.sim.plant.wall import N_WALL, WallModes
 
 __all__ = [
     "contact_on_wall",
@@ -29,8 +29,6 @@ __all__ = [
     "shell_spec",
     "wall_modes",
 ]
-
-Array = npt.NDArray[np.float64]
 
 
 def shell_meridian(scenario: Scenario, drawing: Path | None) -> Path:
@@ -97,15 +95,15 @@ def meridian_surface(spec: ShellSpec) -> Surface:
     return Surface(spec.points, spec.s, spec.tangents, name="shell")
 
 
-def wall_modes(scenario: Scenario, spec: ShellSpec, solution: ShellSolution, real: Surface) -> Array:
-    """Return the wall's mode at every vertex of the real wall ``real``, rows (stiffness [N/m],
-    damping [N·s/m], modal mass [kg], the shell's dominant frequency [Hz])
-    (:meth:`ShellSolution.wall_at`, the vertex carried onto the meridian of ``spec``; above
-    the loop's Nyquist frequency, quasi-statically)."""
+def wall_modes(scenario: Scenario, spec: ShellSpec, solution: ShellSolution, real: Surface) -> WallModes:
+    """Return the wall's oscillators at every vertex of the real wall ``real``: the shell's
+    modes that matter there and the rest of its compliance (:meth:`ShellSolution.wall_at`, the
+    vertex carried onto the meridian of ``spec``; modes above the loop's Nyquist frequency with
+    the rest, quasi-statically)."""
     s, _, _ = meridian_surface(spec).closest(real.vertices)
     nyquist = 0.5 / scenario.simulation.control_period_s
-    k, c, m, f = solution.wall_at(np.asarray(s), scenario.shell.damping_ratio, nyquist)
-    return np.column_stack([k, c, m, f])
+    a, omega, zeta, f = solution.wall_at(np.asarray(s), scenario.shell.damping_ratio, nyquist, N_WALL - 1)
+    return WallModes(a, omega, zeta, f)
 
 
 def contact_on_wall(scenario: Scenario) -> ContactParams:

@@ -133,8 +133,8 @@ def _build(lim: SupervisorLimits, keys: Any = None) -> np.ndarray:
 
 def _message(p: dict[str, Any], s: dict[str, Any], x: dict[str, Any], detail: int) -> str:
     return (
-        f"chatter: the contact force oscillates at {s['hz']:.0f} Hz, {s['rms']:.2f} N RMS (bound"
-        f" {p['rms']:.2f} N), {p['settle']:.3g} s after backing the force gain off to"
+        f"chatter: the contact force oscillates at {s['hz']:.0f} Hz, {s['rms']:.3f} N RMS (bound"
+        f" {p['rms']:.3g} N), {p['settle']:.3g} s after backing the force gain off to"
         f" {100 * x['gain_scale']:.0f} %"
     )
 

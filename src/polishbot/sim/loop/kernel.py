@@ -57,8 +57,9 @@ from polishbot.sim.loop.blocks.tracker import track_step
 from polishbot.sim.loop.log import DEPUTY_LOG as DL
 from polishbot.sim.loop.log import LOG, QUERY, WRENCH
 from polishbot.sim.loop.phases import APPROACH, LANDING, POLISH, RETRACT, retract_start, touch_measurement
-from polishbot.sim.plant.arm import ARM, OBS, advance, observe
+from polishbot.sim.plant.arm import ARM, OBS, Y, advance, observe
 from polishbot.sim.plant.arm import INPUTS as PLANT_INPUTS
+from polishbot.sim.plant.wall import N_WALL
 
 #: The slots of the deputy body's part of a log row.
 DEPUTY_SIZE = spec(DL).size
@@ -572,7 +573,12 @@ def run(
         row[LOG.t], row[LOG.q], row[LOG.q + 1], row[LOG.q + 2] = t, y[0], y[1], y[2]
         row[LOG.q_ref], row[LOG.q_ref + 1], row[LOG.q_ref + 2] = q1r, q2r, q3r
         row[LOG.u], row[LOG.u + 1], row[LOG.u + 2] = s1, s2, s3
-        row[LOG.normal_force], row[LOG.bite], row[LOG.wall_mode] = fn, bite, y[6]
+        wall = wall_rate = wall_c = 0.0
+        for m in range(N_WALL):  # the wall moves by its oscillators' sum; its compliance is theirs
+            wall += y[Y.w + m]
+            wall_rate += y[Y.w_rate + m]
+            wall_c += obs[OBS.compliance + m]
+        row[LOG.normal_force], row[LOG.bite], row[LOG.wall_mode] = fn, bite, wall
         row[LOG.tool_centre], row[LOG.tool_centre + 1], row[LOG.gamma_cmd] = cx, cy, g_tool
         row[LOG.correction], row[LOG.saturated], row[LOG.sensed] = (
             off,
@@ -580,8 +586,8 @@ def run(
             1.0 if have else 0.0,
         )
         row[LOG.phase], row[LOG.plan_index] = phase, j
-        row[LOG.qd], row[LOG.qd + 1], row[LOG.qd + 2], row[LOG.wall_rate] = y[3], y[4], y[5], y[7]
-        row[LOG.wall_compliance] = 1.0 / obs[OBS.ks]
+        row[LOG.qd], row[LOG.qd + 1], row[LOG.qd + 2], row[LOG.wall_rate] = y[3], y[4], y[5], wall_rate
+        row[LOG.wall_compliance] = wall_c
         row[LOG.wall_mode_hz] = obs[OBS.hz]
         row[LOG.gain_scale] = sup.x[INPUTS.gain_scale]
         W = LOG.contact_wrench

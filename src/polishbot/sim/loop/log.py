@@ -71,7 +71,12 @@ LOG = layout(
     ),
     Field("normal_force", "N", "the contact's normal force F_n", columns=(("normal_force_N", "N"),)),
     Field("bite", "m", "the commanded bite δ_c", columns=(("bite_mm", "mm"),)),
-    Field("wall_mode", "m", "the wall mode's deflection w", columns=(("wall_mode_mm", "mm"),)),
+    Field(
+        "wall_mode",
+        "m",
+        "the wall's deflection w under the tool (its oscillators' sum)",
+        columns=(("wall_mode_mm", "mm"),),
+    ),
     Field(
         "tool_centre",
         "m",
@@ -97,11 +102,11 @@ LOG = layout(
         length=3,
         columns=(("d1_rate_m_s", "m/s"), ("theta2_rate_rad_s", "rad/s"), ("theta3_rate_rad_s", "rad/s")),
     ),
-    Field("wall_rate", "m/s", "the wall mode's rate ẇ", columns=(("wall_mode_rate_mm_s", "mm/s"),)),
+    Field("wall_rate", "m/s", "the wall's rate ẇ", columns=(("wall_mode_rate_mm_s", "mm/s"),)),
     Field(
         "wall_compliance",
         "m/N",
-        "the wall's static normal compliance at the nearest wall point (the shell's, or 1/k_s)",
+        "the wall's static normal compliance at the nearest wall point (its oscillators' sum)",
         columns=(("wall_compliance_m_N", "m/N"),),
     ),
     Field(

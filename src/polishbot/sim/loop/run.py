@@ -51,7 +51,7 @@ from polishbot.sim.loop.blocks.tracker import STATE as TRACK
 from polishbot.sim.loop.blocks.tracker import track_reset
 from polishbot.sim.loop.log import LOG, QUERY, LoopLog
 from polishbot.sim.loop.phases import APPROACH, POLISH, ApproachParams, RetractParams, retract_profile
-from polishbot.sim.plant.arm import OBS, WORK_ROWS, ArmPlant, non_finite
+from polishbot.sim.plant.arm import N_Y, OBS, WORK_ROWS, ArmPlant, non_finite, plant_state
 
 __all__ = ["CHUNK_ROWS", "TOUCH_SIGMA_ANGLE", "TOUCH_SIGMA_OFFSET", "run_closed_loop"]
 
@@ -207,10 +207,10 @@ def run_closed_loop(
                 np.column_stack([np.asarray(r, dtype=np.float64) for r in deputy.ref])
             )
         )
-    y0 = np.array([*q0t, 0.0, 0.0, 0.0, 0.0, 0.0])
+    y0 = plant_state(q0t)
     arm = lk.Plant(
         plant.params, plant.inputs, plant.law_params, plant.vertices, plant.tangents, plant.hint, y0,
-        np.empty((WORK_ROWS, 8)), new(OBS), new(OBS),
+        np.empty((WORK_ROWS, N_Y)), new(OBS), new(OBS),
     )  # fmt: skip
     joints = lk.Joints(
         np.array(robot.dynamics_constants, dtype=np.float64),

@@ -1,7 +1,8 @@
 """The continuous plant of the closed loop: the arm's dynamics, the tool–wall contact and the
 wall's flexible mode, integrated by fixed-step RK4 between control samples.
 
-State y (:data:`Y`) = (d1, θ2, θ3, ḋ1, θ̇2, θ̇3, w, ẇ) [m, rad, m/s, rad/s; w the wall mode, m].
+State y (:data:`Y`) = (d1, θ2, θ3, ḋ1, θ̇2, θ̇3, w_1..w_3, ẇ_1..ẇ_3) [m, rad, m/s, rad/s; w_j the
+wall's oscillators (:mod:`polishbot.sim.plant.wall`), m].
 Input: the motor forces u = (F1, u2, u3) of the relative joints [N, N·m], held over each control
 period (zero-order hold), and the deputy body's inputs (:data:`INPUTS`: the shell's rate, the
 runout's shift of the wall). The contact force F on the tool's centre enters the arm as Jᵀ F (J
@@ -46,12 +47,13 @@ from polishbot.robot import _dynamics_generated as gen
 from polishbot.robot._sym3 import solve_sym3
 from polishbot.sim.plant.actuators import ActuatorsConfig
 from polishbot.sim.plant.contact import ContactParams
-from polishbot.sim.plant.wall import WallModeParams
+from polishbot.sim.plant.wall import N_WALL, WallModeParams, WallModes
 
 __all__ = [
     "ARM",
     "INPUTS",
     "MAX_WALK",
+    "N_Y",
     "OBS",
     "RESYNC_EVERY",
     "WALL",
@@ -63,6 +65,7 @@ __all__ = [
     "contact_at",
     "non_finite",
     "observe",
+    "plant_state",
     "resync_every",
     "wall_table",
 ]  # fmt: skip
@@ -98,8 +101,8 @@ Y = layout(
     Field("d1_rate", "m/s", "ḋ1"),
     Field("theta2_rate", "rad/s", "θ̇2"),
     Field("theta3_rate", "rad/s", "θ̇3"),
-    Field("w", "m", "the wall mode's deflection along its normal"),
-    Field("w_rate", "m/s", "ẇ"),
+    Field("w", "m", "the wall's oscillators' deflections along its normal (w: their sum)", length=N_WALL),
+    Field("w_rate", "m/s", "ẇ_j", length=N_WALL),
 )
 #: The state's size (a constant the compiled loops over it are unrolled by).
 N_Y = spec(Y).size
@@ -124,16 +127,17 @@ ARM = layout(
         "curvature_slot", "", "where the contact law takes the relative curvatures (−1: it does not)", "i8"
     ),
 )
-#: The wall's table, a row per vertex of the wall: the unit tangent, and the wall's mode there
-#: (the shell's at that place, :mod:`polishbot.shell`, or the constant ``[wall_mode]``).
+#: The wall's table, a row per vertex of the wall: the unit tangent, and the wall's oscillators
+#: there (:class:`~polishbot.sim.plant.wall.WallModes`: the shell's at that place,
+#: :mod:`polishbot.shell`, or the constant ``[wall_mode]``).
 WALL = layout(
     "wall table",
     Field("tx", "", "the wall's unit tangent, x"),
     Field("ty", "", "the wall's unit tangent, y"),
-    Field("ks", "N/m", "the wall mode's stiffness"),
-    Field("cs", "N·s/m", "the wall mode's damping"),
-    Field("ms", "kg", "the wall mode's modal mass"),
-    Field("hz", "Hz", "the frequency of the shell's mode there (reported; the mode is ks, ms)"),
+    Field("compliance", "m/N", "each wall oscillator's compliance a_j (0: it does not move)", length=N_WALL),
+    Field("omega", "rad/s", "each oscillator's angular frequency ω_j", length=N_WALL),
+    Field("zeta", "", "each oscillator's damping ratio ζ_j", length=N_WALL),
+    Field("hz", "Hz", "the frequency of the shell's dominant mode there (reported)"),
     Field("km", "1/m", "the wall's meridian curvature, positive where it is concave toward the tool"),
     Field("kh", "1/m", "the wall's hoop curvature about the x axis, positive where concave toward the tool"),
 )
@@ -160,11 +164,14 @@ OBS = layout(
     Field("slip_z", "m/s", "the contact point's sliding out of the plane"),
     Field("force_z", "N", "the friction on the tool out of the plane"),
     Field("shell_torque", "N·m", "the torque its reaction puts on the shell about x"),
-    Field("ks", "N/m", "the wall mode's stiffness at the nearest wall point"),
-    Field("cs", "N·s/m", "the wall mode's damping there"),
-    Field("ms", "kg", "the wall mode's modal mass there"),
-    Field("hz", "Hz", "the frequency of the shell's mode there"),
+    Field("compliance", "m/N", "each wall oscillator's compliance at the nearest wall point", length=N_WALL),
+    Field("omega", "rad/s", "each oscillator's angular frequency there", length=N_WALL),
+    Field("zeta", "", "each oscillator's damping ratio there", length=N_WALL),
+    Field("hz", "Hz", "the frequency of the shell's dominant mode there"),
 )
+# (tool_contact copies the oscillators' block, compliance to hz, from the table's row as one run)
+if not OBS.hz - OBS.compliance == WALL.hz - WALL.compliance == 3 * N_WALL:
+    raise ImportError("the plant observation's oscillator block must match the wall table's")
 
 
 class IntegrationError(PolishbotError, FloatingPointError):
@@ -258,16 +265,17 @@ def tool_contact(
 ) -> None:  # fmt: skip
     """Fill ``obs`` (:data:`OBS`) with the contact of the tool's sphere, centre (px, py) [m]
     moving at (vx, vy) [m/s] and turning at θ̇3 [rad/s], its axis at (cos θ3, sin θ3), with the
-    wall moved by its mode (w [m], ẇ [m/s]) and by the deputy body's inputs, ``tau`` [s] into the
-    period; the normal force from the contact law ``law`` with its parameters ``cp``."""
+    wall moved by its oscillators (w = Σ w_j [m], ẇ [m/s]) and by the deputy body's inputs,
+    ``tau`` [s] into the period; the normal force from the contact law ``law`` with its parameters ``cp``."""
     r = P[ARM.r]
     dy0, vyw = inputs[INPUTS.shift], inputs[INPUTS.shift_rate]
     dy = dy0 + vyw * tau
     qx, qy, nx, ny, bu = nearest(V, T, px, py - dy, hint, exact)
     qy += dy
     i = hint[0]
-    for col, field in ((WALL.ks, OBS.ks), (WALL.cs, OBS.cs), (WALL.ms, OBS.ms), (WALL.hz, OBS.hz)):
-        obs[field] = T[i, col] + bu * (T[i + 1, col] - T[i, col])
+    a = WALL.compliance
+    for j in range(3 * N_WALL + 1):  # the oscillators' compliance, ω, ζ, and the frequency reported
+        obs[OBS.compliance + j] = T[i, a + j] + bu * (T[i + 1, a + j] - T[i, a + j])
     dist = (px - qx) * nx + (py - qy) * ny - w
     delta = r - dist
     fx = fy = fn = slip = fz = vz = moment = 0.0
@@ -306,7 +314,11 @@ def contact(
 ) -> None:  # fmt: skip
     """Fill ``obs`` (:data:`OBS`) with the contact at the arm's state y (:func:`tool_contact` at
     its tool centre), ``tau`` [s] into the period."""
-    th3d, w, wd = y[Y.theta3_rate], y[Y.w], y[Y.w_rate]
+    th3d = y[Y.theta3_rate]
+    w = wd = 0.0
+    for j in range(N_WALL):
+        w += y[Y.w + j]
+        wd += y[Y.w_rate + j]
     d1d, th2d = y[Y.d1_rate], y[Y.theta2_rate]
     l2, l3 = P[ARM.l2], P[ARM.l3]
     px = y[Y.d1] + P[ARM.l1] + l2 * c2 + l3 * c3
@@ -340,8 +352,10 @@ def rhs(
     a1, a2, a3 = solve_sym3(m11, m12, m13, m22, m23, m33, t1 - h1, t2 - h2, t3 - h3)
     out[Y.d1], out[Y.theta2], out[Y.theta3] = y[Y.d1_rate], y[Y.theta2_rate], y[Y.theta3_rate]
     out[Y.d1_rate], out[Y.theta2_rate], out[Y.theta3_rate] = a1, a2, a3
-    out[Y.w] = y[Y.w_rate]
-    out[Y.w_rate] = (-obs[OBS.ks] * y[Y.w] - obs[OBS.cs] * y[Y.w_rate] - fn) / obs[OBS.ms]
+    for j in range(N_WALL):  # each wall oscillator, driven by the contact force
+        om, wj, wdj = obs[OBS.omega + j], y[Y.w + j], y[Y.w_rate + j]
+        out[Y.w + j] = wdj
+        out[Y.w_rate + j] = -om * (om * (wj + obs[OBS.compliance + j] * fn) + 2.0 * obs[OBS.zeta + j] * wdj)
 
 
 @kernel
@@ -463,7 +477,7 @@ def advance(
     cp: np.ndarray, law: Any, V: np.ndarray, T: np.ndarray, hint: np.ndarray, W: np.ndarray,
     obs: np.ndarray,
 ) -> None:  # fmt: skip
-    """Advance y in place by ``dt`` [s] of RK4 in ``substeps`` steps, u held; W (WORK_ROWS × 8)
+    """Advance y in place by ``dt`` [s] of RK4 in ``substeps`` steps, u held; W (WORK_ROWS × N_Y)
     and ``obs`` are its scratch. (The four stages written out, each its own inlined right-hand
     side: a period takes 1.9 µs against 2.9 µs as a loop over the stages, benchmarks/bench_plant.py.)"""
     if P[ARM.actuated] != 0.0:
@@ -519,6 +533,18 @@ def _advance_driven(
     _end_period(P, inputs, u, dt)
 
 
+def plant_state(
+    q: npt.ArrayLike, qd: npt.ArrayLike = (0.0, 0.0, 0.0), w: float = 0.0, w_rate: float = 0.0
+) -> Array:
+    """Return the plant's state (:data:`Y`) at joints q, rates qd, with the wall moved by w [m] at
+    ẇ [m/s] in its first oscillator (the constant ``[wall_mode]``'s one), the others at rest."""
+    qq, rr = np.asarray(q, dtype=np.float64), np.asarray(qd, dtype=np.float64)
+    return new(
+        Y, d1=qq[0], theta2=qq[1], theta3=qq[2], d1_rate=rr[0], theta2_rate=rr[1], theta3_rate=rr[2],
+        w=[w] + [0.0] * (N_WALL - 1), w_rate=[w_rate] + [0.0] * (N_WALL - 1),
+    )  # fmt: skip
+
+
 def wall_curvatures(surface: Surface) -> tuple[Array, Array]:
     """Return the wall's principal curvatures at each vertex [1/m], positive where the wall is
     concave toward the tool (on the tangent's right): along the meridian, −dγ/ds (central
@@ -535,27 +561,21 @@ def wall_curvatures(surface: Surface) -> tuple[Array, Array]:
     return km, kh
 
 
-def wall_table(surface: Surface, wall: WallModeParams | npt.ArrayLike) -> Array:
-    """Return the wall's table (:data:`WALL`, a row per vertex of ``surface``): its tangents, and
-    the wall mode: ``wall`` is one constant mode, or (n, 4) stiffness [N/m], damping [N·s/m],
-    modal mass [kg] and frequency [Hz] per vertex (the shell's,
-    :func:`polishbot.sim.job.wall.wall_modes`)."""
+def wall_table(surface: Surface, wall: WallModeParams | WallModes) -> Array:
+    """Return the wall's table (:data:`WALL`, a row per vertex of ``surface``): its tangents and
+    curvatures, and the wall's oscillators: ``wall`` is one constant mode, or the oscillators at
+    each vertex (the shell's, :func:`polishbot.sim.job.wall.wall_modes`)."""
     n = surface.vertices.shape[0]
+    modes = wall.modes(n) if isinstance(wall, WallModeParams) else wall
+    if modes.hz.shape != (n,):
+        raise ValueError(f"the wall's modes are given at {modes.hz.shape[0]} vertices, not the wall's {n}")
     T = np.zeros((n, spec(WALL).size))
     T[:, WALL.tx], T[:, WALL.ty] = surface.tangents[:, 0], surface.tangents[:, 1]
     T[:, WALL.km], T[:, WALL.kh] = wall_curvatures(surface)
-    if isinstance(wall, WallModeParams):
-        T[:, WALL.ks], T[:, WALL.cs], T[:, WALL.ms] = wall.stiffness, wall.damping, wall.modal_mass
-        T[:, WALL.hz] = wall.frequency
-        return T
-    per = np.asarray(wall, dtype=np.float64)
-    ok = per.shape == (n, 4) and np.isfinite(per).all()
-    if not ok or (per[:, [0, 2, 3]] <= 0).any() or (per[:, 1] < 0).any():
-        raise ValueError(
-            f"the wall's modes are (n = {n}, 4) finite rows k, c, m, f with k, m, f > 0 and c >= 0,"
-            f" not {per.shape}"
-        )
-    T[:, WALL.ks], T[:, WALL.cs], T[:, WALL.ms], T[:, WALL.hz] = per.T
+    T[:, WALL.compliance : WALL.compliance + N_WALL] = modes.compliance
+    T[:, WALL.omega : WALL.omega + N_WALL] = modes.omega
+    T[:, WALL.zeta : WALL.zeta + N_WALL] = modes.zeta
+    T[:, WALL.hz] = modes.hz
     return T
 
 
@@ -573,15 +593,16 @@ def contact_at(
     shell_rate: float = 0.0,
     wall_shift: tuple[float, float] = (0.0, 0.0),
     compiled: bool = False,
-) -> dict[str, float]:
-    """Return the contact (:data:`OBS`'s fields by name) of a tool's sphere of ``radius`` [m],
-    centre [m] and velocity [m/s], with ``surface`` (:func:`tool_contact`, the plant's own kernel;
-    in the interpreter unless ``compiled``). ``wall_offset`` w [m] and ``wall_velocity`` ẇ [m/s]
-    move the wall along its normal (the flexible mode; positive into the free side);
-    ``tool_rate`` θ̇3 [rad/s] turns the tool about its centre; ``tool_angle`` θ3 [rad] is its
-    axis's direction and ``spindle`` ω_s [rad/s] its spin about it (None angle: along −n̂, where
-    the spin slides nothing); ``shell_rate`` φ̇ [rad/s] turns the shell about x; ``wall_shift``
-    (Δy [m], its rate [m/s]) moves the whole wall along y (the runout)."""
+) -> dict[str, Any]:
+    """Return the contact (:data:`OBS`'s fields by name, the wall's oscillators' as arrays) of a
+    tool's sphere of ``radius`` [m], centre [m] and velocity [m/s], with ``surface``
+    (:func:`tool_contact`, the plant's own kernel; in the interpreter unless ``compiled``).
+    ``wall_offset`` w [m] and ``wall_velocity`` ẇ [m/s] move the wall along its normal (the
+    flexible mode; positive into the free side); ``tool_rate`` θ̇3 [rad/s] turns the tool about
+    its centre; ``tool_angle`` θ3 [rad] is its axis's direction and ``spindle`` ω_s [rad/s] its
+    spin about it (None angle: along −n̂, where the spin slides nothing); ``shell_rate`` φ̇
+    [rad/s] turns the shell about x; ``wall_shift`` (Δy [m], its rate [m/s]) moves the whole wall
+    along y (the runout)."""
     c = contact or ContactParams()
     law = plugins.contact_law(c.law)
     P = new(
@@ -604,7 +625,10 @@ def contact_at(
         inputs, cp, Fn(plugins.CONTACT_FORCE, law.force), V, T, np.array([-1], dtype=np.int64), True, 0.0,
         obs, compiled=compiled,
     )  # fmt: skip
-    return {k: float(v) for k, v in unpack(OBS, obs).items()}
+    return {
+        k: float(v) if np.ndim(v) == 0 else np.asarray(v, dtype=np.float64)
+        for k, v in unpack(OBS, obs).items()
+    }
 
 
 class ArmPlant:
@@ -623,7 +647,7 @@ class ArmPlant:
         spindle_rpm: float = 0.0,
         compiled: bool = True,
         actuators: ActuatorsConfig | None = None,
-        wall_modes: npt.ArrayLike | None = None,
+        wall_modes: WallModes | None = None,
     ) -> None:
         self.robot = robot
         self.surface = surface
@@ -655,9 +679,8 @@ class ArmPlant:
         self.params[ARM.curvature_slot] = float(self.law.curvature_slot)
         self.inputs = new(INPUTS)
         self.vertices = np.ascontiguousarray(surface.vertices, dtype=np.float64)
-        #: The wall's table (:data:`WALL`): its tangents and its mode at every vertex, the
-        #: shell's (``wall_modes``: (n, 4) stiffness, damping, modal mass, frequency) or
-        #: ``wall_mode``'s.
+        #: The wall's table (:data:`WALL`): its tangents and its oscillators at every vertex,
+        #: the shell's (``wall_modes``) or ``wall_mode``'s.
         self.tangents = wall_table(surface, self.wall_mode if wall_modes is None else wall_modes)
         slot = self.law.curvature_slot
         if slot >= 0:  # before the first contact (the depth of the first bite): the first vertex's
@@ -667,7 +690,7 @@ class ArmPlant:
         self.resync = resync_every(self.vertices, self.tangents, robot.r)
         self.obs = new(OBS)
         self.observed = -1
-        self._work = np.empty((WORK_ROWS, 8))
+        self._work = np.empty((WORK_ROWS, N_Y))
         self._scratch = new(OBS)
         # The kernels, their compiled entries found at the first call (on arguments of fixed types).
         self._observe, self._advance, self._rhs = (Bound(f, compiled) for f in (observe, advance, rhs))
@@ -682,8 +705,8 @@ class ArmPlant:
     @staticmethod
     def _state(y: Any) -> Array:
         arr = np.ascontiguousarray(y, dtype=np.float64)
-        if arr.shape != (8,):
-            raise ValueError(f"the plant's state has 8 entries, not {arr.size}")
+        if arr.shape != (N_Y,):
+            raise ValueError(f"the plant's state has {N_Y} entries, not {arr.size}")
         return arr.copy()
 
     def observe(self, y: Any) -> tuple[float, float, float, float, float]:
@@ -699,8 +722,9 @@ class ArmPlant:
         o = self.obs
         return float(o[OBS.fn]), float(o[OBS.nx]), float(o[OBS.ny]), float(o[OBS.px]), float(o[OBS.py])
 
-    def outputs(self, y: Any) -> dict[str, float]:
-        """Return the observation at state y by field (:data:`OBS`), the walk's state kept."""
+    def outputs(self, y: Any) -> dict[str, Any]:
+        """Return the observation at state y by field (:data:`OBS`; the wall's oscillators' fields
+        arrays of :data:`~polishbot.sim.plant.wall.N_WALL`), the walk's state kept."""
         hint = self.hint.copy()
         obs = new(OBS)
         self._observe(
@@ -715,7 +739,7 @@ class ArmPlant:
         uu = np.ascontiguousarray(u, dtype=np.float64)
         if uu.shape != (3,):
             raise ValueError(f"the motor forces are 3, not {uu.size}")
-        out = np.empty(8)
+        out = np.empty(N_Y)
         self._rhs(
             self._state(y), uu.copy(), self.params, self.inputs, self.law_params, self._fn(),
             self.vertices, self.tangents, self.hint.copy(), float(tau), new(OBS), out,
@@ -743,14 +767,17 @@ class ArmPlant:
 
     def energy(self, y: Any) -> float:
         """Return the mechanical energy: arm K + P, the contact's spring ½kδ² (the linear law's),
-        the wall mode's [J]."""
+        the wall's oscillators' ½ w_j²/a_j + ½ ẇ_j²/(a_j ω_j²) [J]."""
         yy = self._state(y)
         q, qd = yy[0:3], yy[3:6]
         e = float(kinetic_energy(self.robot, q, qd)) + float(potential_energy(self.robot, q))
         delta = self.outputs(yy)["delta"]
         if delta > 0:
             e += 0.5 * self.contact.stiffness * delta * delta
-        w, wd = float(yy[6]), float(yy[7])
         out = self.outputs(yy)
-        e += 0.5 * out["ks"] * w * w + 0.5 * out["ms"] * wd * wd
+        for j in range(N_WALL):
+            a, om = float(out["compliance"][j]), float(out["omega"][j])
+            if a > 0.0:
+                w, wd = float(yy[Y.w + j]), float(yy[Y.w_rate + j])
+                e += 0.5 * w * w / a + 0.5 * wd * wd / (a * om * om)
         return e

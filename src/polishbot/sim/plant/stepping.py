@@ -8,7 +8,9 @@ the plan (M(q) from the arm's dynamics, the tool centre's Jacobian J):
 * the contact spring against the arm's mass along the normal, m_n = 1/(n̂ᵀ J M⁻¹ Jᵀ n̂):
   ω_c = √(k/m_n), damping ratio ζ_c = c_n / (2√(k m_n)), k and c_n the contact law's tangent
   stiffness and damping under the force bound;
-* the wall mode with the contact spring on it: ω_w = √((k_s + k)/m_s), ζ_w = c_s/(2 m_s ω_w);
+* each of the wall's oscillators with the contact spring on it (:mod:`polishbot.sim.plant.wall`:
+  k_j = 1/a_j, m_j = 1/(a_j ω_j²)): ω_w = √((k_j + k)/m_j) = ω_j √(1 + k a_j),
+  ζ_w = ζ_j ω_j / ω_w;
 * the regularized friction near rest, a damper μF/v_ε on the contact point's sliding against the
   mass m_t = 1/(wᵀ M⁻¹ w) of that motion (w = Jᵀ t̂ − r e_θ3): a real eigenvalue −μF/(v_ε m_t),
   F the largest force before the supervisor stops the job (``force_bound``).
@@ -34,7 +36,7 @@ import numpy as np
 from polishbot import plugins
 from polishbot.robot import RobotParams, jacobian, mass_matrix
 from polishbot.sim.plant.contact import ContactParams
-from polishbot.sim.plant.wall import WallModeParams
+from polishbot.sim.plant.wall import WallModeParams, WallModes
 
 __all__ = ["StepChoice", "stable_substeps"]
 
@@ -53,7 +55,7 @@ class StepChoice:
 def stable_substeps(
     robot: RobotParams,
     contact: ContactParams,
-    wall: WallModeParams | Any,
+    wall: WallModeParams | WallModes,
     dt: float,
     poses: Any,
     normals: Any,
@@ -61,8 +63,8 @@ def stable_substeps(
 ) -> StepChoice:
     """Return the RK4 substeps per control period ``dt`` [s] for the plant at ``poses`` ((n, 3)
     joint coordinates along the plan) with the walls' normals there ((n, 2)), the contact force
-    at most ``force_bound`` [N] (see the module). ``wall`` is one mode, or the wall's modes
-    from place to place as rows (stiffness [N/m], damping [N·s/m], modal mass [kg])."""
+    at most ``force_bound`` [N] (see the module). ``wall`` is one mode, or the wall's
+    oscillators from place to place."""
     q = np.atleast_2d(np.asarray(poses, dtype=np.float64))
     n_hat = np.atleast_2d(np.asarray(normals, dtype=np.float64))
     m_inv = np.linalg.inv(mass_matrix(robot, q))
@@ -78,15 +80,14 @@ def stable_substeps(
     m_lo = float(np.min(m_n))
     w_c = math.sqrt(k / m_lo)
     z_c = c / (2.0 * math.sqrt(k * m_lo))
-    if isinstance(wall, WallModeParams):
-        modes = np.array([[wall.stiffness, wall.damping, wall.modal_mass]])
-    else:
-        modes = np.atleast_2d(np.asarray(wall, dtype=np.float64))
-    # (the shell's wall differs from place to place: its stiffest, lightest place bounds it)
-    omegas = np.sqrt((modes[:, 0] + k) / modes[:, 2])
+    modes = wall.modes(1) if isinstance(wall, WallModeParams) else wall
+    # (the shell's wall differs from place to place: its stiffest, lightest oscillator bounds it)
+    moving = np.asarray(modes.compliance) > 0.0
+    a, om, zeta = (np.asarray(x)[moving] for x in (modes.compliance, modes.omega, modes.zeta))
+    omegas = om * np.sqrt(1.0 + k * a)
     i = int(np.argmax(omegas))
     w_w = float(omegas[i])
-    z_w = float(modes[i, 1] / (2.0 * modes[i, 2] * w_w))
+    z_w = float(zeta[i] * om[i] / w_w)
     lam_f = contact.friction * force_bound / (contact.slip_velocity * float(np.min(m_t)))
 
     def oscillation(omega: float, zeta: float) -> int:
