@@ -299,12 +299,18 @@ def world_text(doc: dict[str, Any]) -> list[str]:
     out += [f"| {what} | {err} |" for what, err in PUBLISHED]
     for n in names:
         d = doc["default_job"][n]
+        where = f"| polishbot, the default job on `{doc['preset']}` (seed 0), {n} |"
+        if d["force_error_rms_N"] is None:  # stopped before it polished
+            out.append(f"{where} none: {d['status']} before the polishing |")
+            continue
         out.append(
-            f"| polishbot, the default job on `{doc['preset']}` (seed 0), {n} | RMS {d['force_error_rms_N']:.3f} N,"
-            f" peak error {d['force_error_max_N']:.2f} N ({d['status']}) |"
+            f"{where} RMS {d['force_error_rms_N']:.3f} N, peak error {d['force_error_max_N']:.2f} N ({d['status']}) |"
         )
     for n in names:
         rms = np.array([_value(r, "force_error_rms_N") for r in rows[n] if not stopped(r)])
+        if rms.size == 0:
+            out.append(f"| polishbot, the test cells, {n} | none completed |")
+            continue
         q = np.percentile(rms, [5, 50, 95])
         out.append(
             f"| polishbot, {len(rms)} completed test cells, {n} | RMS median {q[1]:.3f} N (5–95 %: {q[0]:.3f}–{q[2]:.3f} N) |"

@@ -33,6 +33,7 @@ def main() -> None:
     fd = base.control.desired_force_N
     print(
         f"{'case':46s} {'status':10s} {'F_n - F_d':>10s} {'RMS F_n':>8s} {'F^ - F_n':>9s} {'std F^-F_n':>10s}"
+        f" {'gain':>5s}"
     )
     for name, keys in CASES:
         s = base.model_copy(update={"force_sensor": base.force_sensor.replace(**keys)})
@@ -45,11 +46,15 @@ def main() -> None:
             continue
         fn, fm = log.normal_force[pol], log.measured_force[pol]
         rms = float(np.sqrt(np.mean((fn - fd) ** 2)))
+        gain = float(log.gain_scale[-1]) if log.gain_scale is not None else 1.0
         print(
             f"{name:46s} {status:10s} {np.mean(fn) - fd:+10.3f} {rms:8.3f} {np.mean(fm - fn):+9.3f}"
-            f" {np.std(fm - fn):10.3f}"
+            f" {np.std(fm - fn):10.3f} {gain:5.2f}"
         )
-    print("N; over the polishing rows (a stopped job: those before the stop); RMS F_n of F_n - F_d")
+    print(
+        "N; over the polishing rows (a stopped job: those before the stop); RMS F_n of F_n - F_d;"
+        " gain: the force loop's at the end (below 1: the chatter observer backed it off)"
+    )
 
 
 if __name__ == "__main__":

@@ -27,6 +27,22 @@ PADS = (5e4, 1e5, 1.5e5, 2e5, 3e5, 5e5)
 FEEDS = (1.0, 1.5, 2.0, 3.0, 4.0)
 
 
+def _onsets(onsets: list[float | None]) -> str:
+    """Say how the chatter onset moves with the thickness (in THICKNESS_MM's order)."""
+    if len(set(onsets)) == 1:
+        return "the same at every thickness"
+    if None in onsets:
+        return "not reached at some thicknesses"
+    kn = [f"{k / 1e3:g}" for k in onsets if k is not None]
+    ordered = [k for k in onsets if k is not None]
+    if ordered == sorted(ordered) or ordered == sorted(ordered, reverse=True):
+        return f"from {kn[0]} kN/m at {THICKNESS_MM[0]:g} mm to {kn[-1]} kN/m at {THICKNESS_MM[-1]:g} mm"
+    return (
+        f"between {min(ordered) / 1e3:g} and {max(ordered) / 1e3:g} kN/m, not in the thickness's order"
+        " (a pad at the edge of chatter, which a small change tips either way)"
+    )
+
+
 def _scenario(t_mm: float, controller: str, pad: float, feed: float) -> Any:
     from polishbot.sim.job.scenario import Scenario, default_scenario_text
 
@@ -108,11 +124,10 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     out.append("")
     for c in CONTROLLERS:
         rms = [pick(t, c)["force_error_rms_N"] for t in THICKNESS_MM]
-        onsets = {next((k for k in PADS if pick(t, c, pad=k)["backed_off"]), None) for t in THICKNESS_MM}
+        onsets = [next((k for k in PADS if pick(t, c, pad=k)["backed_off"]), None) for t in THICKNESS_MM]
         done = [v for v in rms if v is not None]
         span = f"{min(done):.3f}–{max(done):.3f} N" if done else "none completed"
-        same = "the same at every thickness" if len(onsets) == 1 else "changing with the thickness"
-        out.append(f"- {c}: force error RMS {span} from 1.5 to 8 mm; chatter onset {same}.")
+        out.append(f"- {c}: force error RMS {span} from 1.5 to 8 mm; chatter onset {_onsets(onsets)}.")
     spans = []
     for c in CONTROLLERS:
         done = [v for v in (pick(t, c)["force_error_rms_N"] for t in THICKNESS_MM) if v is not None]

@@ -56,6 +56,12 @@ class MissingDependencyError(PolishbotError):
     install line."""
 
 
+class SolverError(PolishbotError):
+    """A numerical solver failed on input that passed every check (the CLI's exit code 4, as the
+    machine's trouble: no value of the input is to blame). The message names the solver, what it
+    was solving and what to try."""
+
+
 def require(part: str, extra: str, *modules: str) -> None:
     """Raise :class:`MissingDependencyError` where any of ``modules`` cannot be imported: ``part`` (a
     command, in words) needs them, and ``pip install "polishbot[extra]"`` installs them."""

@@ -117,6 +117,10 @@ SCENARIO = {
     "retract.jerk_m_s3 zero": "[retract]\njerk_m_s3 = 0.0\n",
     "coverage.strategy unknown": "[coverage]\nstrategy = 'zigzag'\n",
     "coverage.pitch_m without the spiral": "[coverage]\npitch_m = 0.01\n",
+    "coverage.target_depth_um a spiral longer than the log": (
+        "[coverage]\nstrategy = 'spiral'\ntarget = 'uniform'\ntarget_depth_um = 100.0\n"
+    ),
+    "coverage.pitch_m a spiral longer than the log": "[coverage]\nstrategy = 'spiral'\npitch_m = 1e-5\n",
     "coverage.pitch_m wider than the Hertz track": (
         "[contact]\nlaw = 'hertz'\n[coverage]\nstrategy = 'spiral'\npitch_m = 0.01\n"
     ),

@@ -215,3 +215,28 @@ def test_a_shell_solves_to_the_same_bits_twice() -> None:
     a, b = solve_shell(spec, use_cache=False), solve_shell(spec, use_cache=False)
     for name in ("compliance", "frequencies", "shapes"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_a_failed_eigen_solve_exits_4_naming_the_solver_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """ARPACK that does not converge is the solver's trouble, not the input's: one line naming
+    the solver and the harmonic, exit 4, no run folder, nothing cached."""
+    import scipy.sparse.linalg
+
+    def fail(*_args: object, **_kwargs: object) -> None:
+        raise scipy.sparse.linalg.ArpackNoConvergence(
+            "no convergence (3 iterations)", np.zeros(0), np.zeros((0, 0))
+        )
+
+    monkeypatch.setattr(scipy.sparse.linalg, "eigsh", fail)
+    cfg = tmp_path / "job.toml"
+    cfg.write_text(VESSEL.format(t=0.0029))  # a geometry not solved before in this session
+    out = tmp_path / "run"
+    code = main(["simulate", "--config", str(cfg), "--out", str(out)])
+    err = capsys.readouterr().err
+    errors = [ln for ln in err.splitlines() if ln.startswith("polishbot: error:")]
+    assert code == 4, err
+    assert "Traceback" not in err and len(errors) == 1, err
+    assert "ARPACK" in errors[0] and "harmonic n =" in errors[0], errors[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == [cfg]

@@ -19,7 +19,7 @@ import click
 
 from polishbot import __version__
 from polishbot.cli.exits import EXIT_INTERRUPTED, EXIT_MACHINE, EXIT_TERMINATED, EXIT_USAGE
-from polishbot.errors import MissingDependencyError, PolishbotError
+from polishbot.errors import MissingDependencyError, PolishbotError, SolverError
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     except click.exceptions.Abort:
         click.echo("polishbot: interrupted; nothing half-written is left", err=True)
         return EXIT_INTERRUPTED
-    except MissingDependencyError as exc:
+    except (MissingDependencyError, SolverError) as exc:
         click.echo(f"polishbot: error: {exc}", err=True)
         return EXIT_MACHINE
     except PolishbotError as exc:

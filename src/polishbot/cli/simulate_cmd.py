@@ -510,10 +510,15 @@ def load_and_check_target(scenario: Any, config_file: Path | None, drawing: Any)
             )
         scenario = scenario.model_copy(update={"coverage": cov.replace(target=str(file.resolve()))})
     if cov.strategy == "spiral":
-        from polishbot.sim.coverage.spiral import spiral_pitch
+        from polishbot.sim.coverage.spiral import check_spiral_size, spiral_pitch
+        from polishbot.sim.job.job import drawing_path
 
         try:
-            spiral_pitch(scenario, coverage_target(scenario, target))
+            aim = coverage_target(scenario, target)
+            spiral_pitch(scenario, aim)
+            if scenario.workpiece.drawing != "unknown" and (aim is None or aim.source == "uniform"):
+                # (a known drawing at one pitch: the spiral's length; a map's pitch follows it)
+                check_spiral_size(scenario, drawing_path(scenario, drawing), aim)
         except ParameterError as exc:
             raise ParameterError(f"{source}{exc.field}", exc.value, exc.rule) from None
     return scenario, target

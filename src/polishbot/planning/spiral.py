@@ -30,7 +30,7 @@ from polishbot.errors import ParameterError
 from polishbot.geometry import Path
 from polishbot.planning.path_planner import PathTrajectory
 
-__all__ = ["SpiralLimits", "SpiralPlan", "Table", "plan_spiral"]
+__all__ = ["SpiralLimits", "SpiralPlan", "Table", "plan_spiral", "spiral_samples"]
 
 Array = npt.NDArray[np.float64]
 #: The longest spiral, in control samples: the loop's log holds every sample (about 1.3 kB each
@@ -143,6 +143,38 @@ def _follow(
     return w_new, acc_new, 0.5 * (w + w_new) * dt
 
 
+def spiral_samples(
+    length: float,
+    rho: Callable[[float], float],
+    pitch: Callable[[float], float],
+    surface_speed: float,
+    limits: SpiralLimits,
+    dt: float = 1e-3,
+    start: float = 0.0,
+) -> float:
+    """Return about how many control samples the spiral (:func:`plan_spiral`'s arguments) takes,
+    from 64 probes along the meridian, before any planning; raise :class:`ParameterError` for a
+    pitch that is not finite and positive, or a spiral longer than ``MAX_SAMPLES`` samples."""
+    w_max = limits.rate
+    two_pi = 2.0 * math.pi
+    # A bound on the samples, before any work: the slowest feed is at the smallest pitch and rate.
+    probe = np.linspace(start, length, 64)
+    p_probe = np.array([pitch(float(x)) for x in probe])
+    # A table's every node, not only the probes: between them it interpolates.
+    checked = np.concatenate([p_probe, pitch.y]) if isinstance(pitch, Table) else p_probe
+    if not (np.all(np.isfinite(checked)) and np.all(checked > 0.0)):
+        raise ParameterError("pitch", float(checked.min()), "must be finite and > 0 along the meridian")
+    w_probe = np.array([min(surface_speed / max(rho(float(x)), 1e-12), w_max) for x in probe])
+    est = float(np.mean(two_pi / (p_probe * w_probe))) * (length - start) / dt
+    if est > MAX_SAMPLES:
+        raise ParameterError(
+            "pitch",
+            f"{float(p_probe.min()):.4g} m",
+            f"the spiral would take about {est * dt:.4g} s in {est:.3g} samples (at most {MAX_SAMPLES:g})",
+        )
+    return est
+
+
 def plan_spiral(
     length: float,
     rho: Callable[[float], float],
@@ -169,23 +201,8 @@ def plan_spiral(
             raise ParameterError(name, value, "must be finite and > 0")
     if not (math.isfinite(length) and 0.0 <= start < length):
         raise ParameterError("start", start, f"must lie in [0, {length:g}) m")
+    est = spiral_samples(length, rho, pitch, surface_speed, limits, dt, start)
     w_max, a_max, j_max = limits.rate, limits.accel, limits.jerk
-    two_pi = 2.0 * math.pi
-    # A bound on the samples, before any work: the slowest feed is at the smallest pitch and rate.
-    probe = np.linspace(start, length, 64)
-    p_probe = np.array([pitch(float(x)) for x in probe])
-    # A table's every node, not only the probes: between them it interpolates.
-    checked = np.concatenate([p_probe, pitch.y]) if isinstance(pitch, Table) else p_probe
-    if not (np.all(np.isfinite(checked)) and np.all(checked > 0.0)):
-        raise ParameterError("pitch", float(checked.min()), "must be finite and > 0 along the meridian")
-    w_probe = np.array([min(surface_speed / max(rho(float(x)), 1e-12), w_max) for x in probe])
-    est = float(np.mean(two_pi / (p_probe * w_probe))) * (length - start) / dt
-    if est > MAX_SAMPLES:
-        raise ParameterError(
-            "pitch",
-            f"{float(p_probe.min()):.4g} m",
-            f"the spiral would take about {est * dt:.4g} s in {est:.3g} samples (at most {MAX_SAMPLES:g})",
-        )
     args = (length, surface_speed, w_max, a_max, j_max, dt, start)
     if isinstance(rho, Table) and isinstance(pitch, Table):
         cap = min(int(1.5 * est) + 10_000, MAX_SAMPLES + 1)
@@ -200,7 +217,7 @@ def plan_spiral(
         t, phi_a, w_a, acc_a, s_a, p_a, r_a = (np.ascontiguousarray(row[:n]) for row in out)
     else:
         t, phi_a, w_a, acc_a, s_a, p_a, r_a = _steps(*args, rho, pitch)
-    feed = p_a * w_a / two_pi
+    feed = p_a * w_a / (2.0 * math.pi)
     feed_accel = np.gradient(feed, dt) if len(t) > 1 else np.zeros_like(t)
     feed_jerk = np.gradient(feed_accel, dt) if len(t) > 1 else np.zeros_like(t)
     plan = SpiralPlan(t, phi_a, w_a, acc_a, s_a, feed, feed_accel, feed_jerk, p_a, r_a * w_a)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -37,7 +38,7 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
-from polishbot.errors import PolishbotError
+from polishbot.errors import PolishbotError, SolverError
 
 __all__ = [
     "SUPPORT_DOFS",
@@ -338,6 +339,22 @@ def _upper_band(K: scipy.sparse.csc_matrix, pattern: scipy.sparse.csc_matrix) ->
     return ab
 
 
+def _lowest(K: Any, M: Any, k: int, n: int, what: str, **kwargs: Any) -> Any:
+    """Return ARPACK's ``k`` lowest eigenpairs of K x = ω² M x (shift-invert about a point just
+    below zero: a free rigid motion is no pole), from a seeded start; raise :class:`SolverError`
+    naming the solver and harmonic ``n`` if it fails (``what``: the shell's modes, or its holding)."""
+    sigma = -((2.0 * math.pi * 0.1) ** 2)
+    try:
+        return scipy.sparse.linalg.eigsh(
+            K, k=k, M=M, sigma=sigma, which="LM", v0=_start(K.shape[0]), **kwargs
+        )
+    except (scipy.sparse.linalg.ArpackError, RuntimeError, np.linalg.LinAlgError) as exc:
+        raise SolverError(
+            f"the shell's {what}: SciPy's ARPACK (eigsh, shift-invert) failed on harmonic n = {n}"
+            f" ({exc}); a lower shell.modes_max_hz may help"
+        ) from exc
+
+
 def _start(size: int) -> Array:
     """Return ARPACK's starting vector, seeded: left to ARPACK it is random, and a mode's shape
     (and so the dominant mode where two give nearly the same share) would differ run to run."""
@@ -352,13 +369,10 @@ def check_held(m: Meridian, harmonics: Harmonics | None = None) -> None:
         K, M, _ = h.matrices(n)
         if K.shape[0] == 0:
             continue
-        sigma = -((2.0 * math.pi * 0.1) ** 2)
         k = min(2, K.shape[0] - 1)
         if k < 1:
             continue
-        w2 = scipy.sparse.linalg.eigsh(
-            K, k=k, M=M, sigma=sigma, which="LM", v0=_start(K.shape[0]), return_eigenvectors=False
-        )
+        w2 = _lowest(K, M, k, n, "holding", return_eigenvectors=False)
         if float(np.min(w2)) < (2.0 * math.pi * 0.1) ** 2:
             raise ShellNotHeldError(_free_motion(n))
 
@@ -384,8 +398,7 @@ def harmonic_modes(
         w2, vec = scipy.linalg.eigh(K.toarray(), M.toarray())
         w2, vec = w2[:k], vec[:, :k]
     else:
-        sigma = -((2.0 * math.pi * 0.1) ** 2)  # below zero: a free rigid motion is no pole
-        w2, vec = scipy.sparse.linalg.eigsh(K, k=k, M=M, sigma=sigma, which="LM", v0=_start(size))
+        w2, vec = _lowest(K, M, k, n, "modes")
     order = np.argsort(w2)
     w2, vec = w2[order], vec[:, order]
     keep = w2 > (2.0 * math.pi * 0.1) ** 2

@@ -33,7 +33,7 @@ from polishbot import units
 from polishbot.environment import Surface
 from polishbot.errors import ParameterError
 from polishbot.planning import Path
-from polishbot.planning.spiral import SpiralLimits, SpiralPlan, Table, plan_spiral
+from polishbot.planning.spiral import SpiralLimits, SpiralPlan, Table, plan_spiral, spiral_samples
 from polishbot.sim.coverage.dwell import DwellPlan, plan_dwell, track_half_width
 from polishbot.sim.coverage.removal import RemovalGrid
 from polishbot.sim.coverage.result import CoverageResult, coverage_result
@@ -43,7 +43,7 @@ from polishbot.sim.job.scenario import Scenario
 from polishbot.sim.loop.blocks.deputy import DeputyBlock
 from polishbot.sim.loop.log import DEPUTY_LOG as DL
 
-__all__ = ["plan_coverage_spiral", "run_spiral", "spiral_pitch"]
+__all__ = ["check_spiral_size", "plan_coverage_spiral", "run_spiral", "spiral_pitch"]
 
 
 def _rho_of(path: Path) -> Table:
@@ -109,11 +109,39 @@ def plan_coverage_spiral(
             scenario.simulation.control_period_s,
         )  # fmt: skip
     except ParameterError as exc:
-        cov = scenario.coverage
-        key = "coverage.pitch_m" if cov.pitch_m is not None else "coverage.target"
-        if cov.target == "uniform":
-            key = "coverage.target_depth_um"
-        raise ParameterError(key, exc.value, exc.rule) from None
+        raise _as_coverage_key(scenario, exc) from None
+
+
+def check_spiral_size(scenario: Scenario, path: Path, target: TargetMap | None) -> None:
+    """Raise :class:`ParameterError` (naming the ``[coverage]`` key) before any work if the
+    spiral over ``path`` at its pitch (:func:`spiral_pitch`) would be longer than the loop's
+    log holds (:func:`polishbot.planning.spiral.spiral_samples`)."""
+    d, cov = scenario.deputy, scenario.coverage
+    limits = SpiralLimits(d.speed_max_rad_s, d.accel_max_rad_s2, d.jerk_max_rad_s3)
+    pitch = Table.constant(spiral_pitch(scenario, target))
+    try:
+        spiral_samples(
+            path.length,
+            _rho_of(path),
+            pitch,
+            cov.surface_speed_m_s,
+            limits,
+            scenario.simulation.control_period_s,
+        )
+    except ParameterError as exc:
+        raise _as_coverage_key(scenario, exc) from None
+
+
+def _as_coverage_key(scenario: Scenario, exc: ParameterError) -> ParameterError:
+    """Return the planner's error named by the ``[coverage]`` key that set the pitch: the pitch
+    given, or the target's depth (its value, and the pitch it asks for, in the rule)."""
+    cov = scenario.coverage
+    if cov.pitch_m is not None:
+        return ParameterError("coverage.pitch_m", exc.value, exc.rule)
+    rule = f"asks for a pitch of {exc.value}: {exc.rule}" if exc.field == "pitch" else exc.rule
+    if cov.target == "uniform":
+        return ParameterError("coverage.target_depth_um", f"{cov.target_depth_um:g} µm", rule)
+    return ParameterError("coverage.target", cov.target, rule)
 
 
 def run_spiral(
