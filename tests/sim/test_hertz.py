@@ -123,3 +123,28 @@ def test_the_spiral_is_planned_on_hertzs_track_and_refuses_a_pitch_wider_than_it
         spiral_pitch(wide, None)
     linear = Scenario.model_validate({})
     assert track_half_width(linear, 20.0) == 0.5 * linear.coverage.footprint_width_m
+
+
+@pytest.mark.slow
+def test_a_full_coverage_reports_its_hertz_contact_and_its_shell_and_removes_over_that_contact() -> None:
+    """Two meridian passes on a 3 mm steel shell with a soft cover's Hertz contact: the coverage's
+    summary holds the shell's modes and the passes' median contact radius, the radius the removal
+    sweeps (removal_half_width)."""
+    import tomllib
+
+    from polishbot.sim.coverage.passes import run_coverage
+    from polishbot.sim.coverage.result import removal_half_width
+    from polishbot.sim.job.scenario import Scenario, embedded_scenario_text
+
+    doc = tomllib.loads(embedded_scenario_text("full-coverage"))
+    doc["coverage"].update(strategy="meridians", passes=2)
+    doc["shell"]["thickness_m"] = 0.003
+    doc["contact"].update(law="hertz", tool_modulus_Pa=2e7, tool_poisson_ratio=0.45, stiffness=1e6)
+    res = run_coverage(Scenario.model_validate(doc), jobs=1)
+    m = res.metrics
+    radii = [p.metrics["contact_radius_mm"] for p in res.passes]
+    assert all(r is not None and 1.0 < r < 5.0 for r in radii)
+    assert m["contact_radius_mm"] == pytest.approx(float(np.median(radii)), rel=1e-12)
+    assert m["peak_pressure_MPa"] == max(p.metrics["peak_pressure_MPa"] for p in res.passes)
+    assert m["shell_modes_hz"] == res.passes[0].metrics["shell_modes_hz"] and len(m["shell_modes_hz"]) == 6
+    assert removal_half_width(res.passes[0]) * 1e3 == pytest.approx(radii[0], rel=1e-12)

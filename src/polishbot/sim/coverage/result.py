@@ -16,6 +16,7 @@ from polishbot.sim.coverage.dwell import DwellPlan, track_half_width
 from polishbot.sim.coverage.indexing import IndexMove
 from polishbot.sim.coverage.removal import RemovalGrid, footprint_segments, swept_depth
 from polishbot.sim.coverage.target import MAP_DPHI, MAP_DS, TargetMap
+from polishbot.sim.job.metrics import polishing_contact
 from polishbot.sim.job.result import JobResult
 from polishbot.sim.job.scenario import Scenario
 from polishbot.sim.loop.log import DEPUTY_LOG as DL
@@ -120,11 +121,12 @@ def pass_removal(job: JobResult, phi: Array | float, grid: RemovalGrid) -> Array
 
 def removal_half_width(job: Any) -> float:
     """Return the radius of the pressure's disc the removal sweeps [m]: with the ``hertz``
-    contact law its contact radius (the median while in contact), so that the removal follows
-    the same contact; else half ``[coverage] footprint_width_m``."""
-    fp = job.footprint
-    if fp is not None and np.any(fp[0] > 0.0):
-        return float(np.median(fp[0][fp[0] > 0.0]))
+    contact law its contact radius (the median while the pass polished,
+    :func:`~polishbot.sim.job.metrics.polishing_contact`, the summary's ``contact_radius_mm``),
+    so that the removal follows the same contact; else half ``[coverage] footprint_width_m``."""
+    got = polishing_contact(job)
+    if got is not None:
+        return got[0]
     return 0.5 * float(job.scenario.coverage.footprint_width_m)
 
 
@@ -168,6 +170,11 @@ def _combine_rms(values: list[float | None], weights: list[int]) -> float | None
 def _max_of(values: list[float | None]) -> float | None:
     known = [v for v in values if v is not None]
     return max(known) if known else None
+
+
+def _median_of(values: list[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return float(np.median(known)) if known else None
 
 
 def removal_metrics(res: CoverageResult, target: TargetMap | None = None) -> dict[str, Any]:
@@ -312,6 +319,11 @@ def _metrics(res: CoverageResult, target: TargetMap | None) -> dict[str, Any]:
         "removal_uniformity": uniformity,
         "removal_uniformity_widest_band": uniformity_band,
         **removal_metrics(res, target),
+        # the wall: the shell's (each pass's the same), the Hertz contact's across the passes
+        "shell_modes_hz": per[0]["shell_modes_hz"],
+        "shell_modes_waves": per[0]["shell_modes_waves"],
+        "contact_radius_mm": _median_of([pm["contact_radius_mm"] for pm in per]),
+        "peak_pressure_MPa": _max_of([pm["peak_pressure_MPa"] for pm in per]),
         "faults": faults,
         "seed": res.scenario.seed,
         "version": __version__,

@@ -14,7 +14,7 @@ from polishbot.planning import PathPlan, PathTrajectory
 from polishbot.sim.job.scenario import Scenario
 from polishbot.sim.loop.log import LoopLog
 
-__all__ = ["Measured", "job_metrics", "removal_uniformity"]
+__all__ = ["Measured", "contact_footprint", "job_metrics", "polishing_contact", "removal_uniformity"]
 
 
 class Measured(Protocol):
@@ -71,16 +71,26 @@ def contact_footprint(res: Measured) -> tuple[np.ndarray, np.ndarray] | None:
     return hertz_footprints(contact_on_wall(sc), np.maximum(log.normal_force, 0.0), a_rel, b_rel)
 
 
-def _footprint(res: Measured, pol: np.ndarray) -> dict[str, Any]:
+def polishing_contact(res: Measured) -> tuple[float, float] | None:
+    """Return the Hertz contact's median radius [m] and highest peak pressure [Pa] while the
+    pass polished and touched (:func:`contact_footprint`); None with another law or no touch.
+    The summary reports them and the full coverage's removal sweeps that radius."""
     fp = res.footprint
     if fp is None:
-        return {"contact_radius_mm": None, "peak_pressure_MPa": None}
+        return None
+    pol = res.log.polishing
     radius, peak = fp[0][pol], fp[1][pol]
     touching = radius > 0.0
-    return {
-        "contact_radius_mm": units.m_to_mm(float(np.median(radius[touching]))) if touching.any() else None,
-        "peak_pressure_MPa": units.pa_to_mpa(float(peak.max())) if touching.any() else None,
-    }
+    if not touching.any():
+        return None
+    return float(np.median(radius[touching])), float(peak.max())
+
+
+def _footprint(res: Measured) -> dict[str, Any]:
+    got = polishing_contact(res)
+    if got is None:
+        return {"contact_radius_mm": None, "peak_pressure_MPa": None}
+    return {"contact_radius_mm": units.m_to_mm(got[0]), "peak_pressure_MPa": units.pa_to_mpa(got[1])}
 
 
 def job_metrics(res: Measured, polish_time: float) -> tuple[dict[str, Any], tuple[Any, Any]]:
@@ -168,7 +178,7 @@ def job_metrics(res: Measured, polish_time: float) -> tuple[dict[str, Any], tupl
         "feeds_used_m_s": [float(p.vmax) for p in res.plan.profiles] if res.plan is not None else None,
         "removal_uniformity": uniformity,
         # the Hertz contact's footprint while polishing (None: another contact law)
-        **_footprint(res, pol),
+        **_footprint(res),
         # the thin shell's lowest modes (None: the wall was the one [wall_mode])
         "shell_modes_hz": None if res.shell is None else [float(f) for f in res.shell.frequencies[:6]],
         "shell_modes_waves": None if res.shell is None else [int(n) for n in res.shell.harmonic[:6]],
