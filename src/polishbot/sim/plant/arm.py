@@ -127,17 +127,23 @@ ARM = layout(
         "curvature_slot", "", "where the contact law takes the relative curvatures (−1: it does not)", "i8"
     ),
 )
-#: The wall's table, a row per vertex of the wall: the unit tangent, and the wall's oscillators
-#: there (:class:`~polishbot.sim.plant.wall.WallModes`: the shell's at that place,
-#: :mod:`polishbot.shell`, or the constant ``[wall_mode]``).
-WALL = layout(
-    "wall table",
-    Field("tx", "", "the wall's unit tangent, x"),
-    Field("ty", "", "the wall's unit tangent, y"),
+#: The wall's oscillators at a place (:class:`~polishbot.sim.plant.wall.WallModes`), one run of
+#: fields in the wall's table and in the observation alike: :func:`tool_contact` interpolates
+#: the run from the one into the other.
+WALL_OSCILLATORS = (
     Field("compliance", "m/N", "each wall oscillator's compliance a_j (0: it does not move)", length=N_WALL),
     Field("omega", "rad/s", "each oscillator's angular frequency ω_j", length=N_WALL),
     Field("zeta", "", "each oscillator's damping ratio ζ_j", length=N_WALL),
     Field("hz", "Hz", "the frequency of the shell's dominant mode there (reported)"),
+)
+#: The wall's table, a row per vertex of the wall: the unit tangent, the wall's oscillators there
+#: (the shell's at that place, :mod:`polishbot.shell`, or the constant ``[wall_mode]``), and its
+#: curvatures.
+WALL = layout(
+    "wall table",
+    Field("tx", "", "the wall's unit tangent, x"),
+    Field("ty", "", "the wall's unit tangent, y"),
+    *WALL_OSCILLATORS,
     Field("km", "1/m", "the wall's meridian curvature, positive where it is concave toward the tool"),
     Field("kh", "1/m", "the wall's hoop curvature about the x axis, positive where concave toward the tool"),
 )
@@ -164,14 +170,10 @@ OBS = layout(
     Field("slip_z", "m/s", "the contact point's sliding out of the plane"),
     Field("force_z", "N", "the friction on the tool out of the plane"),
     Field("shell_torque", "N·m", "the torque its reaction puts on the shell about x"),
-    Field("compliance", "m/N", "each wall oscillator's compliance at the nearest wall point", length=N_WALL),
-    Field("omega", "rad/s", "each oscillator's angular frequency there", length=N_WALL),
-    Field("zeta", "", "each oscillator's damping ratio there", length=N_WALL),
-    Field("hz", "Hz", "the frequency of the shell's dominant mode there"),
+    *WALL_OSCILLATORS,  # at the nearest wall point
 )
-# (tool_contact copies the oscillators' block, compliance to hz, from the table's row as one run)
-if not OBS.hz - OBS.compliance == WALL.hz - WALL.compliance == 3 * N_WALL:
-    raise ImportError("the plant observation's oscillator block must match the wall table's")
+#: The slots of the run WALL_OSCILLATORS (a constant the compiled copy is unrolled by).
+OSCILLATOR_SLOTS = sum(f.length for f in WALL_OSCILLATORS)
 
 
 class IntegrationError(PolishbotError, FloatingPointError):
@@ -274,7 +276,7 @@ def tool_contact(
     qy += dy
     i = hint[0]
     a = WALL.compliance
-    for j in range(3 * N_WALL + 1):  # the oscillators' compliance, ω, ζ, and the frequency reported
+    for j in range(OSCILLATOR_SLOTS):  # the run WALL_OSCILLATORS, the table's into the observation
         obs[OBS.compliance + j] = T[i, a + j] + bu * (T[i + 1, a + j] - T[i, a + j])
     dist = (px - qx) * nx + (py - qy) * ny - w
     delta = r - dist
