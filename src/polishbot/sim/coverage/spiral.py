@@ -90,17 +90,22 @@ def spiral_pitch(scenario: Scenario, target: TargetMap | None) -> float:
     return pitch
 
 
+def _limits(scenario: Scenario) -> SpiralLimits:
+    """Return the spiral's limits: the deputy body's, the feed within the arm's ``[planning]``."""
+    d, pl = scenario.deputy, scenario.planning
+    return SpiralLimits(
+        d.speed_max_rad_s, d.accel_max_rad_s2, d.jerk_max_rad_s3,
+        feed=max(pl.feed_curved_m_s, pl.feed_straight_m_s), feed_accel=pl.amax_m_s2, feed_jerk=pl.jmax_m_s3,
+    )  # fmt: skip
+
+
 def plan_coverage_spiral(
     scenario: Scenario, path: Path, pitch: float | Callable[[float], float]
 ) -> SpiralPlan:
     """Return the spiral over the whole meridian ``path`` at the scenario's surface speed and the
     deputy body's limits, the feed within the arm's ``[planning]`` limits; ``pitch`` [m] is a
     constant or a function of s."""
-    d, pl = scenario.deputy, scenario.planning
-    limits = SpiralLimits(
-        d.speed_max_rad_s, d.accel_max_rad_s2, d.jerk_max_rad_s3,
-        feed=max(pl.feed_curved_m_s, pl.feed_straight_m_s), feed_accel=pl.amax_m_s2, feed_jerk=pl.jmax_m_s3,
-    )  # fmt: skip
+    limits = _limits(scenario)
     rho = _rho_of(path)
     pitch_of = pitch if callable(pitch) else Table.constant(pitch)
     try:
@@ -116,8 +121,7 @@ def check_spiral_size(scenario: Scenario, path: Path, target: TargetMap | None) 
     """Raise :class:`ParameterError` (naming the ``[coverage]`` key) before any work if the
     spiral over ``path`` at its pitch (:func:`spiral_pitch`) would be longer than the loop's
     log holds (:func:`polishbot.planning.spiral.spiral_samples`)."""
-    d, cov = scenario.deputy, scenario.coverage
-    limits = SpiralLimits(d.speed_max_rad_s, d.accel_max_rad_s2, d.jerk_max_rad_s3)
+    cov, limits = scenario.coverage, _limits(scenario)
     pitch = Table.constant(spiral_pitch(scenario, target))
     try:
         spiral_samples(
