@@ -138,20 +138,27 @@ BAD = [
 ]
 
 
+def _refused(tmp_path: Path, capsys: pytest.CaptureFixture[str], toml: str, code: int) -> str:
+    """Run ``polishbot simulate`` on ``toml`` in ``tmp_path``; assert it exits ``code`` with one
+    error line, no traceback and nothing written; return the line."""
+    cfg = tmp_path / "job.toml"
+    cfg.write_text(toml)
+    out = tmp_path / "run"
+    got = main(["simulate", "--config", str(cfg), "--out", str(out)])
+    err = capsys.readouterr().err
+    errors = [ln for ln in err.splitlines() if ln.startswith("polishbot: error:")]
+    assert got == code, err
+    assert "Traceback" not in err and len(errors) == 1, err
+    assert not out.exists() and list(tmp_path.iterdir()) == [cfg]
+    return errors[0]
+
+
 @pytest.mark.parametrize(("line", "needle"), BAD, ids=[b[0] for b in BAD])
 def test_a_bad_shell_value_exits_2_with_one_line_and_writes_nothing(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], line: str, needle: str
 ) -> None:
-    cfg = tmp_path / "job.toml"
-    cfg.write_text(f"[shell]\n{line}\n")
-    out = tmp_path / "run"
-    code = main(["simulate", "--config", str(cfg), "--out", str(out)])
-    err = capsys.readouterr().err
-    errors = [ln for ln in err.splitlines() if ln.startswith("polishbot: error:")]
-    assert code == 2, err
-    assert "Traceback" not in err and len(errors) == 1, err
-    assert needle in errors[0] and str(cfg) in errors[0], errors[0]
-    assert not out.exists() and list(tmp_path.iterdir()) == [cfg]
+    error = _refused(tmp_path, capsys, f"[shell]\n{line}\n", 2)
+    assert needle in error and str(tmp_path / "job.toml") in error, error
 
 
 def test_polishbot_shell_prints_the_modes_and_writes_the_figure(
@@ -230,13 +237,5 @@ def test_a_failed_eigen_solve_exits_4_naming_the_solver_and_writes_nothing(
         )
 
     monkeypatch.setattr(scipy.sparse.linalg, "eigsh", fail)
-    cfg = tmp_path / "job.toml"
-    cfg.write_text(VESSEL.format(t=0.0029))  # a geometry not solved before in this session
-    out = tmp_path / "run"
-    code = main(["simulate", "--config", str(cfg), "--out", str(out)])
-    err = capsys.readouterr().err
-    errors = [ln for ln in err.splitlines() if ln.startswith("polishbot: error:")]
-    assert code == 4, err
-    assert "Traceback" not in err and len(errors) == 1, err
-    assert "ARPACK" in errors[0] and "harmonic n =" in errors[0], errors[0]
-    assert not out.exists() and list(tmp_path.iterdir()) == [cfg]
+    error = _refused(tmp_path, capsys, VESSEL.format(t=0.0029), 4)  # a geometry not solved before here
+    assert "ARPACK" in error and "harmonic n =" in error, error
